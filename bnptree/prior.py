@@ -1,0 +1,258 @@
+"""The nonparametric prior over trees (paper section 2.2, MODEL.md section 1).
+
+The paper defines the prior by a sequential process: a Chinese restaurant process with growth
+``lambda`` whose new tables become nodes attached uniformly below the root or an existing node,
+with the data permuted at random at the end. Marginalising that order gives the closed form
+
+    P(c, rho | lambda) = lambda^K Gamma(lambda) / Gamma(lambda + I) / K! * prod_k n_k! / N_k
+
+which :meth:`TreePrior.log_prob` evaluates in O(K). :meth:`TreePrior.gibbs_weights` are the
+exact ratios of that density for moving one datum (MODEL.md section 1, "Consequences").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import gammaln
+
+from . import tree as _tree
+
+__all__ = ["GibbsWeights", "TreePrior", "growth_log_posterior"]
+
+
+def _check_growth(growth) -> float:
+    g = float(growth)
+    if not np.isfinite(g) or g <= 0:
+        raise ValueError(f"growth (lambda) must be a positive finite number, got {growth!r}")
+    return g
+
+
+@dataclass(frozen=True)
+class GibbsWeights:
+    """Log prior weights for re-assigning one datum (MODEL.md section 1).
+
+    Attributes
+    ----------
+    existing : (K+1,) array
+        Log weight of joining node k (``-inf`` for the root, which holds no data).
+    new : (K+1,) array
+        Log weight of a new leaf under parent p (p = 0 is the root).
+    parents, counts : arrays
+        The reduced tree the weights refer to: the datum removed, and its node removed too
+        when it was a leaf singleton.
+    fixed : bool
+        True when the datum is the only member of an internal node and cannot move; then
+        ``existing`` is 0 at its node and ``-inf`` elsewhere, and ``new`` is all ``-inf``.
+    removed : int or None
+        The label of the node that was removed (a leaf singleton), or None. Labels above it
+        are shifted down by one in ``parents``.
+    """
+
+    existing: np.ndarray
+    new: np.ndarray
+    parents: np.ndarray
+    counts: np.ndarray
+    fixed: bool
+    removed: int | None
+
+
+class TreePrior:
+    """The tree prior with growth parameter ``lambda`` (paper section 2.2).
+
+    Parameters
+    ----------
+    growth : float
+        The growth parameter lambda > 0 (the CRP concentration).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> prior = TreePrior(1.0)
+    >>> parents, indicators = prior.sample(10, np.random.default_rng(0))
+    >>> float(prior.log_prob(parents, indicators)) < 0
+    True
+    """
+
+    def __init__(self, growth: float = 1.0):
+        self.growth = _check_growth(growth)
+
+    def __repr__(self) -> str:
+        return f"TreePrior(growth={self.growth!r})"
+
+    # -- sampling -------------------------------------------------------------------------
+    def sample(self, n_data: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """Draw ``(parents, indicators)`` by the paper's sequential process (section 2.2.1).
+
+        Datum i joins existing node k with probability ``n_k / (lambda + i)`` or starts a new
+        node with probability ``lambda / (lambda + i)`` whose parent is uniform over the root
+        and the existing nodes; the data are permuted at random at the end. Nodes are labelled
+        in order of creation, so ``parents[k] < k``.
+        """
+        n = _check_n_data(n_data)
+        _check_rng(rng)
+        lam = self.growth
+        counts = [0]
+        parents = [-1]
+        c = np.empty(n, dtype=np.int64)
+        u = rng.random(n)
+        for i in range(n):
+            K = len(parents) - 1
+            t = u[i] * (lam + i)
+            if t < i:
+                # an existing node, chosen proportionally to its count
+                k = int(np.searchsorted(np.cumsum(counts[1:]), t, side="right")) + 1
+                counts[k] += 1
+            else:
+                parents.append(int(rng.integers(K + 1)))
+                counts.append(1)
+                k = K + 1
+            c[i] = k
+        c = c[rng.permutation(n)]
+        return np.asarray(parents, dtype=np.int64), c
+
+    # -- density --------------------------------------------------------------------------
+    def log_prob(self, parents, indicators, growth: float | None = None) -> float:
+        """Exact log P(c, rho | lambda) of MODEL.md section 1, O(K + I).
+
+        ``growth`` overrides ``self.growth`` (useful when updating lambda).
+        """
+        p, c = _tree.validate(parents, indicators)
+        lam = self.growth if growth is None else _check_growth(growth)
+        K = p.size - 1
+        counts = _tree.node_counts(c, K + 1)
+        N = _tree.subtree_sizes(p, counts)
+        return float(
+            K * np.log(lam)
+            + gammaln(lam)
+            - gammaln(lam + c.size)
+            - gammaln(K + 1)
+            + np.sum(gammaln(counts[1:] + 1.0) - np.log(N[1:]))
+        )
+
+    def log_prob_structure(self, parents, counts, n_data: int, growth=None) -> float:
+        """``log_prob`` from node counts instead of indicators (no validation; hot paths)."""
+        lam = self.growth if growth is None else growth
+        K = len(parents) - 1
+        N = _tree.subtree_sizes(parents, counts)
+        return float(
+            K * np.log(lam)
+            + gammaln(lam)
+            - gammaln(lam + n_data)
+            - gammaln(K + 1)
+            + np.sum(gammaln(np.asarray(counts[1:], dtype=float) + 1.0) - np.log(N[1:]))
+        )
+
+    # -- Gibbs weights --------------------------------------------------------------------
+    @staticmethod
+    def path_factors(parents, N) -> np.ndarray:
+        """``A(p) = prod over a on the path from p up to (not including) the root of N_a/(N_a+1)``.
+
+        Returned as logs for every node p (``A(root) = 1``). ``N`` are subtree sizes.
+        """
+        p = np.asarray(parents, dtype=np.int64)
+        N = np.asarray(N, dtype=float)
+        logA = np.zeros(p.size)
+        step = np.zeros(p.size)
+        step[1:] = np.log(N[1:]) - np.log1p(N[1:])
+        for k in _tree.topological_order(p)[1:]:
+            logA[k] = logA[p[k]] + step[k]
+        return logA
+
+    def reduced_weights(self, parents, counts) -> tuple[np.ndarray, np.ndarray]:
+        """Exact log weights for adding one datum to a tree with node ``counts`` (>= 1 each).
+
+        Returns ``(existing, new)``: joining node k has weight
+        ``(n_k + 1) N_k / (N_k + 1) A(rho_k)``; a new leaf under p has ``lambda / (K + 1) A(p)``.
+        """
+        p = np.asarray(parents, dtype=np.int64)
+        counts = np.asarray(counts, dtype=np.int64)
+        K = p.size - 1
+        N = _tree.subtree_sizes(p, counts)
+        logA = self.path_factors(p, N)
+        existing = np.full(K + 1, -np.inf)
+        if K:
+            Nk = N[1:].astype(float)
+            existing[1:] = (
+                np.log(counts[1:] + 1.0) + np.log(Nk) - np.log1p(Nk) + logA[p[1:]]
+            )
+        new = np.log(self.growth) - np.log(K + 1.0) + logA
+        return existing, new
+
+    def gibbs_weights(self, parents, indicators, i: int) -> GibbsWeights:
+        """Exact log prior weights for re-assigning datum ``i`` (MODEL.md section 1).
+
+        The datum is removed first (all counts are taken without it). If it was the only
+        member of a leaf, that leaf is removed and the weights refer to the reduced tree
+        (``result.removed`` gives its old label). If it was the only member of an internal
+        node it cannot move, and ``result.fixed`` is True.
+        """
+        p, c = _tree.validate(parents, indicators)
+        if not 0 <= i < c.size:
+            raise ValueError(f"datum {i} does not exist (0..{c.size - 1})")
+        K = p.size - 1
+        counts = _tree.node_counts(c, K + 1)
+        k = int(c[i])
+        counts[k] -= 1
+        if counts[k] == 0 and np.any(p == k):
+            existing = np.full(K + 1, -np.inf)
+            existing[k] = 0.0
+            return GibbsWeights(existing, np.full(K + 1, -np.inf), p, counts, True, None)
+        removed = None
+        if counts[k] == 0:
+            keep = np.arange(K + 1) != k
+            p = p[keep]
+            p[p > k] -= 1
+            counts = counts[keep]
+            removed = k
+        existing, new = self.reduced_weights(p, counts)
+        return GibbsWeights(existing, new, p, counts, False, removed)
+
+    # -- growth ---------------------------------------------------------------------------
+    def update_growth(
+        self, K: int, n_data: int, rng: np.random.Generator, a: float, b: float, growth=None
+    ) -> float:
+        """One Escobar & West (1995) auxiliary-variable update of lambda ~ Gamma(a, rate b).
+
+        lambda enters the prior only through ``lambda^K Gamma(lambda) / Gamma(lambda + I)``
+        (MODEL.md section 1), so the Dirichlet-process update applies unchanged: draw
+        ``eta ~ Beta(lambda + 1, I)``, then lambda from the two-component Gamma mixture.
+        Returns the new value (``self.growth`` is not changed); ``growth`` overrides the
+        current value.
+        """
+        _check_rng(rng)
+        lam = self.growth if growth is None else _check_growth(growth)
+        a = float(a)
+        b = float(b)
+        if not (a > 0 and b > 0 and np.isfinite(a) and np.isfinite(b)):
+            raise ValueError(f"the Gamma prior on lambda needs a > 0 and b > 0, got a={a}, b={b}")
+        K = int(K)
+        n = _check_n_data(n_data)
+        if not 1 <= K <= n:
+            raise ValueError(f"K must lie in 1..n_data, got K={K}, n_data={n}")
+        eta = rng.beta(lam + 1.0, n)
+        rate = b - np.log(eta)
+        odds = (a + K - 1.0) / (n * rate)
+        shape = a + K if rng.random() < odds / (1.0 + odds) else a + K - 1.0
+        return float(rng.gamma(shape, 1.0 / rate))
+
+
+def growth_log_posterior(lam, K: int, n_data: int, a: float, b: float):
+    """Unnormalised log p(lambda | K) under a Gamma(a, rate b) prior (vectorised in lambda)."""
+    lam = np.asarray(lam, dtype=float)
+    return (a - 1.0 + K) * np.log(lam) - b * lam + gammaln(lam) - gammaln(lam + n_data)
+
+
+def _check_n_data(n_data) -> int:
+    n = int(n_data)
+    if n != n_data or n < 1:
+        raise ValueError(f"n_data must be a positive integer, got {n_data!r}")
+    return n
+
+
+def _check_rng(rng) -> None:
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(
+            f"rng must be a numpy.random.Generator (np.random.default_rng(seed)), got {type(rng)!r}"
+        )
