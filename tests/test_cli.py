@@ -3,6 +3,8 @@
 import subprocess
 import sys
 
+import pytest
+
 
 def run(*args):
     return subprocess.run([sys.executable, "-m", "bnptree", *args], capture_output=True,
@@ -19,7 +21,7 @@ def test_prior_command_prints_the_distributions():
     exact = float(line.split("E[K] = ")[1].split(")")[0])
     assert abs(mean - exact) < 0.15
     assert sum(float(ln.split(":")[1].split()[0]) for ln in r.stdout.splitlines()
-               if ln.strip().startswith("K =")) == __import__("pytest").approx(1.0, abs=1e-3)
+               if ln.strip().startswith("K =")) == pytest.approx(1.0, abs=1e-3)
 
 
 def test_prior_command_rejects_bad_options_in_one_line():
