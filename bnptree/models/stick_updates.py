@@ -1,0 +1,300 @@
+"""Full-conditional updates of the stick-figure parameters (MODEL.md section 4).
+
+Every function here takes ``(model, state, data, rng)`` and returns
+``(state, n_proposed, n_accepted)``; none modifies its input arrays. Nodes are updated in
+blocks that are conditionally independent given the rest, so each block is one vectorised
+draw: translations by depth parity (a node's T couples only to its parent's and children's),
+angles by depth parity x frame parity (with the I0 correction, theta_kf also couples to
+theta_rho,f+1 and theta_c,f-1, which still have the other depth parity).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import tree as _tree
+from ..distributions import log_i0, vonmises_sample
+from ..prior import TreePrior
+from .stickfigure import rotate, stick_lengths, y_conditional
+
+
+def group_sum(labels, values, n_groups: int) -> np.ndarray:
+    """Sum rows of ``values`` (first axis = items) into ``n_groups`` groups by ``labels``."""
+    values = np.asarray(values, dtype=float)
+    flat = values.reshape(values.shape[0], -1)
+    out = np.zeros((n_groups, flat.shape[1]))
+    if flat.shape[0]:
+        onehot = np.zeros((n_groups, flat.shape[0]))
+        onehot[labels, np.arange(flat.shape[0])] = 1.0
+        out = onehot @ flat
+    return out.reshape((n_groups,) + values.shape[1:])
+
+
+def _residuals(model, state, data):
+    """X, M, F_i and the per-marker residual x_if - R(theta_kf) y_i - T_kf."""
+    X, M, Fi = model.observations(state, data)
+    k = state.indicators
+    res = X - rotate(state.theta[k], state.y[:, None, :]) - state.T[k]
+    return X, M, Fi, res
+
+
+def update_y(model, state, data, rng):
+    """y_i | x_i, phi for every marker: Gaussian (MODEL.md section 4)."""
+    I = state.indicators.size
+    return model.sample_latents(state, data, np.arange(I), rng), I, I
+
+
+def update_T(model, state, data, rng):
+    """T_k | rest for all frames, in two vectorised half-sweeps by depth parity."""
+    X, M, Fi = model.observations(state, data)
+    p, c = state.parents, state.indicators
+    K1 = p.size
+    depth = _tree.depths(p)
+    L = stick_lengths(state.s_yh)
+    RL = L[:, None, None] * np.stack([np.cos(state.theta), np.sin(state.theta)], axis=-1)
+    n_kf = group_sum(c, M, K1)  # (K1, F)
+    data_sum = group_sum(c, M[..., None] * (X - rotate(state.theta[c], state.y[:, None, :])),
+                         K1)  # (K1, F, 2)
+    n_children = np.bincount(p[1:], minlength=K1).astype(float)
+    T = np.array(state.T)
+    for parity in (1, 0):
+        nodes = np.flatnonzero((depth % 2 == parity) & (np.arange(K1) > 0))
+        if nodes.size == 0:
+            continue
+        child_sum = group_sum(p[1:], T[1:], K1)
+        par = p[nodes]
+        parent_mean = RL[par] + T[par]
+        parent_mean[par == 0] = 0.0
+        sp = state.s_T[par][:, None]
+        sk = state.s_T[nodes][:, None]
+        hk = n_children[nodes][:, None]
+        prec = sp + n_kf[nodes] * state.s_x[nodes][:, None] + hk * sk
+        num = (sp[..., None] * parent_mean + state.s_x[nodes][:, None, None] * data_sum[nodes]
+               + sk[..., None] * (child_sum[nodes] - hk[..., None] * RL[nodes]))
+        T[nodes] = num / prec[..., None] + rng.standard_normal(num.shape) / np.sqrt(
+            prec)[..., None]
+    n = (K1 - 1) * T.shape[1]
+    return state.replace(T=T), n, n
+
+
+def theta_proposal_terms(model, state, data):
+    """The parts of eq. (20)-(21) that do not involve any angle: data and child joints."""
+    X, M, Fi = model.observations(state, data)
+    p, c = state.parents, state.indicators
+    K1 = p.size
+    d = M[..., None] * (X - state.T[c])
+    y1, y2 = state.y[:, 0][:, None], state.y[:, 1][:, None]
+    qa = group_sum(c, y1 * d[..., 0] + y2 * d[..., 1], K1)
+    qb = group_sum(c, y1 * d[..., 1] - y2 * d[..., 0], K1)
+    n_children = np.bincount(p[1:], minlength=K1).astype(float)
+    child_T = group_sum(p[1:], state.T[1:], K1) - n_children[:, None, None] * state.T
+    L = stick_lengths(state.s_yh)
+    a0 = state.s_x[:, None] * qa + (state.s_T * L)[:, None] * child_T[..., 0]
+    b0 = state.s_x[:, None] * qb + (state.s_T * L)[:, None] * child_T[..., 1]
+    a0[0] = b0[0] = 0.0
+    return a0, b0
+
+
+def theta_prior_terms(model, theta, parents):
+    """The von Mises neighbour parts of eq. (20)-(21) for every (node, frame)."""
+    h = model.hyper
+    K1, F = theta.shape
+    cos, sin = np.cos(theta), np.sin(theta)
+    par = parents.clip(0)
+    a = h.kappa_rho * (cos[par] + group_sum(parents[1:], cos[1:], K1))
+    b = h.kappa_rho * (sin[par] + group_sum(parents[1:], sin[1:], K1))
+    a[:, 1:] += h.kappa_nd * cos[:, :-1]
+    a[:, :-1] += h.kappa_nd * cos[:, 1:]
+    b[:, 1:] += h.kappa_nd * sin[:, :-1]
+    b[:, :-1] += h.kappa_nd * sin[:, 1:]
+    return a, b
+
+
+def theta_correction(model, theta, parents):
+    """g(theta_kf) of MODEL.md section 4 at every (node, frame), using ``theta`` as given.
+
+    ``g = -log I0(r_k,f+1) [f < F] - sum_c log I0(r_cf) [f > 1]`` with
+    ``r_k,f+1 = |kappa_nd e^{i theta_kf} + kappa_rho e^{i theta_rho,f+1}|`` and
+    ``r_cf = |kappa_nd e^{i theta_c,f-1} + kappa_rho e^{i theta_kf}|``.
+    """
+    h = model.hyper
+    K1, F = theta.shape
+    par = parents.clip(0)
+    g = np.zeros((K1, F))
+    # own next frame: r_{k,f+1}(theta_kf)
+    r_next = np.hypot(h.kappa_nd * np.cos(theta[:, :-1]) + h.kappa_rho * np.cos(theta[par, 1:]),
+                      h.kappa_nd * np.sin(theta[:, :-1]) + h.kappa_rho * np.sin(theta[par, 1:]))
+    g[:, :-1] -= log_i0(r_next)
+    # children at frame f > 1: r_cf(theta_kf), summed into the parent k
+    kids = np.arange(1, K1)
+    tk = theta[parents[kids], 1:]
+    r_child = np.hypot(h.kappa_nd * np.cos(theta[kids, :-1]) + h.kappa_rho * np.cos(tk),
+                       h.kappa_nd * np.sin(theta[kids, :-1]) + h.kappa_rho * np.sin(tk))
+    g[:, 1:] -= group_sum(parents[kids], log_i0(r_child), K1)
+    g[0] = 0.0
+    return g
+
+
+def update_theta(model, state, data, rng, correction: bool = True):
+    """theta_kf: eq. (19) as an independence proposal, MH-corrected by g (MODEL.md section 4).
+
+    Four vectorised quarter-sweeps (depth parity x frame parity) whose sites are
+    conditionally independent. ``correction=False`` accepts every eq. (19) draw, which is the
+    paper's approximate update (it does not leave the exact joint invariant).
+    """
+    p = state.parents
+    K1, F = state.theta.shape
+    if K1 == 1:
+        return state, 0, 0
+    depth = _tree.depths(p)
+    a0, b0 = theta_proposal_terms(model, state, data)
+    theta = np.array(state.theta)
+    frames = np.arange(F)
+    n_prop = n_acc = 0
+    for dpar in (1, 0):
+        rows = np.flatnonzero((depth % 2 == dpar) & (np.arange(K1) > 0))
+        if rows.size == 0:
+            continue
+        for fpar in (0, 1):
+            cols = frames[frames % 2 == fpar]
+            a, b = theta_prior_terms(model, theta, p)
+            a = (a + a0)[np.ix_(rows, cols)]
+            b = (b + b0)[np.ix_(rows, cols)]
+            prop = vonmises_sample(np.arctan2(b, a), np.hypot(a, b), rng)
+            n_prop += prop.size
+            if correction:
+                g_old = theta_correction(model, theta, p)[np.ix_(rows, cols)]
+                cand = np.array(theta)
+                cand[np.ix_(rows, cols)] = prop
+                g_new = theta_correction(model, cand, p)[np.ix_(rows, cols)]
+                accept = np.log(rng.random(prop.shape)) < g_new - g_old
+            else:
+                accept = np.ones(prop.shape, dtype=bool)
+            n_acc += int(accept.sum())
+            block = theta[np.ix_(rows, cols)]
+            theta[np.ix_(rows, cols)] = np.where(accept, prop, block)
+    return state.replace(theta=theta), n_prop, n_acc
+
+
+def update_s_x(model, state, data, rng):
+    """s_x,k | rest: Gamma(a + sum_i F_i, b + 1/2 sum |x - R y - T|^2) (MODEL.md section 4)."""
+    h = model.hyper
+    X, M, Fi, res = _residuals(model, state, data)
+    K1 = state.parents.size
+    c = state.indicators
+    shape = h.a_sx + np.bincount(c, weights=Fi, minlength=K1)
+    rate = h.b_sx + 0.5 * np.bincount(c, weights=np.sum(M * np.sum(res**2, -1), 1),
+                                      minlength=K1)
+    s = np.array(state.s_x)
+    s[1:] = rng.gamma(shape[1:], 1.0 / rate[1:])
+    return state.replace(s_x=s), K1 - 1, K1 - 1
+
+
+def update_s_yv(model, state, data, rng):
+    """s_yv,k | y: Gamma(a + n_k/2, b + 1/2 sum y_i2^2)."""
+    h = model.hyper
+    K1 = state.parents.size
+    c = state.indicators
+    shape = h.a_syv + 0.5 * np.bincount(c, minlength=K1)
+    rate = h.b_syv + 0.5 * np.bincount(c, weights=state.y[:, 1] ** 2, minlength=K1)
+    s = np.array(state.s_yv)
+    s[1:] = rng.gamma(shape[1:], 1.0 / rate[1:])
+    return state.replace(s_yv=s), K1 - 1, K1 - 1
+
+
+def update_s_T(model, state, data, rng):
+    """s_T,k | children's joints: Gamma(a + |H_k| F, b + 1/2 sum |T_c - R L - T_k|^2)."""
+    h = model.hyper
+    p = state.parents
+    K1, F = state.theta.shape
+    ends = model.joint_means(state)
+    kids = np.arange(1, K1)
+    sq = np.sum((state.T[kids] - ends[p[kids]]) ** 2, axis=(1, 2))
+    n_children = np.bincount(p[kids], minlength=K1)
+    a = np.full(K1, h.a_sT)
+    b = np.full(K1, h.b_sT)
+    a[0], b[0] = h.a_0T, h.b_0T
+    shape = a + n_children * F
+    rate = b + 0.5 * np.bincount(p[kids], weights=sq, minlength=K1)
+    return state.replace(s_T=rng.gamma(shape, 1.0 / rate)), K1, K1
+
+
+def s_yh_elements(state):
+    """The nodes whose s_yh is slice-sampled (all non-root nodes)."""
+    return range(1, state.parents.size)
+
+
+def s_yh_get(state, k):
+    """The slice coordinate u = log s_yh of node k."""
+    return float(np.log(state.s_yh[k]))
+
+
+def s_yh_set(state, k, u):
+    s = np.array(state.s_yh)
+    s[k] = np.exp(u)
+    return state.replace(s_yh=s)
+
+
+def s_yh_log_conditional(model, state, data, k):
+    """log p(u = log s_yh,k | rest) up to a constant (MODEL.md section 4), as a function of u.
+
+    ``a u - b e^u + sum_i log N(y_i1 | 3 e^{-u/2}, e^{-u})
+    + sum_c sum_f log N(T_cf | R_kf [6 e^{-u/2}, 0] + T_kf, I / s_kT)``.
+    """
+    h = model.hyper
+    members = state.indicators == k
+    n = float(members.sum())
+    y1 = state.y[members, 0]
+    sy, syy = float(y1.sum()), float(np.dot(y1, y1))
+    kids = np.flatnonzero(state.parents == k)
+    e = np.stack([np.cos(state.theta[k]), np.sin(state.theta[k])], axis=-1)
+    A = float(np.sum((state.T[kids] - state.T[k]) * e)) if kids.size else 0.0
+    B = float(kids.size * state.theta.shape[1])
+    sT = float(state.s_T[k])
+
+    def logf(u):
+        eu = np.exp(u)
+        l = 6.0 * np.exp(-0.5 * u)
+        return float(h.a_syh * u - h.b_syh * eu + 0.5 * n * u
+                     - 0.5 * (eu * syy - 6.0 * np.exp(0.5 * u) * sy + 9.0 * n)
+                     + sT * (l * A - 0.5 * l * l * B))
+
+    return logf
+
+
+def update_growth(model, state, data, rng):
+    """lambda | K by Escobar & West (1995) when the model has a growth prior; else fixed."""
+    gp = model.hyper.growth_prior
+    if gp is None:
+        return state, 0, 0
+    lam = TreePrior(state.growth).update_growth(state.parents.size - 1, state.indicators.size,
+                                                rng, gp[0], gp[1])
+    return state.replace(growth=lam), 1, 1
+
+
+def update_missing(model, state, data, rng):
+    """Imputed x_if ~ N(R y_i + T, I / s_x) at unobserved entries (``missing="impute"``)."""
+    if model.missing != "impute" or not data.has_missing:
+        return state, 0, 0
+    c = state.indicators
+    I, F = data.mask.shape
+    x = (rotate(state.theta[c], state.y[:, None, :]) + state.T[c]
+         + rng.standard_normal((I, F, 2)) / np.sqrt(state.s_x[c])[:, None, None])
+    n = int((~data.mask).sum())
+    return state.replace(x_missing=np.where(data.mask[..., None], 0.0, x)), n, n
+
+
+__all__ = [
+    "group_sum",
+    "s_yh_log_conditional",
+    "theta_correction",
+    "update_T",
+    "update_growth",
+    "update_missing",
+    "update_s_T",
+    "update_s_x",
+    "update_s_yv",
+    "update_theta",
+    "update_y",
+    "y_conditional",
+]

@@ -1,0 +1,85 @@
+"""Geweke joint-distribution tests of every parameter move (MODEL.md section 9).
+
+Each move alternates with redrawing the data; the states must match forward draws from the
+joint. The planted mutants (the paper's uncorrected rotation update, an imputation with the
+wrong variance) must fail the same test, which shows the test has power.
+"""
+
+import numpy as np
+import pytest
+
+from bnptree import StickFigureModel, moves
+from bnptree.diagnostics import geweke_test
+from bnptree.models.stickfigure import rotate
+
+TREE = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 3, 3]))  # a chain and a fork
+MASK = np.ones((5, 3), dtype=bool)
+MASK[0, 1] = MASK[3, 2] = MASK[4, 0] = False
+COUPLED = StickFigureModel(kappa_rho=3.0, kappa_nd=3.0)  # angles strongly tied
+RUN = dict(n_forward=4000, n_chains=400, n_steps=20)
+
+
+class WrongVarianceImpute(moves.Impute):
+    """Mutant: imputes with twice the observation variance."""
+
+    def step(self, state, model, data, rng):
+        c = state.indicators
+        x = (rotate(state.theta[c], state.y[:, None, :]) + state.T[c]
+             + rng.standard_normal(data.positions.shape)
+             * np.sqrt(2 / state.s_x[c])[:, None, None])
+        return (state.replace(x_missing=np.where(data.mask[..., None], 0.0, x)),
+                moves.MoveInfo.single("impute", 1, 1))
+
+
+CASES = {
+    "y": (moves.LocalPositions(), COUPLED, dict(redraw_latents=False)),
+    "translations": (moves.Translations(), COUPLED, {}),
+    "rotations": (moves.Rotations(), COUPLED, {}),
+    "rotations-paper-defaults": (moves.Rotations(), StickFigureModel(), {}),
+    "s_x": (moves.NoisePrecisions(), COUPLED, {}),
+    "s_yv": (moves.VerticalPrecisions(), COUPLED, {}),
+    "s_T": (moves.JointPrecisions(), COUPLED, {}),
+    "s_yh": (moves.LengthPrecisions(), COUPLED, {}),
+    "growth": (moves.Growth(), StickFigureModel(growth_prior=(2.0, 1.0)), dict(tree=None)),
+    "impute": (moves.Impute(), StickFigureModel(missing="impute"),
+               dict(mask=MASK, redraw_latents=False)),
+    "y-with-missing": (moves.LocalPositions(), StickFigureModel(),
+                       dict(mask=MASK, redraw_latents=False)),
+    "translations-with-missing": (moves.Translations(), StickFigureModel(), dict(mask=MASK)),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_parameter_move_leaves_the_joint_invariant(name):
+    move, model, kw = CASES[name]
+    kw = {"tree": TREE, **kw}
+    res = geweke_test(model, move, seed=2, **RUN, **kw)
+    assert res.passed(4.0), res.summary()
+
+
+@pytest.mark.slow
+def test_rotation_without_the_I0_correction_fails():
+    res = geweke_test(COUPLED, moves.Rotations(correction=False), seed=2, tree=TREE, **RUN)
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].startswith(("mean_cos", "cos_"))
+
+
+@pytest.mark.slow
+def test_imputation_with_the_wrong_variance_fails():
+    res = geweke_test(StickFigureModel(missing="impute"), WrongVarianceImpute(), seed=2,
+                      tree=TREE, mask=MASK, redraw_latents=False, **RUN)
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].startswith("x_missing")
+
+
+def test_geweke_harness_reports_statistics():
+    res = geweke_test(StickFigureModel(), moves.NoisePrecisions(), n_forward=50, n_chains=10,
+                      n_steps=2, tree=TREE)
+    assert len(res.names) == res.z.size and res.z.size > 50
+    assert "K" in res.names and "s_x[0]" in res.names and "s_x^2[0]" in res.names
+    # with the tree fixed, K is the same everywhere: z = 0, not NaN
+    assert res.z[res.names.index("K")] == 0
+    assert "max |z|" in res.summary()
+    with pytest.raises(ValueError):
+        geweke_test(StickFigureModel(), moves.NoisePrecisions(), n_chains=1)

@@ -1,0 +1,77 @@
+"""MarkerData: validation with messages naming the marker or frame, units round trip."""
+
+import numpy as np
+import pytest
+
+from bnptree import MarkerData
+
+
+def test_round_trip_to_original_units():
+    rng = np.random.default_rng(0)
+    raw = rng.normal(size=(6, 4, 2)) * 50 + 300
+    raw[2, 1] = np.nan
+    data = MarkerData.from_raw(raw)
+    assert np.allclose(data.to_original(data.positions), raw, equal_nan=True)
+    assert np.allclose(data.to_model(raw), data.positions, equal_nan=True)
+    # centred per frame, unit RMS radius
+    assert np.allclose(np.nanmean(data.positions, axis=0), 0, atol=1e-12)
+    assert np.sqrt(np.nanmean(np.sum(data.positions**2, -1))) == pytest.approx(1.0)
+    assert data.mask.sum() == 23 and data.has_missing
+    assert data.n_observed[2] == 3
+    d2 = MarkerData.from_raw(raw, centre=False, scale=10.0)
+    assert np.allclose(d2.positions * 10, raw, equal_nan=True)
+
+
+def test_metadata_is_kept():
+    x = np.zeros((3, 2, 2))
+    d = MarkerData(x, names=["a", "b", "c"], frame_rate=30, labels=[1, 1, 2])
+    assert d.names == ["a", "b", "c"] and d.frame_rate == 30.0
+    np.testing.assert_array_equal(d.labels, [1, 1, 2])
+    d2 = d.with_positions(np.ones((3, 2, 2)))
+    assert d2.names == d.names and np.all(d2.positions == 1)
+    d3 = d.with_mask(np.array([[True, False], [True, True], [True, True]]))
+    assert np.isnan(d3.positions[0, 1]).all() and d3.has_missing
+
+
+@pytest.mark.parametrize("positions, message", [
+    (np.zeros((3, 4)), "shape"),
+    (np.zeros((3, 4, 3)), "shape"),
+    (np.zeros((0, 4, 2)), "no markers"),
+    (np.zeros((3, 1, 2)), "at least 2 frames"),
+])
+def test_bad_shapes_raise(positions, message):
+    with pytest.raises(ValueError, match=message):
+        MarkerData(positions)
+
+
+def test_bad_values_name_the_marker_and_frame():
+    x = np.zeros((4, 5, 2))
+    x[2, 3, 1] = np.inf
+    with pytest.raises(ValueError, match="marker 2, frame 3: position is infinite"):
+        MarkerData(x)
+    x = np.zeros((4, 5, 2))
+    x[1, 4, 0] = np.nan
+    with pytest.raises(ValueError, match="marker 1, frame 4: only one coordinate"):
+        MarkerData(x)
+    x = np.zeros((4, 5, 2))
+    x[3] = np.nan
+    with pytest.raises(ValueError, match="marker 3 is never observed"):
+        MarkerData(x)
+    x = np.zeros((4, 5, 2))
+    x[:, 2] = np.nan
+    with pytest.raises(ValueError, match="frame 2 has no observed marker"):
+        MarkerData.from_raw(x)
+
+
+def test_bad_metadata_raises():
+    x = np.zeros((3, 2, 2))
+    with pytest.raises(ValueError, match="names"):
+        MarkerData(x, names=["a"])
+    with pytest.raises(ValueError, match="labels"):
+        MarkerData(x, labels=[1, 2])
+    with pytest.raises(ValueError, match="frame_rate"):
+        MarkerData(x, frame_rate=-1)
+    with pytest.raises(ValueError, match="scale"):
+        MarkerData(x, scale=0)
+    with pytest.raises(ValueError, match="scale"):
+        MarkerData.from_raw(x, scale="big")

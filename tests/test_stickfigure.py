@@ -1,0 +1,183 @@
+"""The stick-figure model: likelihood, prior simulation, log joint, inputs."""
+
+import numpy as np
+import pytest
+from scipy import integrate, stats
+
+from bnptree import MarkerData, StickFigureModel, StickHyperparameters, StickState
+from bnptree.models.base import Model, add_nodes, node_params, remove_node
+from bnptree.models.stickfigure import rotate, stick_lengths
+
+
+def dense_log_lik(x, mask, s_x, s_yh, s_yv, T, theta):
+    """log N(x_obs | R L/2 + T, R D R^T + I/s_x) as a dense 2F_i x 2F_i Gaussian (eq. 13)."""
+    obs = np.flatnonzero(mask)
+    l = 6 / np.sqrt(s_yh)
+    R = np.stack([np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]]) for t in theta[obs]])
+    Rs = R.reshape(-1, 2)  # stacked (2F_i, 2)
+    mean = Rs @ np.array([l / 2, 0]) + T[obs].ravel()
+    cov = Rs @ np.diag([1 / s_yh, 1 / s_yv]) @ Rs.T + np.eye(2 * obs.size) / s_x
+    return stats.multivariate_normal(mean, cov).logpdf(x[obs].ravel())
+
+
+@pytest.mark.parametrize("missing", [False, True])
+def test_woodbury_likelihood_equals_dense_gaussian(missing):
+    rng = np.random.default_rng(4)
+    model = StickFigureModel()
+    state, data = model.sample_prior(7, 6, rng)
+    if missing:
+        mask = rng.random((7, 6)) > 0.4
+        mask[:, 0] = True
+        data = data.with_mask(mask)
+    # extra parameter sets: auxiliaries drawn under each node, with small s_x (wide)
+    aux = model.sample_base(state, np.arange(state.parents.size), rng)
+    params = {f: np.concatenate([getattr(state, f)[1:], aux[f]]) for f in model.node_fields}
+    table = model.log_lik_table(state, data, params)
+    assert table.shape == (7, params["s_x"].size)
+    for i in range(7):
+        for b in range(params["s_x"].size):
+            dense = dense_log_lik(data.filled[i], data.mask[i], params["s_x"][b],
+                                  params["s_yh"][b], params["s_yv"][b], params["T"][b],
+                                  params["theta"][b])
+            assert table[i, b] == pytest.approx(dense, abs=1e-9, rel=0)
+
+
+def test_woodbury_is_the_y_integral_of_the_joint():
+    # log p(x | phi) = log p(y, x | phi) - log p(y | x, phi) for any y
+    from bnptree.models.stickfigure import y_conditional
+
+    rng = np.random.default_rng(8)
+    model = StickFigureModel()
+    state, data = model.sample_prior(5, 4, rng)
+    X, M, Fi = model.observations(state, data)
+    k = state.indicators
+    lik = model.log_lik_data(state, data)
+    mean, sd = y_conditional(X, M, Fi, state.s_x[k], state.s_yh[k], state.s_yv[k],
+                             state.T[k], state.theta[k])
+    lcond = np.sum(stats.norm.logpdf(state.y, mean, sd), axis=1)
+    table = model.log_lik_table(state, data)
+    np.testing.assert_allclose(lik - lcond, table[np.arange(5), k - 1], atol=1e-9)
+
+
+def test_state_contract_and_prior_simulation():
+    rng = np.random.default_rng(1)
+    model = StickFigureModel()
+    assert isinstance(model, Model)
+    state, data = model.sample_prior(20, 5, rng)
+    K = state.n_nodes
+    assert state.parents[0] == -1 and state.parents.shape == (K + 1,)
+    assert state.indicators.shape == (20,) and state.indicators.min() >= 1
+    for f in ("s_x", "s_yh", "s_yv", "s_T"):
+        assert getattr(state, f).shape == (K + 1,)
+    assert state.T.shape == (K + 1, 5, 2) and state.theta.shape == (K + 1, 5)
+    assert state.y.shape == (20, 2)
+    assert np.all(state.T[0] == 0) and np.all(state.theta[0] == 0)
+    assert np.isfinite(state.s_T[0])
+    assert isinstance(data, MarkerData) and data.positions.shape == (20, 5, 2)
+    np.testing.assert_allclose(state.lengths[1:], 6 / np.sqrt(state.s_yh[1:]))
+    assert np.isfinite(model.log_joint(state, data))
+
+
+def test_prior_moments_of_the_base_distribution():
+    # the first-frame joint of a root child has mean 0 and variance 1/s_0T (eq. 3); sticks are
+    # about 0.6 long with the paper's hyperparameters (MODEL.md section 8)
+    rng = np.random.default_rng(2)
+    model = StickFigureModel()
+    tree = (np.array([-1, 0, 1]), np.array([1, 1, 2, 2]))
+    T1, ratio, lengths, cos_rel = [], [], [], []
+    for _ in range(3000):
+        st, _ = model.sample_prior(4, 3, rng, tree=tree)
+        T1.append(st.T[1, 0, 0])
+        ratio.append(st.T[1, 0, 0] * np.sqrt(st.s_T[0]))
+        lengths.append(st.lengths[1])
+        end = st.T[1] + stick_lengths(st.s_yh)[1] * np.stack(
+            [np.cos(st.theta[1]), np.sin(st.theta[1])], -1)
+        cos_rel.append(((st.T[2] - end) * np.sqrt(st.s_T[1]))[0, 0])
+    assert abs(np.mean(T1)) < 4 * np.std(T1) / np.sqrt(3000)
+    assert np.var(ratio) == pytest.approx(1.0, rel=0.1)
+    assert np.var(cos_rel) == pytest.approx(1.0, rel=0.1)
+    assert np.mean(lengths) == pytest.approx(0.6, rel=0.02)
+
+
+def test_log_joint_changes_with_every_part_of_the_state():
+    rng = np.random.default_rng(3)
+    model = StickFigureModel()
+    state, data = model.sample_prior(6, 3, rng)
+    base = model.log_joint(state, data)
+    for field in ("s_x", "s_yh", "s_yv", "s_T", "T", "theta", "y"):
+        arr = np.array(getattr(state, field), dtype=float)
+        idx = (1,) if field != "y" else (0,)
+        arr[idx] = arr[idx] * 1.1 + 0.05
+        assert model.log_joint(state.replace(**{field: arr}), data) != pytest.approx(base)
+    assert model.log_joint(state.replace(growth=2.0), data) != pytest.approx(base)
+
+
+def test_log_joint_term_by_term():
+    # a one-stick tree: check log_joint against scipy densities written out independently
+    rng = np.random.default_rng(5)
+    h = StickHyperparameters(kappa_rho=2.0, kappa_nd=0.5)
+    model = StickFigureModel(h)
+    tree = (np.array([-1, 0]), np.array([1, 1]))
+    st, data = model.sample_prior(2, 3, rng, tree=tree)
+    gam = lambda v, a, b: stats.gamma.logpdf(v, a, scale=1 / b)  # noqa: E731
+    # tree prior of one node holding two data, lambda = 1: Gamma(1)/Gamma(3) * 2!/2 = 1/2
+    lp = np.log(0.5)
+    lp += gam(st.s_T[0], h.a_0T, h.b_0T)
+    lp += gam(st.s_x[1], h.a_sx, h.b_sx) + gam(st.s_yh[1], h.a_syh, h.b_syh)
+    lp += gam(st.s_yv[1], h.a_syv, h.b_syv) + gam(st.s_T[1], h.a_sT, h.b_sT)
+    lp += np.sum(stats.norm.logpdf(st.T[1], 0, 1 / np.sqrt(st.s_T[0])))
+    th = st.theta[1]
+    lp += stats.vonmises.logpdf(th[0], h.kappa_rho, loc=0)
+    for f in (1, 2):
+        # normalised product of vM(theta_{f-1}, kappa_nd) and vM(0, kappa_rho)
+        grid = np.linspace(-np.pi, np.pi, 20001)
+        un = lambda t: h.kappa_nd * np.cos(t - th[f - 1]) + h.kappa_rho * np.cos(t)  # noqa: B023,E731
+        Z = integrate.trapezoid(np.exp(un(grid)), grid)
+        lp += un(th[f]) - np.log(Z)
+    l = 6 / np.sqrt(st.s_yh[1])
+    lp += np.sum(stats.norm.logpdf(st.y[:, 0], l / 2, 1 / np.sqrt(st.s_yh[1])))
+    lp += np.sum(stats.norm.logpdf(st.y[:, 1], 0, 1 / np.sqrt(st.s_yv[1])))
+    mean = rotate(th[None, :], st.y[:, None, :]) + st.T[1][None]
+    lp += np.sum(stats.norm.logpdf(data.positions, mean, 1 / np.sqrt(st.s_x[1])))
+    assert model.log_joint(st, data) == pytest.approx(lp, abs=1e-6)
+
+
+def test_node_helpers_add_and_remove():
+    rng = np.random.default_rng(6)
+    model = StickFigureModel()
+    state, data = model.sample_prior(8, 3, rng)
+    K = state.n_nodes
+    new = model.sample_base(state, [0, K], rng)
+    s2 = add_nodes(model, state, [0, K], new)
+    assert s2.n_nodes == K + 2 and s2.parents[-1] == K
+    np.testing.assert_array_equal(node_params(model, s2, [K + 1])["T"][0], new["T"][0])
+    s3 = remove_node(model, s2, K + 1)
+    assert s3.n_nodes == K + 1
+    np.testing.assert_array_equal(s3.T[K + 1], new["T"][1])
+    assert np.isfinite(model.log_base(s3)).all()
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("a_sx", 0.0, "a_sx"), ("b_sT", -1.0, "b_sT"), ("kappa_rho", -0.1, "kappa_rho"),
+    ("kappa_nd", float("nan"), "kappa_nd"), ("growth", 0.0, "growth"),
+    ("growth_prior", (1.0, -2.0), "growth_prior"), ("a_0T", float("inf"), "a_0T"),
+])
+def test_bad_hyperparameters_raise(field, value, message):
+    with pytest.raises(ValueError, match=message):
+        StickHyperparameters(**{field: value})
+
+
+def test_hyperparameter_defaults_are_the_papers():
+    h = StickHyperparameters()
+    assert (h.a_sx, h.b_sx, h.a_syh, h.b_syh, h.a_syv, h.b_syv, h.a_sT, h.b_sT) == (
+        10, 1, 100, 1, 400, 1, 100, 1)
+    assert (h.a_0T, h.b_0T, h.kappa_rho, h.kappa_nd, h.growth) == (100, 1, 1, 1, 1)
+    assert h.growth_prior is None
+    assert StickFigureModel(a_sx=3.0).hyper.a_sx == 3.0
+    with pytest.raises(ValueError, match="missing"):
+        StickFigureModel(missing="drop")
+
+
+def test_state_type_is_exported():
+    assert StickState.__dataclass_fields__.keys() >= {
+        "parents", "indicators", "s_x", "s_yh", "s_yv", "s_T", "T", "theta", "y", "growth"}
