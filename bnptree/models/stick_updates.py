@@ -44,37 +44,51 @@ def update_y(model, state, data, rng):
     return model.sample_latents(state, data, np.arange(I), rng), I, I
 
 
-def update_T(model, state, data, rng):
-    """T_k | rest for all frames, in two vectorised half-sweeps by depth parity."""
+def T_conditional(model, state, data, nodes):
+    """Mean (n, F, 2) and precision (n, F) of T_k | rest for ``nodes`` (MODEL.md section 4).
+
+    ``nodes`` must not contain a parent and its child (their conditionals are coupled).
+    Precision ``s_rho,T + n_kf s_x + |H_k| s_kT``; mean
+    ``[s_rho,T (R L + T)_rho + s_x sum_i (x_if - R_kf y_i) + s_kT sum_c (T_cf - R_kf L_k)] / prec``.
+    """
     X, M, Fi = model.observations(state, data)
     p, c = state.parents, state.indicators
     K1 = p.size
-    depth = _tree.depths(p)
+    nodes = np.asarray(nodes, dtype=np.int64)
     L = stick_lengths(state.s_yh)
     RL = L[:, None, None] * np.stack([np.cos(state.theta), np.sin(state.theta)], axis=-1)
-    n_kf = group_sum(c, M, K1)  # (K1, F)
+    n_kf = group_sum(c, M, K1)[nodes]  # (n, F)
     data_sum = group_sum(c, M[..., None] * (X - rotate(state.theta[c], state.y[:, None, :])),
-                         K1)  # (K1, F, 2)
-    n_children = np.bincount(p[1:], minlength=K1).astype(float)
-    T = np.array(state.T)
+                         K1)[nodes]  # (n, F, 2)
+    n_children = np.bincount(p[1:], minlength=K1).astype(float)[nodes]
+    child_sum = group_sum(p[1:], state.T[1:], K1)[nodes]
+    par = p[nodes]
+    parent_mean = RL[par] + state.T[par]
+    sp = state.s_T[par][:, None]
+    sk = state.s_T[nodes][:, None]
+    hk = n_children[:, None]
+    sx = state.s_x[nodes][:, None]
+    prec = sp + n_kf * sx + hk * sk
+    num = (sp[..., None] * parent_mean + sx[..., None] * data_sum
+           + sk[..., None] * (child_sum - hk[..., None] * RL[nodes]))
+    return num / prec[..., None], prec
+
+
+def update_T(model, state, data, rng):
+    """T_k | rest for all frames, in two vectorised half-sweeps by depth parity."""
+    p = state.parents
+    K1 = p.size
+    depth = _tree.depths(p)
     for parity in (1, 0):
         nodes = np.flatnonzero((depth % 2 == parity) & (np.arange(K1) > 0))
         if nodes.size == 0:
             continue
-        child_sum = group_sum(p[1:], T[1:], K1)
-        par = p[nodes]
-        parent_mean = RL[par] + T[par]
-        parent_mean[par == 0] = 0.0
-        sp = state.s_T[par][:, None]
-        sk = state.s_T[nodes][:, None]
-        hk = n_children[nodes][:, None]
-        prec = sp + n_kf[nodes] * state.s_x[nodes][:, None] + hk * sk
-        num = (sp[..., None] * parent_mean + state.s_x[nodes][:, None, None] * data_sum[nodes]
-               + sk[..., None] * (child_sum[nodes] - hk[..., None] * RL[nodes]))
-        T[nodes] = num / prec[..., None] + rng.standard_normal(num.shape) / np.sqrt(
-            prec)[..., None]
-    n = (K1 - 1) * T.shape[1]
-    return state.replace(T=T), n, n
+        mean, prec = T_conditional(model, state, data, nodes)
+        T = np.array(state.T)
+        T[nodes] = mean + rng.standard_normal(mean.shape) / np.sqrt(prec)[..., None]
+        state = state.replace(T=T)
+    n = (K1 - 1) * state.T.shape[1]
+    return state, n, n
 
 
 def theta_proposal_terms(model, state, data):
@@ -176,8 +190,8 @@ def update_theta(model, state, data, rng, correction: bool = True):
     return state.replace(theta=theta), n_prop, n_acc
 
 
-def update_s_x(model, state, data, rng):
-    """s_x,k | rest: Gamma(a + sum_i F_i, b + 1/2 sum |x - R y - T|^2) (MODEL.md section 4)."""
+def s_x_conditional(model, state, data):
+    """Shape and rate (K+1,) of s_x,k | rest: Gamma(a + sum_i F_i, b + 1/2 sum |x - R y - T|^2)."""
     h = model.hyper
     X, M, Fi, res = _residuals(model, state, data)
     K1 = state.parents.size
@@ -185,25 +199,24 @@ def update_s_x(model, state, data, rng):
     shape = h.a_sx + np.bincount(c, weights=Fi, minlength=K1)
     rate = h.b_sx + 0.5 * np.bincount(c, weights=np.sum(M * np.sum(res**2, -1), 1),
                                       minlength=K1)
-    s = np.array(state.s_x)
-    s[1:] = rng.gamma(shape[1:], 1.0 / rate[1:])
-    return state.replace(s_x=s), K1 - 1, K1 - 1
+    return shape, rate
 
 
-def update_s_yv(model, state, data, rng):
-    """s_yv,k | y: Gamma(a + n_k/2, b + 1/2 sum y_i2^2)."""
+def s_yv_conditional(model, state, data):
+    """Shape and rate of s_yv,k | y: Gamma(a + n_k/2, b + 1/2 sum y_i2^2)."""
     h = model.hyper
     K1 = state.parents.size
     c = state.indicators
     shape = h.a_syv + 0.5 * np.bincount(c, minlength=K1)
     rate = h.b_syv + 0.5 * np.bincount(c, weights=state.y[:, 1] ** 2, minlength=K1)
-    s = np.array(state.s_yv)
-    s[1:] = rng.gamma(shape[1:], 1.0 / rate[1:])
-    return state.replace(s_yv=s), K1 - 1, K1 - 1
+    return shape, rate
 
 
-def update_s_T(model, state, data, rng):
-    """s_T,k | children's joints: Gamma(a + |H_k| F, b + 1/2 sum |T_c - R L - T_k|^2)."""
+def s_T_conditional(model, state, data):
+    """Shape and rate of s_T,k | children: Gamma(a + |H_k| F, b + 1/2 sum |T_c - R L - T_k|^2).
+
+    The root (k = 0) uses (a_0T, b_0T), with L = 0 and T = 0.
+    """
     h = model.hyper
     p = state.parents
     K1, F = state.theta.shape
@@ -214,9 +227,26 @@ def update_s_T(model, state, data, rng):
     a = np.full(K1, h.a_sT)
     b = np.full(K1, h.b_sT)
     a[0], b[0] = h.a_0T, h.b_0T
-    shape = a + n_children * F
-    rate = b + 0.5 * np.bincount(p[kids], weights=sq, minlength=K1)
-    return state.replace(s_T=rng.gamma(shape, 1.0 / rate)), K1, K1
+    return a + n_children * F, b + 0.5 * np.bincount(p[kids], weights=sq, minlength=K1)
+
+
+def _gamma_update(field, conditional, root: bool):
+    def update(model, state, data, rng):
+        shape, rate = conditional(model, state, data)
+        s = np.array(getattr(state, field))
+        start = 0 if root else 1
+        s[start:] = rng.gamma(shape[start:], 1.0 / rate[start:])
+        n = s.size - start
+        return state.replace(**{field: s}), n, n
+
+    update.__name__ = f"update_{field}"
+    update.__doc__ = f"Draw {field} from its Gamma full conditional ({conditional.__name__})."
+    return update
+
+
+update_s_x = _gamma_update("s_x", s_x_conditional, root=False)
+update_s_yv = _gamma_update("s_yv", s_yv_conditional, root=False)
+update_s_T = _gamma_update("s_T", s_T_conditional, root=True)
 
 
 def s_yh_elements(state):

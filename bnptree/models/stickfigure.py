@@ -448,6 +448,46 @@ class StickFigureModel:
         lx = Fi * (np.log(state.s_x[k]) - LOG_2PI) - 0.5 * state.s_x[k] * sq
         return ly + lx
 
+    # -- continuous parameters as a vector (for emcee and optimisers) -----------------------
+    def continuous_fields(self, state) -> list[tuple[str, tuple, str]]:
+        """The continuous parameters for a fixed tree: ``(field, index, transform)`` triples.
+
+        Precisions are exposed as logs, angles as ``"angle"``, the rest unchanged.
+        """
+        nodes = slice(1, None)
+        return [("s_x", (nodes,), "log"), ("s_yh", (nodes,), "log"),
+                ("s_yv", (nodes,), "log"), ("s_T", (slice(None),), "log"),
+                ("T", (nodes,), "identity"), ("theta", (nodes,), "angle"),
+                ("y", (slice(None),), "identity")]
+
+    def to_vector(self, state) -> np.ndarray:
+        """Pack :meth:`continuous_fields` into one vector (logs of precisions)."""
+        parts = []
+        for field, idx, tr in self.continuous_fields(state):
+            v = np.asarray(getattr(state, field)[idx], dtype=float).ravel()
+            parts.append(np.log(v) if tr == "log" else v)
+        return np.concatenate(parts)
+
+    def from_vector(self, state, vector) -> tuple[StickState, float]:
+        """Unpack a vector into a state; returns it and the log Jacobian of the transform."""
+        vector = np.asarray(vector, dtype=float)
+        fields = self.continuous_fields(state)
+        need = sum(np.asarray(getattr(state, f)[idx]).size for f, idx, _ in fields)
+        if vector.shape != (need,):
+            raise ValueError(f"vector has {vector.size} entries, the state needs {need}")
+        changes, pos, logjac = {}, 0, 0.0
+        for field, idx, tr in fields:
+            arr = np.array(changes.get(field, getattr(state, field)), dtype=float)
+            n = arr[idx].size
+            v = vector[pos: pos + n].reshape(arr[idx].shape)
+            pos += n
+            if tr == "log":
+                logjac += float(np.sum(v))
+                v = np.exp(v)
+            arr[idx] = v
+            changes[field] = arr
+        return state.replace(**changes), logjac
+
     # -- summaries ------------------------------------------------------------------------
     def statistics(self, state, data: MarkerData) -> dict[str, np.ndarray]:
         """Label-invariant statistics of (state, data) for Geweke tests and traces.

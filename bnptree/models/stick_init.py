@@ -1,0 +1,109 @@
+"""Deterministic rigid fits of stick parameters to their markers.
+
+Used to start chains (``init="single"``) and, because they depend only on the data and on the
+parts of the state a move leaves unchanged, to build split-merge launch states (MODEL.md
+section 6).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import tree as _tree
+from .stickfigure import StickState, rotate, rotate_t, stick_lengths
+
+
+def fit_sticks(model, data, parents, indicators, growth=None, x_missing=None) -> StickState:
+    """Fit every stick of the tree (parents, indicators) to its markers, in tree order.
+
+    Per frame, a stick's angle is the principal axis of its markers (oriented away from its
+    parent's distal end, and kept within pi/2 of the previous frame), its length six times
+    the spread of the markers along the axis (y_1 ~ N(l/2, (l/6)^2) under the model), its
+    joint the proximal end of that segment; y are the markers' mean local coordinates; the
+    precisions are their conditional modes given the fit (prior means where data are few).
+    """
+    h = model.hyper
+    p, c = _tree.validate(parents, indicators)
+    F = data.n_frames
+    K1 = p.size
+    X, M = data.filled, data.mask.astype(float)
+    if x_missing is not None:
+        X = np.where(data.mask[..., None], X, x_missing)
+        M = np.ones_like(M)
+    theta = np.zeros((K1, F))
+    T = np.zeros((K1, F, 2))
+    s_yh = np.full(K1, np.nan)
+    ends = np.zeros((K1, F, 2))
+    prior_len = 6.0 / np.sqrt(h.a_syh / h.b_syh)
+    for k in _tree.topological_order(p)[1:]:
+        members = np.flatnonzero(c == k)
+        w = M[members]  # (n, F)
+        n_f = w.sum(axis=0)
+        xs = X[members]
+        mean = np.where(n_f[:, None] > 0, np.einsum("nf,nfd->fd", w, xs) / np.maximum(
+            n_f, 1)[:, None], np.nan)
+        mean = _fill_frames(mean)
+        d = xs - mean[None]
+        cov = np.einsum("nf,nfd,nfe->fde", w, d, d)
+        parent_end = ends[p[k]]
+        away = mean - parent_end
+        ang = np.empty(F)
+        for f in range(F):
+            evals, evecs = np.linalg.eigh(cov[f])
+            v = evecs[:, 1] if evals[1] > 1e-12 else away[f]
+            if not np.any(v):
+                v = np.array([1.0, 0.0])
+            if f == 0:
+                if np.dot(v, away[f]) < 0:
+                    v = -v
+            else:
+                prev = np.array([np.cos(ang[f - 1]), np.sin(ang[f - 1])])
+                if np.dot(v, prev) < 0:
+                    v = -v
+            ang[f] = np.arctan2(v[1], v[0])
+        e = np.stack([np.cos(ang), np.sin(ang)], -1)
+        proj = np.einsum("nfd,fd->nf", d, e)
+        total = w.sum()
+        spread = np.sqrt(np.sum(w * proj**2) / total) if total > 0 else 0.0
+        length = 6.0 * spread if members.size >= 3 and spread > 1e-6 else prior_len
+        theta[k] = ang
+        T[k] = mean - 0.5 * length * e
+        s_yh[k] = 36.0 / length**2
+        ends[k] = T[k] + length * e
+    # local positions and precisions given the fit
+    local = rotate_t(theta[c], X - T[c])
+    n_obs = np.maximum(M.sum(axis=1), 1)
+    y = np.einsum("if,ifd->id", M, local) / n_obs[:, None]
+    res = X - T[c] - rotate(theta[c], y[:, None, :])
+    s_x = np.full(K1, np.nan)
+    s_yv = np.full(K1, np.nan)
+    for k in range(1, K1):
+        members = c == k
+        sq = np.sum(M[members] * np.sum(res[members] ** 2, -1))
+        s_x[k] = (h.a_sx + M[members].sum()) / (h.b_sx + 0.5 * sq)
+        s_yv[k] = (h.a_syv + 0.5 * members.sum()) / (h.b_syv + 0.5 * np.sum(y[members, 1] ** 2))
+    L = stick_lengths(s_yh)
+    ends_all = T + L[:, None, None] * np.stack([np.cos(theta), np.sin(theta)], -1)
+    ends_all[0] = 0.0
+    s_T = np.empty(K1)
+    for k in range(K1):
+        kids = np.flatnonzero(p == k)
+        a, b = (h.a_0T, h.b_0T) if k == 0 else (h.a_sT, h.b_sT)
+        sq = np.sum((T[kids] - ends_all[k]) ** 2)
+        s_T[k] = (a + kids.size * F) / (b + 0.5 * sq)
+    return StickState(parents=p, indicators=c, s_x=s_x, s_yh=s_yh, s_yv=s_yv, s_T=s_T, T=T,
+                      theta=theta, y=y, growth=h.growth if growth is None else float(growth),
+                      x_missing=x_missing)
+
+
+def _fill_frames(mean: np.ndarray) -> np.ndarray:
+    """Fill frames with no observed member from the nearest frame that has one."""
+    ok = ~np.isnan(mean[:, 0])
+    if ok.all():
+        return mean
+    if not ok.any():
+        return np.zeros_like(mean)
+    idx = np.flatnonzero(ok)
+    frames = np.arange(mean.shape[0])
+    nearest = idx[np.abs(frames[:, None] - idx[None, :]).argmin(axis=1)]
+    return mean[nearest]

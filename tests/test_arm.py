@@ -1,0 +1,70 @@
+"""The articulated arm (paper section 4): the data set, and recovery with the tree held at
+the truth by the parameter moves alone."""
+
+import numpy as np
+import pytest
+
+from bnptree import MarkerData, StickFigureModel, StickState, moves
+from bnptree.data import articulated_arm
+from bnptree.models.stick_init import fit_sticks
+
+PARAMETER_SWEEP = [moves.LocalPositions(), moves.Translations(), moves.Rotations(),
+                   moves.NoisePrecisions(), moves.VerticalPrecisions(),
+                   moves.JointPrecisions(), moves.LengthPrecisions()]
+
+
+def test_arm_matches_the_papers_set():
+    data, truth = articulated_arm(seed=0)
+    assert isinstance(data, MarkerData) and isinstance(truth, StickState)
+    assert data.positions.shape == (32, 33, 2)
+    np.testing.assert_array_equal(truth.parents, [-1, 0, 1, 2, 3])  # a chain of 4 sticks
+    np.testing.assert_array_equal(np.bincount(truth.indicators), [0, 8, 8, 8, 8])
+    np.testing.assert_array_equal(data.labels, truth.indicators)
+    # fixed pivot, joints at the parents' distal ends, arm folds (the bend peaks mid-way)
+    assert np.all(truth.T[1] == 0)
+    ends = StickFigureModel.joint_means(truth)
+    np.testing.assert_allclose(truth.T[2:], ends[1:-1], atol=1e-12)
+    rel = np.diff(truth.theta[1:], axis=0)
+    assert rel[:, 16].min() > 2.0 and np.abs(rel[:, [0, -1]]).max() < 1e-9
+    assert np.all(np.diff(truth.theta[1]) > 0)  # counter-clockwise
+    # same seed, same data; other seed, other noise
+    again, _ = articulated_arm(seed=0)
+    np.testing.assert_array_equal(again.positions, data.positions)
+    other, _ = articulated_arm(seed=1)
+    assert not np.allclose(other.positions, data.positions)
+    assert np.isfinite(StickFigureModel().log_joint(truth, data))
+
+
+def test_rigid_fit_is_close_to_the_truth():
+    data, truth = articulated_arm(seed=0)
+    fit = fit_sticks(StickFigureModel(), data, truth.parents, truth.indicators)
+    np.testing.assert_allclose(fit.lengths, truth.lengths, atol=0.08)
+    err = np.angle(np.exp(1j * (fit.theta - truth.theta)))
+    assert np.median(np.abs(err[1:])) < 0.15
+
+
+@pytest.mark.slow
+def test_parameter_moves_recover_lengths_and_angles_with_the_tree_fixed():
+    data, truth = articulated_arm(seed=0)
+    model = StickFigureModel()
+    state = fit_sticks(model, data, truth.parents, truth.indicators)
+    rng = np.random.default_rng(0)
+    lengths, angles = [], []
+    prop = acc = 0
+    for sweep in range(1500):
+        for mv in PARAMETER_SWEEP:
+            state, info = mv.step(state, model, data, rng)
+            if mv.name == "rotations":
+                p, a = info.counts["rotations"]
+                prop, acc = prop + p, acc + a
+        if sweep >= 300:
+            lengths.append(state.lengths[1:])
+            angles.append(state.theta[1:])
+    lengths, angles = np.array(lengths), np.array(angles)
+    z_len = (lengths.mean(0) - truth.lengths[1:]) / lengths.std(0)
+    assert np.all(np.abs(z_len) < 3), z_len
+    d = np.angle(np.exp(1j * (angles - truth.theta[1:])))
+    z_ang = d.mean(0) / d.std(0)
+    assert np.all(np.abs(z_ang) < 4), np.abs(z_ang).max()
+    assert acc / prop > 0.9  # the I0 correction rarely rejects on the arm
+    np.testing.assert_array_equal(state.parents, truth.parents)

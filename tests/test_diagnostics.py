@@ -1,0 +1,71 @@
+"""The user-facing checks: emcee cross-check of the parameter moves, and helpers."""
+
+import numpy as np
+import pytest
+
+from bnptree import StickFigureModel, moves
+from bnptree.diagnostics import batch_means_se, emcee_crosscheck
+from bnptree.kernel import parameter_kernel
+from bnptree.models import stick_updates as U
+
+# root + one stick, precise observations: a unimodal posterior that emcee samples well
+MODEL = StickFigureModel(a_sx=1000.0, b_sx=1.0)
+TREE = (np.array([-1, 0]), np.array([1, 1, 1, 1]))
+
+
+class DoubledShapeNoise(moves.NoisePrecisions):
+    """Mutant: counts each 2-D observation twice in the shape of s_x's Gamma."""
+
+    def step(self, state, model, data, rng):
+        shape, rate = U.s_x_conditional(model, state, data)
+        s = np.array(state.s_x)
+        s[1:] = rng.gamma(2 * shape[1:] - model.hyper.a_sx, 1 / rate[1:])
+        return state.replace(s_x=s), moves.MoveInfo.single("s_x", 1, 1)
+
+
+def problem():
+    return MODEL.sample_prior(4, 3, np.random.default_rng(3), tree=TREE)
+
+
+@pytest.mark.slow
+def test_parameter_moves_agree_with_emcee():
+    state, data = problem()
+    res = emcee_crosscheck(MODEL, parameter_kernel(MODEL), state, data, n_draws=6000,
+                           n_emcee_steps=3000, seed=1)
+    assert res.max_abs_z < 4.5, res.summary()
+    assert 0.1 < res.emcee_acceptance < 0.6
+    # the kernel's posterior sds match emcee's within 15%
+    np.testing.assert_allclose(res.kernel_sd, res.emcee_sd, rtol=0.15)
+
+
+@pytest.mark.slow
+def test_emcee_crosscheck_catches_a_wrong_conditional():
+    state, data = problem()
+    kernel = parameter_kernel(MODEL)
+    kernel = type(kernel)(*[DoubledShapeNoise() if m.name == "s_x" else m
+                            for m in kernel.moves])
+    res = emcee_crosscheck(MODEL, kernel, state, data, n_draws=6000, n_emcee_steps=3000,
+                           seed=1)
+    assert res.max_abs_z > 4.5, res.summary()
+    worst = res.names[int(np.argmax(np.abs(res.z_mean)))]
+    assert worst.startswith("log s_x")
+
+
+def test_crosscheck_vector_round_trip():
+    state, data = problem()
+    v = MODEL.to_vector(state)
+    st2, logjac = MODEL.from_vector(state, v)
+    for f in ("s_x", "s_yh", "s_T", "T", "theta", "y"):
+        np.testing.assert_allclose(getattr(st2, f), getattr(state, f))
+    assert logjac == pytest.approx(np.log(state.s_x[1]) + np.log(state.s_yh[1])
+                                   + np.log(state.s_yv[1]) + np.sum(np.log(state.s_T)))
+    with pytest.raises(ValueError, match="entries"):
+        MODEL.from_vector(state, v[:-1])
+
+
+def test_batch_means_se_of_iid_draws():
+    x = np.random.default_rng(0).normal(size=(20000, 2)) * [1.0, 3.0]
+    se = batch_means_se(x)
+    np.testing.assert_allclose(se, [1 / np.sqrt(20000), 3 / np.sqrt(20000)], rtol=0.3)
+    with pytest.raises(ValueError):
+        batch_means_se(np.zeros(10))

@@ -1,0 +1,127 @@
+"""Each full conditional agrees with the log joint: log p(v1|.) - log p(v2|.) equals
+log_joint(v1) - log_joint(v2) for every block (MODEL.md section 4), exactly."""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from bnptree import StickFigureModel
+from bnptree.distributions import gamma_logpdf
+from bnptree.models import stick_updates as U
+from bnptree.models.stickfigure import y_conditional
+
+
+@pytest.fixture(params=[0, 1, 2])
+def setup(request):
+    rng = np.random.default_rng(request.param)
+    model = StickFigureModel(kappa_rho=1.5, kappa_nd=0.7)
+    tree = (np.array([-1, 0, 1, 1, 0, 3]), np.array([1, 1, 2, 3, 3, 4, 5, 5]))
+    state, data = model.sample_prior(8, 4, rng, tree=tree)
+    if request.param == 2:
+        mask = rng.random((8, 4)) > 0.3
+        mask[:, 0] = True
+        data = data.with_mask(mask)
+    return model, state, data, rng
+
+
+def check(model, state, data, field, index, values, cond_logpdf):
+    lj, lc = [], []
+    for v in values:
+        arr = np.array(getattr(state, field), dtype=float)
+        arr[index] = v
+        st = state.replace(**{field: arr})
+        lj.append(model.log_joint(st, data))
+        lc.append(cond_logpdf(v))
+    d = np.array(lj) - np.array(lc)
+    assert np.ptp(d) < 1e-8, d
+
+
+def test_gamma_conditionals(setup):
+    model, state, data, rng = setup
+    for field, cond, nodes in [("s_x", U.s_x_conditional, range(1, 6)),
+                               ("s_yv", U.s_yv_conditional, range(1, 6)),
+                               ("s_T", U.s_T_conditional, range(0, 6))]:
+        shape, rate = cond(model, state, data)
+        for k in nodes:
+            check(model, state, data, field, k, [50.0, 120.0, 400.0],
+                  lambda v: gamma_logpdf(v, shape[k], rate[k]))  # noqa: B023
+
+
+def test_translation_conditional(setup):
+    model, state, data, rng = setup
+    for nodes in ([1, 4], [2, 3, 5]):
+        mean, prec = U.T_conditional(model, state, data, nodes)
+        for j, k in enumerate(nodes):
+            for f in range(4):
+                vals = [state.T[k, f] + rng.normal(size=2) * 0.3 for _ in range(3)]
+                check(model, state, data, "T", (k, f), vals,
+                      lambda v: np.sum(stats.norm.logpdf(  # noqa: B023
+                          v, mean[j, f], 1 / np.sqrt(prec[j, f]))))  # noqa: B023
+
+
+def test_local_position_conditional(setup):
+    model, state, data, rng = setup
+    X, M, Fi = model.observations(state, data)
+    k = state.indicators
+    mean, sd = y_conditional(X, M, Fi, state.s_x[k], state.s_yh[k], state.s_yv[k],
+                             state.T[k], state.theta[k])
+    for i in range(8):
+        vals = [state.y[i] + rng.normal(size=2) * 0.1 for _ in range(3)]
+        check(model, state, data, "y", i, vals,
+              lambda v: np.sum(stats.norm.logpdf(v, mean[i], sd[i])))  # noqa: B023
+
+
+def test_rotation_conditional_is_eq19_times_the_correction(setup):
+    model, state, data, rng = setup
+    a0, b0 = U.theta_proposal_terms(model, state, data)
+    a1, b1 = U.theta_prior_terms(model, state.theta, state.parents)
+    a, b = a0 + a1, b0 + b1
+    for k in range(1, 6):
+        for f in range(4):
+            def cond(v, k=k, f=f):
+                th = np.array(state.theta)
+                th[k, f] = v
+                return a[k, f] * np.cos(v) + b[k, f] * np.sin(v) + U.theta_correction(
+                    model, th, state.parents)[k, f]
+            check(model, state, data, "theta", (k, f), rng.uniform(-np.pi, np.pi, 3), cond)
+
+
+def test_rotation_conditional_without_correction_disagrees(setup):
+    # the paper's eq. (19) alone is not the full conditional (its I0 terms are missing)
+    model, state, data, rng = setup
+    a0, b0 = U.theta_proposal_terms(model, state, data)
+    a1, b1 = U.theta_prior_terms(model, state.theta, state.parents)
+    k, f = 1, 1  # node 1 has children and a next frame
+    vals = np.array([-2.0, 0.5, 2.5])
+    lj = []
+    for v in vals:
+        th = np.array(state.theta)
+        th[k, f] = v
+        lj.append(model.log_joint(state.replace(theta=th), data))
+    d = np.array(lj) - ((a0 + a1)[k, f] * np.cos(vals) + (b0 + b1)[k, f] * np.sin(vals))
+    assert np.ptp(d) > 1e-3
+
+
+def test_length_precision_conditional(setup):
+    model, state, data, rng = setup
+    for k in range(1, 6):
+        logf = U.s_yh_log_conditional(model, state, data, k)
+        us = np.log([60.0, 100.0, 150.0])
+        lj = []
+        for u in us:
+            s = np.array(state.s_yh)
+            s[k] = np.exp(u)
+            lj.append(model.log_joint(state.replace(s_yh=s), data) + u)  # Jacobian ds = s du
+        d = np.array(lj) - np.array([logf(u) for u in us])
+        assert np.ptp(d) < 1e-8, d
+
+
+def test_updates_do_not_modify_their_input(setup):
+    model, state, data, rng = setup
+    before = state.copy()
+    for block in model.blocks().values():
+        if block.kind == "slice":
+            continue
+        block.update(state, data, rng)
+    for f, v in before.arrays().items():
+        np.testing.assert_array_equal(getattr(state, f), v, err_msg=f)
