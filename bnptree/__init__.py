@@ -5,14 +5,25 @@ MODEL.md for the model and its corrections to the paper.
 """
 
 from . import moves
+from .kernel import Mixture, Repeat, Sequence, default_kernel
 from .markers import MarkerData
 from .models import StickFigureModel, StickHyperparameters, StickState
 from .prior import TreePrior
+from .sampling import resume, sample
+from .trace import Trace, load_trace
 
 __version__ = "0.1.0"
 
 __all__ = [
     "MarkerData",
+    "Mixture",
+    "Repeat",
+    "Sequence",
+    "Trace",
+    "default_kernel",
+    "load_trace",
+    "resume",
+    "sample",
     "StickFigureModel",
     "StickHyperparameters",
     "StickState",

@@ -179,6 +179,7 @@ class StickFigureModel:
 
     node_fields = ("s_x", "s_yh", "s_yv", "s_T", "T", "theta")
     datum_fields = ("y",)
+    state_class = StickState
 
     def __init__(self, hyper: StickHyperparameters | None = None, missing: str = "marginalize",
                  **overrides):
@@ -424,6 +425,22 @@ class StickFigureModel:
             state = state.replace(x_missing=None)
         return state, data
 
+    def init_state(self, data: MarkerData, rng, how: str = "single") -> StickState:
+        """A starting state: ``"single"`` (one stick holding every marker, fitted to them)
+        or ``"prior"`` (tree and parameters from the prior, y from its conditional)."""
+        from .stick_init import fit_sticks
+
+        x_missing = self.initial_imputation(data)
+        if how == "single":
+            I = data.n_markers
+            return fit_sticks(self, data, np.array([-1, 0]), np.ones(I, dtype=np.int64),
+                              x_missing=x_missing)
+        if how == "prior":
+            state, _ = self.sample_prior(data.n_markers, data.n_frames, rng)
+            state = state.replace(x_missing=x_missing)
+            return self.sample_latents(state, data, np.arange(data.n_markers), rng)
+        raise ValueError(f"unknown init {how!r}; use 'single' or 'prior'")
+
     # -- density --------------------------------------------------------------------------
     def log_joint(self, state, data: MarkerData) -> float:
         """log p(tree, lambda, phi, y, x): every term of MODEL.md sections 1-3."""
@@ -487,6 +504,19 @@ class StickFigureModel:
             arr[idx] = v
             changes[field] = arr
         return state.replace(**changes), logjac
+
+    def trace_summaries(self, state, data: MarkerData) -> dict[str, np.ndarray]:
+        """Per-marker quantities comparable across draws (labels change between draws): the
+        length and depth of each marker's stick, its stick's joint per frame, and the
+        predictive mean ``R y + T`` at unobserved entries (NaN where observed)."""
+        c = state.indicators
+        out = {"marker_length": stick_lengths(state.s_yh)[c],
+               "marker_depth": _tree.depths(state.parents)[c].astype(float),
+               "marker_joint": state.T[c]}
+        if data.has_missing:
+            pred = rotate(state.theta[c], state.y[:, None, :]) + state.T[c]
+            out["missing_predictive"] = np.where(data.mask[..., None], np.nan, pred)
+        return out
 
     # -- summaries ------------------------------------------------------------------------
     def statistics(self, state, data: MarkerData) -> dict[str, np.ndarray]:

@@ -22,8 +22,9 @@ class Slice(Move):
     max_steps : int
         Stepping-out limit.
 
-    The info counts one proposal per element and the log-density evaluations under
-    ``<name>.evaluations`` (the slice sampler always moves, so it accepts every proposal).
+    The info counts one proposal per element (the slice sampler always moves, so it accepts
+    every proposal); ``last_evaluations`` holds the number of log-density evaluations of the
+    latest step.
     """
 
     def __init__(self, block: str, width: float | None = None, max_steps: int = 32):
@@ -52,9 +53,8 @@ class Slice(Move):
             state = b.set(state, e, x1)
             n += 1
             evals += ne
-        info = MoveInfo.single(self.name, n, n).merge(
-            MoveInfo.single(f"{self.name}.evaluations", evals, evals))
-        return state, info
+        self.last_evaluations = evals
+        return state, MoveInfo.single(self.name, n, n)
 
     def __repr__(self) -> str:
         return f"Slice({self.block!r})"

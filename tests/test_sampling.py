@@ -1,0 +1,206 @@
+"""sample(): determinism across executors, dask, checkpoints, resume, SIGKILL, bad input."""
+
+import concurrent.futures as cf
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+import bnptree
+from bnptree import StickFigureModel
+from bnptree.data import articulated_arm
+from bnptree.kernel import parameter_kernel
+
+
+@pytest.fixture(scope="module")
+def small():
+    model = StickFigureModel()
+    _, data = model.sample_prior(6, 3, np.random.default_rng(5))
+    return model, data
+
+
+def run(small, **kw):
+    model, data = small
+    args = dict(draws=15, tune=3, chains=3, seed=11, progress=False)
+    args.update(kw)
+    return bnptree.sample(model, data, **args)
+
+
+def same(t1, t2):
+    assert t1.n_chains == t2.n_chains and t1.n_draws == t2.n_draws
+    for r1, r2 in zip(t1.records, t2.records, strict=True):
+        np.testing.assert_array_equal(r1.n_nodes, r2.n_nodes)
+        for group in ("node", "datum", "scalar"):
+            a, b = getattr(r1, group), getattr(r2, group)
+            assert a.keys() == b.keys()
+            for k in a:
+                np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+        np.testing.assert_array_equal(r1.counts, r2.counts)
+
+
+def test_same_seed_same_trace_whatever_the_executor(small):
+    t1 = run(small, cores=1)
+    t2 = run(small, cores=3)
+    with cf.ThreadPoolExecutor(2) as ex:
+        t3 = run(small, executor=ex)
+    same(t1, t2)
+    same(t1, t3)
+    t4 = run(small, seed=12)
+    assert not np.array_equal(t1.records[0].scalar["lp"], t4.records[0].scalar["lp"])
+    # chains differ from each other
+    assert not np.array_equal(t1.records[0].scalar["lp"], t1.records[1].scalar["lp"])
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_gives_the_same_draws(small):
+    distributed = pytest.importorskip("distributed")
+    local = run(small, cores=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = run(small, executor=client.get_executor())
+    same(local, remote)
+
+
+def test_resume_equals_an_uninterrupted_run(small, tmp_path):
+    full = run(small, draws=20)
+    store = str(tmp_path / "run")
+    part = run(small, draws=8, checkpoint=store, checkpoint_every=3)
+    assert part.n_draws == 8
+    loaded = bnptree.load_trace(store)
+    same(part, loaded)
+    resumed = bnptree.resume(store, draws=20, progress=False)
+    same(full, resumed)
+    same(full, bnptree.load_trace(store))
+    with pytest.raises(ValueError, match="already holds a run"):
+        run(small, checkpoint=store)
+    # asking for fewer draws than the store holds runs nothing and loses nothing
+    again = bnptree.resume(store, draws=5, progress=False)
+    same(full, again)
+
+
+def test_sigkill_leaves_a_readable_store(tmp_path):
+    store = str(tmp_path / "killed")
+    script = textwrap.dedent(f"""
+        import numpy as np, bnptree
+        from bnptree.data import articulated_arm
+        data, _ = articulated_arm()
+        bnptree.sample(bnptree.StickFigureModel(), data, draws=100000, tune=0, chains=2,
+                       seed=3, progress=False, checkpoint={store!r}, checkpoint_every=5)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script], start_new_session=True)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            segs = [f for d in ("chain-000", "chain-001")
+                    if os.path.isdir(os.path.join(store, d))
+                    for f in os.listdir(os.path.join(store, d)) if f.endswith(".npz")]
+            if len(segs) >= 6:
+                break
+            time.sleep(0.2)
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    trace = bnptree.load_trace(store)
+    assert trace.n_chains == 2
+    for c, rec in enumerate(trace.records):
+        folder = os.path.join(store, f"chain-{c:03d}")
+        ends = sorted(int(f[6:15]) for f in os.listdir(folder) if f.endswith(".npz"))
+        assert rec.n_draws == ends[-1] and rec.n_draws % 5 == 0
+    assert trace.n_draws >= 5
+    # and the killed run resumes
+    resumed = bnptree.resume(store, draws=trace.n_draws + 5, progress=False)
+    assert resumed.n_draws == trace.n_draws + 5
+
+
+def test_arviz_export_groups_dims_and_dtypes(small, tmp_path):
+    import arviz as az
+
+    model, data = small
+    data = data.with_mask(np.pad(np.ones((5, 3), bool), ((0, 1), (0, 0)),
+                                 constant_values=True) & (np.arange(3) != 1))
+    trace = bnptree.sample(model, data, draws=30, tune=2, chains=2, seed=4, progress=False)
+    idata = trace.to_arviz()
+    major = int(az.__version__.split(".")[0])
+    post = idata.posterior if major < 1 else idata["posterior"]
+    stats = idata.sample_stats if major < 1 else idata["sample_stats"]
+    if major >= 1:
+        import xarray as xr
+
+        assert isinstance(idata, xr.DataTree)
+    else:
+        assert isinstance(idata, az.InferenceData)
+    for v in ("n_sticks", "depth", "growth", "marker_length", "node_s_x", "node_T",
+              "missing_predictive"):
+        assert v in post
+    assert post["n_sticks"].dims == ("chain", "draw")
+    assert post["n_sticks"].dtype.kind == "i"
+    assert post["node_T"].dims == ("chain", "draw", "node", "frame", "xy")
+    assert post["marker_joint"].dims == ("chain", "draw", "marker", "frame", "xy")
+    assert post["node_s_x"].dtype == np.float64
+    assert {"lp", "accept_rotations", "accept_translations"} <= set(stats.data_vars)
+    # padding: node entries beyond K are NaN
+    K = post["n_sticks"].values
+    ns = post["node_s_T"].values
+    assert np.all(np.isnan(ns[..., -1][K < ns.shape[-1] - 1]))
+    # missing predictive is NaN exactly where observed
+    mp = post["missing_predictive"].values[0, 0]
+    assert np.all(np.isnan(mp[data.mask]) ) and np.all(np.isfinite(mp[~data.mask]))
+    post_ds = post.to_dataset() if major >= 1 else post
+    stats_ds = stats.to_dataset() if major >= 1 else stats
+    assert np.isfinite(float(az.rhat(stats_ds[["lp"]])["lp"]))
+    ess = az.ess(post_ds[["growth", "lp"]] if "lp" in post_ds else post_ds[["node_s_T"]])
+    assert float(np.nanmin(ess["node_s_T"].values)) > 0
+    summ = az.summary(idata, var_names=["lp"], group="sample_stats")
+    assert len(summ) >= 1
+    # round trip through disk
+    path = trace.to_netcdf(str(tmp_path / "trace.nc"))
+    back = bnptree.trace.read_netcdf(path)
+    bpost = back.posterior if major < 1 else back["posterior"]
+    np.testing.assert_array_equal(bpost["n_sticks"].values, post["n_sticks"].values)
+    np.testing.assert_allclose(bpost["node_T"].values, post["node_T"].values, equal_nan=True)
+
+
+def test_map_state_and_exact_reconstruction(small):
+    model, data = small
+    trace = run(small)
+    best = trace.map_state()
+    lp = trace.sample_stats["lp"]
+    assert model.log_joint(best, data) == pytest.approx(np.nanmax(lp))
+    st = trace.state(1, 4)
+    assert model.log_joint(st, data) == pytest.approx(lp[1, 4])
+
+
+def test_init_options(small):
+    model, data = small
+    t = run(small, init="prior", chains=1)
+    assert t.n_draws == 15
+    state = model.init_state(data, np.random.default_rng(0), "single")
+    assert state.n_nodes == 1
+    t2 = run(small, init=state, chains=1, tune=0)
+    assert t2.records[0].n_draws == 15
+
+
+@pytest.mark.parametrize("kw, message", [
+    (dict(draws=0), "draws"), (dict(chains=0), "chains"), (dict(tune=-1), "tune"),
+    (dict(kernel=42), "not a move"), (dict(init="random"), "init"),
+    (dict(executor="pool"), "Executor"), (dict(checkpoint_every=0), "checkpoint_every"),
+])
+def test_bad_arguments_raise(small, kw, message):
+    with pytest.raises(ValueError, match=message):
+        run(small, **kw)
+
+
+def test_sample_on_the_arm_runs_and_exports():
+    data, _ = articulated_arm()
+    model = StickFigureModel()
+    trace = bnptree.sample(model, data, kernel=parameter_kernel(model), draws=20, tune=5,
+                           chains=2, seed=0, progress=False)
+    assert trace.posterior["marker_joint"].shape == (2, 20, 32, 33, 2)
+    rates = trace.acceptance_rates()
+    assert rates["rotations"] > 0.5 and rates["translations"] == 1.0
