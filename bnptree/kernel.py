@@ -124,7 +124,7 @@ def parameter_kernel(model) -> Sequence:
 
 
 def default_kernel(model) -> Sequence:
-    """The paper's schedule (section 3.2.4). Structure moves (node indicators, split-merge,
-    sub-tree) are added by the structure-moves work; until then this is
-    :func:`parameter_kernel`."""
-    return parameter_kernel(model)
+    """The paper's schedule (section 3.2.4): node indicators (Gibbs), the sub-tree move,
+    then every parameter move (:func:`parameter_kernel`). Split-merge moves join this
+    schedule when they land (see ``docs/moves.md``)."""
+    return Sequence("indicators", "subtree", *parameter_kernel(model).moves)

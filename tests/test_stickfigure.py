@@ -181,3 +181,18 @@ def test_hyperparameter_defaults_are_the_papers():
 def test_state_type_is_exported():
     assert StickState.__dataclass_fields__.keys() >= {
         "parents", "indicators", "s_x", "s_yh", "s_yv", "s_T", "T", "theta", "y", "growth"}
+
+
+def test_paired_likelihood_matches_the_table():
+    rng = np.random.default_rng(9)
+    model = StickFigureModel()
+    state, data = model.sample_prior(6, 4, rng)
+    data = data.with_mask(np.arange(4)[None, :] != (np.arange(6)[:, None] % 4))
+    aux = model.sample_base(state, np.repeat(np.arange(state.parents.size), 2), rng)
+    table = model.log_lik_table(state, data, aux)
+    paired = {f: np.broadcast_to(v, (6,) + v.shape) for f, v in aux.items()}
+    np.testing.assert_allclose(model.log_lik_table(state, data, paired, paired=True), table,
+                               rtol=1e-12, atol=1e-9)
+    own = model.log_lik_own(state, data)
+    full = model.log_lik_table(state, data)
+    np.testing.assert_allclose(own, full[np.arange(6), state.indicators - 1], atol=1e-9)

@@ -28,7 +28,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Block", "Model", "NodeArrays", "add_nodes", "node_params", "remove_node"]
+__all__ = ["Block", "Model", "NodeArrays", "add_nodes", "keep_nodes", "node_params", "remove_node"]
 
 NodeArrays = dict[str, np.ndarray]
 
@@ -131,4 +131,23 @@ def remove_node(model, state, k: int):
     changes = {"parents": parents, "indicators": indicators}
     for f in model.node_fields:
         changes[f] = np.delete(getattr(state, f), k, axis=0)
+    return dataclasses.replace(state, **changes)
+
+
+def keep_nodes(model, state, keep):
+    """Drop the nodes where ``keep`` is False (each must hold no data, and every kept node's
+    parent must be kept); the kept nodes are relabelled 0..K' in their old order."""
+    keep = np.asarray(keep, dtype=bool)
+    if not keep[0]:
+        raise ValueError("the root cannot be dropped")
+    new_label = np.cumsum(keep) - 1
+    parents = state.parents[keep]
+    if np.any(~keep[parents[1:]]):
+        raise ValueError("a kept node's parent is dropped")
+    if np.any(~keep[state.indicators]):
+        raise ValueError("a dropped node still holds data")
+    changes = {"parents": np.concatenate([[-1], new_label[parents[1:]]]),
+               "indicators": new_label[state.indicators]}
+    for f in model.node_fields:
+        changes[f] = getattr(state, f)[keep]
     return dataclasses.replace(state, **changes)

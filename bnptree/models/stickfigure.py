@@ -299,18 +299,27 @@ class StickFigureModel:
 
     # -- likelihood (MODEL.md section 3, paper eq. 13) --------------------------------------
     def log_lik_table(self, state, data, params: NodeArrays | None = None,
-                      markers=None) -> np.ndarray:
+                      markers=None, paired: bool = False) -> np.ndarray:
         """log p(x_i | phi) with y_i integrated out (Woodbury form, O(F)), for all pairs.
 
         Returns an (n_markers, n_nodes) array for the given node parameter sets (default: the
-        state's nodes 1..K, columns 0..K-1) and markers (default: all).
+        state's nodes 1..K, columns 0..K-1) and markers (default: all). With ``paired``,
+        params have leading shape (n_markers, B) and marker n is scored against its own B.
         """
         X, M, Fi = self.observations(state, data)
         if markers is not None:
             X, M, Fi = X[markers], M[markers], Fi[markers]
         if params is None:
             params = {f: getattr(state, f)[1:] for f in self.node_fields}
+        if paired:
+            return woodbury_log_lik_paired(X, M, Fi, params)
         return woodbury_log_lik(X, M, Fi, params)
+
+    def log_lik_own(self, state, data) -> np.ndarray:
+        """log p(x_i | phi_{c_i}) with y integrated out, for every marker (I,)."""
+        c = state.indicators
+        params = {f: getattr(state, f)[c][:, None] for f in self.node_fields}
+        return self.log_lik_table(state, data, params, paired=True)[:, 0]
 
     # -- latents --------------------------------------------------------------------------
     def sample_latents(self, state, data, markers, rng):
@@ -323,6 +332,24 @@ class StickFigureModel:
         y = np.array(state.y)
         y[markers] = mean + sd * rng.standard_normal(mean.shape)
         return state.replace(y=y)
+
+    def propose_attachment(self, state, data, r: int, new_parent: int, rng):
+        """Re-attach node r under ``new_parent`` with T_r redrawn from its Gaussian full
+        conditional there (MODEL.md section 7).
+
+        Returns ``(proposal, log q(T_new | new parent), log q(T_old | old parent))``.
+        """
+        from .stick_updates import T_conditional
+
+        mean_old, prec_old = T_conditional(self, state, data, [r])
+        moved = state.replace(parents=_tree.reattach(state.parents, r, new_parent))
+        mean_new, prec_new = T_conditional(self, moved, data, [r])
+        sd = 1.0 / np.sqrt(prec_new[0])[:, None]
+        T_r = mean_new[0] + sd * rng.standard_normal(mean_new[0].shape)
+        T = np.array(state.T)
+        T[r] = T_r
+        return (moved.replace(T=T), _gauss2(T_r, mean_new[0], prec_new[0]),
+                _gauss2(state.T[r], mean_old[0], prec_old[0]))
 
     # -- blocks ---------------------------------------------------------------------------
     def blocks(self) -> dict[str, Block]:
@@ -575,6 +602,19 @@ def y_conditional(X, M, Fi, s_x, s_yh, s_yv, T, theta):
     return mean, 1.0 / np.sqrt(P)
 
 
+def _unpack(params: NodeArrays):
+    return tuple(np.asarray(params[f], dtype=float) for f in ("s_x", "s_yh", "s_yv", "T", "theta"))
+
+
+def _woodbury_combine(Fi, s_x, s_yh, s_yv, sumsq, u1, u2):
+    """The closed form of MODEL.md section 3 from the frame sums (all broadcast to (n, B))."""
+    sxF = s_x * Fi
+    return (Fi * (np.log(s_x) - LOG_2PI)
+            - 0.5 * (np.log1p(sxF / s_yh) + np.log1p(sxF / s_yv))
+            - 0.5 * s_x * sumsq
+            + 0.5 * s_x**2 * (u1**2 / (s_yh + sxF) + u2**2 / (s_yv + sxF)))
+
+
 def woodbury_log_lik(X, M, Fi, params: NodeArrays) -> np.ndarray:
     """MODEL.md section 3's marginal log likelihood for all (marker, node) pairs.
 
@@ -582,11 +622,7 @@ def woodbury_log_lik(X, M, Fi, params: NodeArrays) -> np.ndarray:
     hold B node-parameter sets. Every sum over frames is a matrix product, so the cost is
     O(I B F).
     """
-    s_x = np.asarray(params["s_x"], dtype=float)
-    s_yh = np.asarray(params["s_yh"], dtype=float)
-    s_yv = np.asarray(params["s_yv"], dtype=float)
-    T = np.asarray(params["T"], dtype=float)
-    th = np.asarray(params["theta"], dtype=float)
+    s_x, s_yh, s_yv, T, th = _unpack(params)
     half = 3.0 / np.sqrt(s_yh)  # l / 2
     cos, sin = np.cos(th), np.sin(th)
     c1 = half[:, None] * cos + T[..., 0]  # centre R L/2 + T, (B, F)
@@ -598,12 +634,35 @@ def woodbury_log_lik(X, M, Fi, params: NodeArrays) -> np.ndarray:
     rtT2 = -sin * T[..., 0] + cos * T[..., 1]
     u1 = X1 @ cos.T + X2 @ sin.T - Fi[:, None] * half[None, :] - M @ rtT1.T
     u2 = -X1 @ sin.T + X2 @ cos.T - M @ rtT2.T
-    sxF = s_x[None, :] * Fi[:, None]
-    return (Fi[:, None] * (np.log(s_x)[None, :] - LOG_2PI)
-            - 0.5 * (np.log1p(sxF / s_yh[None, :]) + np.log1p(sxF / s_yv[None, :]))
-            - 0.5 * s_x[None, :] * sumsq
-            + 0.5 * s_x[None, :] ** 2 * (u1**2 / (s_yh[None, :] + sxF)
-                                         + u2**2 / (s_yv[None, :] + sxF)))
+    return _woodbury_combine(Fi[:, None], s_x[None, :], s_yh[None, :], s_yv[None, :],
+                             sumsq, u1, u2)
+
+
+def woodbury_log_lik_paired(X, M, Fi, params: NodeArrays) -> np.ndarray:
+    """As :func:`woodbury_log_lik`, but marker n is scored only against ``params[n]``:
+    params have leading shape (n, B) and the result is (n, B)."""
+    s_x, s_yh, s_yv, T, th = _unpack(params)
+    half = 3.0 / np.sqrt(s_yh)
+    cos, sin = np.cos(th), np.sin(th)
+    c1 = half[..., None] * cos + T[..., 0]  # (n, B, F)
+    c2 = half[..., None] * sin + T[..., 1]
+    X1, X2 = X[..., 0], X[..., 1]
+
+    def fsum(a, b):  # sum over frames of a (n, F) times b (n, B, F)
+        return np.einsum("nf,nbf->nb", a, b)
+
+    sumsq = (np.sum(M * (X1**2 + X2**2), axis=1)[:, None]
+             - 2.0 * (fsum(X1, c1) + fsum(X2, c2)) + fsum(M, c1**2 + c2**2))
+    rtT1 = cos * T[..., 0] + sin * T[..., 1]
+    rtT2 = -sin * T[..., 0] + cos * T[..., 1]
+    u1 = fsum(X1, cos) + fsum(X2, sin) - Fi[:, None] * half - fsum(M, rtT1)
+    u2 = -fsum(X1, sin) + fsum(X2, cos) - fsum(M, rtT2)
+    return _woodbury_combine(Fi[:, None], s_x, s_yh, s_yv, sumsq, u1, u2)
+
+
+def _gauss2(v, mean, prec) -> float:
+    """log density of independent isotropic 2-D Gaussians, v and mean (F, 2), prec (F,)."""
+    return float(np.sum(np.log(prec) - LOG_2PI - 0.5 * prec * np.sum((v - mean) ** 2, -1)))
 
 
 def _check_data(state, data) -> None:

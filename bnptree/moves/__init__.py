@@ -1,6 +1,6 @@
 """Moves on the state: every one has ``step(state, model, data, rng) -> (state, MoveInfo)``."""
 
-from . import conjugate, growth, rotations, slice  # noqa: F401  (register the built-ins)
+from . import conjugate, growth, indicators, rotations, slice, subtree  # noqa: F401
 from .base import Move, MoveInfo, make, names, register
 from .conjugate import (
     Conjugate,
@@ -12,11 +12,14 @@ from .conjugate import (
     VerticalPrecisions,
 )
 from .growth import Growth
+from .indicators import GibbsIndicators
 from .rotations import Rotations
 from .slice import LengthPrecisions, Slice
+from .subtree import SubtreeMove
 
 __all__ = [
     "Conjugate",
+    "GibbsIndicators",
     "Growth",
     "Impute",
     "JointPrecisions",
@@ -27,6 +30,7 @@ __all__ = [
     "NoisePrecisions",
     "Rotations",
     "Slice",
+    "SubtreeMove",
     "Translations",
     "VerticalPrecisions",
     "make",

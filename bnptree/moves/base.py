@@ -110,4 +110,4 @@ def make(name: str, **options):
 
 
 def _load_builtins() -> None:
-    from . import conjugate, growth, rotations, slice  # noqa: F401  (registers them)
+    from . import conjugate, growth, indicators, rotations, slice, subtree  # noqa: F401
