@@ -11,7 +11,15 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["CrossCheckResult", "GewekeResult", "batch_means_se", "emcee_crosscheck", "geweke_test"]
+__all__ = [
+    "CrossCheckResult",
+    "GewekeResult",
+    "adjusted_rand_index",
+    "batch_means_se",
+    "emcee_crosscheck",
+    "geweke_test",
+    "purity",
+]
 
 
 def batch_means_se(x, n_batches: int = 50) -> np.ndarray:
@@ -274,3 +282,35 @@ def emcee_crosscheck(model, kernel, state, data, n_draws: int = 4000, n_walkers:
     return CrossCheckResult(names, km, np.sqrt(k2 - km**2), em,
                             np.sqrt(np.maximum(e2 - em**2, 0)), z_mean, z_second,
                             float(np.mean(sampler.acceptance_fraction)))
+
+
+def adjusted_rand_index(labels_a, labels_b) -> float:
+    """Adjusted Rand index (Hubert & Arabie 1985) between two segmentations of the same data.
+
+    1 for identical partitions (up to relabelling), about 0 for independent ones.
+    """
+    from scipy.special import comb
+
+    a = np.unique(np.asarray(labels_a), return_inverse=True)[1]
+    b = np.unique(np.asarray(labels_b), return_inverse=True)[1]
+    if a.size != b.size:
+        raise ValueError(f"segmentations have {a.size} and {b.size} data")
+    table = np.zeros((a.max() + 1, b.max() + 1))
+    np.add.at(table, (a, b), 1)
+    sum_ij = comb(table, 2).sum()
+    sum_a = comb(table.sum(1), 2).sum()
+    sum_b = comb(table.sum(0), 2).sum()
+    expected = sum_a * sum_b / comb(a.size, 2) if a.size > 1 else 0.0
+    top = 0.5 * (sum_a + sum_b)
+    if top == expected:
+        return 1.0
+    return float((sum_ij - expected) / (top - expected))
+
+
+def purity(labels, truth) -> float:
+    """Fraction of data whose segment's majority true label is their own."""
+    labels = np.unique(np.asarray(labels), return_inverse=True)[1]
+    truth = np.unique(np.asarray(truth), return_inverse=True)[1]
+    table = np.zeros((labels.max() + 1, truth.max() + 1))
+    np.add.at(table, (labels, truth), 1)
+    return float(table.max(axis=1).sum() / labels.size)

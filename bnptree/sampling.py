@@ -107,10 +107,11 @@ def _run(jobs, executor, cores):
     n = len(jobs) if cores is None else min(cores, len(jobs))
     if n <= 1:
         return [_run_chain(j) for j in jobs]
-    # forkserver (or spawn): forking a process that already runs threads (BLAS, tqdm) can
-    # deadlock; the chain jobs are plain picklable objects
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    # fork where the platform has it: scripts need no ``if __name__ == "__main__"`` guard and
+    # user-defined moves need not be importable (OpenBLAS and numpy are fork-safe). Pass an
+    # executor built on another start method to avoid fork.
+    ctx = (multiprocessing.get_context("fork")
+           if "fork" in multiprocessing.get_all_start_methods() else None)
     with cf.ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
         return list(pool.map(_run_chain, jobs))
 
@@ -156,16 +157,15 @@ def sample(model, data, kernel=None, draws: int = 1000, tune: int = 200, chains:
     >>> trace.posterior["n_sticks"].shape
     (2, 20)
     """
-    from .markers import MarkerData
-
     draws = _check_positive("draws", draws)
     tune = _check_positive("tune", tune, 0)
     chains = _check_positive("chains", chains)
     every = _check_positive("checkpoint_every", checkpoint_every)
     if cores is not None:
         cores = _check_positive("cores", cores)
-    if not isinstance(data, MarkerData):
-        raise ValueError(f"data must be MarkerData, got {type(data)!r}")
+    if not hasattr(data, "n_markers") or not hasattr(data, "positions"):
+        raise ValueError(f"data must be MarkerData (or the model's data type), got "
+                         f"{type(data)!r}")
     kernel = default_kernel(model) if kernel is None else as_move(kernel)
     if not isinstance(init, str):
         _initial_state(model, data, init, None)

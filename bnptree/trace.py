@@ -306,12 +306,16 @@ class Trace:
     # -- ArviZ ----------------------------------------------------------------------------
     def _dims(self):
         dims = {"indicators": ["marker"], "node_parent": ["node"], "node_size": ["node"]}
+        declared = getattr(self.model, "trace_dims", lambda: {})()
         for k, v in self.posterior.items():
-            if k.startswith("node_") and k not in dims:
-                extra = ["frame", "xy"][: v.ndim - 3]
-                dims[k] = ["node"] + extra
-            elif k.startswith("marker_") or k.startswith("missing_"):
-                dims[k] = ["marker", "frame", "xy"][: v.ndim - 2]
+            if k in dims:
+                continue
+            if k in declared:
+                dims[k] = list(declared[k])
+            elif k.startswith("node_"):
+                dims[k] = ["node"] + [f"{k}_dim{j}" for j in range(v.ndim - 3)]
+            elif v.ndim > 2:
+                dims[k] = [f"{k}_dim{j}" for j in range(v.ndim - 2)]
         return dims
 
     def to_xarray(self) -> dict:
@@ -326,7 +330,9 @@ class Trace:
             return xr.Dataset({k: (("chain", "draw") + tuple(dimmap.get(k, [])), v)
                                for k, v in group.items()}, coords=coords)
 
-        obs = xr.Dataset({"positions": (("marker", "frame", "xy"), self.data.positions)})
+        pos = np.asarray(self.data.positions)
+        obs_dims = ("marker", "frame", "xy") if pos.ndim == 3 else ("marker", "dim")
+        obs = xr.Dataset({"positions": (obs_dims[: pos.ndim], pos)})
         return {"posterior": ds(self.posterior, dims),
                 "sample_stats": ds(self.sample_stats, {}), "observed_data": obs}
 

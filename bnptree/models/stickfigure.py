@@ -545,6 +545,13 @@ class StickFigureModel:
             out["missing_predictive"] = np.where(data.mask[..., None], np.nan, pred)
         return out
 
+    def trace_dims(self) -> dict:
+        """Dimension names of the trace's posterior arrays (after chain and draw)."""
+        return {"node_T": ["node", "frame", "xy"], "node_theta": ["node", "frame"],
+                "marker_length": ["marker"], "marker_depth": ["marker"],
+                "marker_joint": ["marker", "frame", "xy"],
+                "missing_predictive": ["marker", "frame", "xy"]}
+
     # -- summaries ------------------------------------------------------------------------
     def statistics(self, state, data: MarkerData) -> dict[str, np.ndarray]:
         """Label-invariant statistics of (state, data) for Geweke tests and traces.
