@@ -116,7 +116,10 @@ PARAMETER_MOVES = ("y", "translations", "rotations", "s_x", "s_yv", "s_T", "s_yh
 def parameter_kernel(model) -> Sequence:
     """Every parameter move of the model, in the paper's order (section 3.2.4), tree fixed:
     local positions, translations, rotations, precisions, lengths, lambda (and imputed
-    observations first in ``missing="impute"`` mode)."""
+    observations first in ``missing="impute"`` mode). A model may declare its own list
+    (``model.parameter_moves()``)."""
+    if hasattr(model, "parameter_moves"):
+        return Sequence(*model.parameter_moves())
     names = list(PARAMETER_MOVES)
     if getattr(model, "missing", None) == "impute":
         names.insert(0, "impute")
@@ -124,7 +127,6 @@ def parameter_kernel(model) -> Sequence:
 
 
 def default_kernel(model) -> Sequence:
-    """The paper's schedule (section 3.2.4): node indicators (Gibbs), the sub-tree move,
-    then every parameter move (:func:`parameter_kernel`). Split-merge moves join this
-    schedule when they land (see ``docs/moves.md``)."""
-    return Sequence("indicators", "subtree", *parameter_kernel(model).moves)
+    """The paper's schedule (section 3.2.4): node indicators (Gibbs), split-merge and
+    sub-tree moves, then every parameter move (:func:`parameter_kernel`)."""
+    return Sequence("indicators", "split-merge", "subtree", *parameter_kernel(model).moves)

@@ -267,6 +267,51 @@ class GaussianTreeModel:
         return (moved.replace(mean=mean), lq(mu, m_new[0], p_new[0]),
                 lq(state.mean[r], m_old[0], p_old[0]))
 
+    def param_scan(self, state, data, nodes, markers, rng, target=None):
+        """Conjugate draws of mean, s and t for ``nodes`` in order, with their log density
+        (or the density of moving to ``target``'s values)."""
+        h = self.hyper
+        D = state.mean.shape[1]
+        logq = 0.0
+        for k in nodes:
+            k = int(k)
+            m, prec = self.mean_conditional(state, data, [k])
+            mu = (target.mean[k] if target is not None
+                  else m[0] + rng.standard_normal(D) / np.sqrt(prec[0]))
+            logq += float(0.5 * D * (np.log(prec[0]) - LOG_2PI)
+                          - 0.5 * prec[0] * np.sum((mu - m[0]) ** 2))
+            mean = np.array(state.mean)
+            mean[k] = mu
+            state = state.replace(mean=mean)
+            members = state.indicators == k
+            sq = np.sum((data.positions[members] - mu) ** 2)
+            shape, rate = h.a_s + 0.5 * D * members.sum(), h.b_s + 0.5 * sq
+            v = target.s[k] if target is not None else rng.gamma(shape, 1.0 / rate)
+            logq += float(gamma_logpdf(v, shape, rate))
+            s = np.array(state.s)
+            s[k] = v
+            kids = np.flatnonzero(state.parents == k)
+            sq = np.sum((state.mean[kids] - mu) ** 2)
+            shape, rate = h.a_t + 0.5 * D * kids.size, h.b_t + 0.5 * sq
+            v = target.t[k] if target is not None else rng.gamma(shape, 1.0 / rate)
+            logq += float(gamma_logpdf(v, shape, rate))
+            t = np.array(state.t)
+            t[k] = v
+            state = state.replace(s=s, t=t)
+        return state, logq
+
+    def fit_nodes(self, state, data, nodes):
+        """Means at the members' average (the parent's mean if none), precisions at the
+        prior means."""
+        h = self.hyper
+        mean, s, t = np.array(state.mean), np.array(state.s), np.array(state.t)
+        for k in nodes:
+            members = state.indicators == k
+            mean[k] = (data.positions[members].mean(0) if members.any()
+                       else mean[state.parents[k]])
+            s[k], t[k] = h.a_s / h.b_s, h.a_t / h.b_t
+        return state.replace(mean=mean, s=s, t=t)
+
     # -- simulation -----------------------------------------------------------------------
     def sample_prior(self, n_data: int, n_dims: int, rng, tree=None, mask=None):
         h = self.hyper

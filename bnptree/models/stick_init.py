@@ -36,40 +36,8 @@ def fit_sticks(model, data, parents, indicators, growth=None, x_missing=None) ->
     ends = np.zeros((K1, F, 2))
     prior_len = 6.0 / np.sqrt(h.a_syh / h.b_syh)
     for k in _tree.topological_order(p)[1:]:
-        members = np.flatnonzero(c == k)
-        w = M[members]  # (n, F)
-        n_f = w.sum(axis=0)
-        xs = X[members]
-        mean = np.where(n_f[:, None] > 0, np.einsum("nf,nfd->fd", w, xs) / np.maximum(
-            n_f, 1)[:, None], np.nan)
-        mean = _fill_frames(mean)
-        d = xs - mean[None]
-        cov = np.einsum("nf,nfd,nfe->fde", w, d, d)
-        parent_end = ends[p[k]]
-        away = mean - parent_end
-        ang = np.empty(F)
-        for f in range(F):
-            evals, evecs = np.linalg.eigh(cov[f])
-            v = evecs[:, 1] if evals[1] > 1e-12 else away[f]
-            if not np.any(v):
-                v = np.array([1.0, 0.0])
-            if f == 0:
-                if np.dot(v, away[f]) < 0:
-                    v = -v
-            else:
-                prev = np.array([np.cos(ang[f - 1]), np.sin(ang[f - 1])])
-                if np.dot(v, prev) < 0:
-                    v = -v
-            ang[f] = np.arctan2(v[1], v[0])
-        e = np.stack([np.cos(ang), np.sin(ang)], -1)
-        proj = np.einsum("nfd,fd->nf", d, e)
-        total = w.sum()
-        spread = np.sqrt(np.sum(w * proj**2) / total) if total > 0 else 0.0
-        length = 6.0 * spread if members.size >= 3 and spread > 1e-6 else prior_len
-        theta[k] = ang
-        T[k] = mean - 0.5 * length * e
-        s_yh[k] = 36.0 / length**2
-        ends[k] = T[k] + length * e
+        theta[k], T[k], s_yh[k], ends[k] = fit_geometry(X, M, np.flatnonzero(c == k),
+                                                        ends[p[k]], prior_len)
     # local positions and precisions given the fit
     local = rotate_t(theta[c], X - T[c])
     n_obs = np.maximum(M.sum(axis=1), 1)
@@ -94,6 +62,67 @@ def fit_sticks(model, data, parents, indicators, growth=None, x_missing=None) ->
     return StickState(parents=p, indicators=c, s_x=s_x, s_yh=s_yh, s_yv=s_yv, s_T=s_T, T=T,
                       theta=theta, y=y, growth=h.growth if growth is None else float(growth),
                       x_missing=x_missing)
+
+
+def fit_geometry(X, M, members, parent_end, prior_len: float):
+    """Rigid fit of one stick to its markers: ``(theta (F,), T (F, 2), s_yh, end (F, 2))``.
+
+    Per frame the angle is the principal axis of the markers, oriented away from the parent's
+    distal end at the first frame and kept within pi/2 of the previous frame after that; the
+    length is six times the spread along the axis (prior length for fewer than 3 markers).
+    """
+    F = X.shape[1]
+    w = M[members]  # (n, F)
+    n_f = w.sum(axis=0)
+    xs = X[members]
+    mean = np.full((F, 2), np.nan)
+    ok = n_f > 0
+    mean[ok] = np.einsum("nf,nfd->fd", w, xs)[ok] / n_f[ok, None]
+    mean = _fill_frames(mean)
+    d = xs - mean[None]
+    cov = np.einsum("nf,nfd,nfe->fde", w, d, d)
+    evals, evecs = np.linalg.eigh(cov)
+    away = mean - parent_end
+    axis = np.where((evals[:, 1] > 1e-12)[:, None], evecs[:, :, 1], away)
+    axis[~np.any(axis != 0, axis=1)] = [1.0, 0.0]
+    ang = np.empty(F)
+    for f in range(F):
+        v = axis[f]
+        ref = away[f] if f == 0 else np.array([np.cos(ang[f - 1]), np.sin(ang[f - 1])])
+        if np.dot(v, ref) < 0:
+            v = -v
+        ang[f] = np.arctan2(v[1], v[0])
+    e = np.stack([np.cos(ang), np.sin(ang)], -1)
+    proj = np.einsum("nfd,fd->nf", d, e)
+    total = w.sum()
+    spread = np.sqrt(np.sum(w * proj**2) / total) if total > 0 else 0.0
+    length = 6.0 * spread if members.size >= 3 and spread > 1e-6 else prior_len
+    T = mean - 0.5 * length * e
+    return ang, T, 36.0 / length**2, T + length * e
+
+
+def fit_nodes(model, state, data, nodes) -> StickState:
+    """Refit the geometry of ``nodes`` (given in parent-before-child order) to their current
+    markers, given everything else; their other precisions are set to the prior means.
+
+    Depends only on the data, the assignments and the other nodes' parameters, so it can
+    build split-merge launch states (MODEL.md section 6).
+    """
+    h = model.hyper
+    X, M, _ = model.observations(state, data)
+    prior_len = 6.0 / np.sqrt(h.a_syh / h.b_syh)
+    changes = {f: np.array(getattr(state, f)) for f in ("theta", "T", "s_yh", "s_x", "s_yv",
+                                                         "s_T")}
+    for k in nodes:
+        cur = state.replace(**changes)
+        parent_end = model.joint_means(cur)[state.parents[k]]
+        th, T, syh, _ = fit_geometry(X, M, np.flatnonzero(state.indicators == k), parent_end,
+                                     prior_len)
+        changes["theta"][k], changes["T"][k], changes["s_yh"][k] = th, T, syh
+        changes["s_x"][k] = h.a_sx / h.b_sx
+        changes["s_yv"][k] = h.a_syv / h.b_syv
+        changes["s_T"][k] = h.a_sT / h.b_sT
+    return state.replace(**changes)
 
 
 def _fill_frames(mean: np.ndarray) -> np.ndarray:

@@ -328,3 +328,82 @@ __all__ = [
     "update_y",
     "y_conditional",
 ]
+
+
+# -- restricted scans with densities (split-merge launch and final scans; MODEL.md sec. 6) --
+def _vm_logpdf(theta, mu, kappa):
+    from ..distributions import vonmises_logpdf
+
+    return vonmises_logpdf(theta, mu, kappa)
+
+
+def param_scan(model, state, data, nodes, markers, rng, target=None):
+    """One scan over the latents of ``markers`` and the parameters of ``nodes``, returning
+    ``(state, log q)``: the log density of the values it produced.
+
+    Order: y of the markers (Gaussian conditional), then for each node in the given order T
+    (Gaussian conditional), theta (eq. 19 without correction, odd then even frames), s_x,
+    s_yv, s_T (Gamma conditionals) and s_yh from ``Gamma(a + n/2, b + 1/2 sum (y_1 - l/2)^2)``
+    with the current length. With ``target``, nothing is drawn: the scan moves to the
+    target's values and returns their density (the reverse proposal of a split or merge).
+    """
+    from ..distributions import gamma_logpdf
+    from .stickfigure import _gauss2
+
+    h = model.hyper
+    logq = 0.0
+    markers = np.asarray(markers, dtype=np.int64)
+    if markers.size:
+        X, M, Fi = model.observations(state, data)
+        k = state.indicators[markers]
+        mean, sd = y_conditional(X[markers], M[markers], Fi[markers], state.s_x[k],
+                                 state.s_yh[k], state.s_yv[k], state.T[k], state.theta[k])
+        ynew = (target.y[markers] if target is not None
+                else mean + sd * rng.standard_normal(mean.shape))
+        logq += float(np.sum(-0.5 * ((ynew - mean) / sd) ** 2 - np.log(sd)
+                             - 0.5 * np.log(2 * np.pi)))
+        y = np.array(state.y)
+        y[markers] = ynew
+        state = state.replace(y=y)
+    F = state.theta.shape[1]
+    for node in nodes:
+        node = int(node)
+        m, prec = T_conditional(model, state, data, [node])
+        Tk = (target.T[node] if target is not None
+              else m[0] + rng.standard_normal(m[0].shape) / np.sqrt(prec[0])[:, None])
+        logq += _gauss2(Tk, m[0], prec[0])
+        T = np.array(state.T)
+        T[node] = Tk
+        state = state.replace(T=T)
+        a0, b0 = theta_proposal_terms(model, state, data)
+        for fpar in (0, 1):
+            cols = np.arange(fpar, F, 2)
+            a1, b1 = theta_prior_terms(model, state.theta, state.parents)
+            a = (a0 + a1)[node, cols]
+            b = (b0 + b1)[node, cols]
+            mu, kap = np.arctan2(b, a), np.hypot(a, b)
+            th_new = (target.theta[node, cols] if target is not None
+                      else vonmises_sample(mu, kap, rng))
+            logq += float(np.sum(_vm_logpdf(th_new, mu, kap)))
+            theta = np.array(state.theta)
+            theta[node, cols] = th_new
+            state = state.replace(theta=theta)
+        for field, cond in (("s_x", s_x_conditional), ("s_yv", s_yv_conditional),
+                            ("s_T", s_T_conditional)):
+            shape, rate = cond(model, state, data)
+            v = (getattr(target, field)[node] if target is not None
+                 else rng.gamma(shape[node], 1.0 / rate[node]))
+            logq += float(gamma_logpdf(v, shape[node], rate[node]))
+            arr = np.array(getattr(state, field))
+            arr[node] = v
+            state = state.replace(**{field: arr})
+        members = state.indicators == node
+        half = 3.0 / np.sqrt(state.s_yh[node])
+        shape = h.a_syh + 0.5 * members.sum()
+        rate = h.b_syh + 0.5 * np.sum((state.y[members, 0] - half) ** 2)
+        v = target.s_yh[node] if target is not None else rng.gamma(shape, 1.0 / rate)
+        logq += float(gamma_logpdf(v, shape, rate))
+        arr = np.array(state.s_yh)
+        arr[node] = v
+        state = state.replace(s_yh=arr)
+    return state, logq

@@ -351,6 +351,19 @@ class StickFigureModel:
         return (moved.replace(T=T), _gauss2(T_r, mean_new[0], prec_new[0]),
                 _gauss2(state.T[r], mean_old[0], prec_old[0]))
 
+    def param_scan(self, state, data, nodes, markers, rng, target=None):
+        """A scan over ``markers``' latents and ``nodes``' parameters with its log density
+        (see :func:`bnptree.models.stick_updates.param_scan`)."""
+        from .stick_updates import param_scan
+
+        return param_scan(self, state, data, nodes, markers, rng, target)
+
+    def fit_nodes(self, state, data, nodes):
+        """Data-driven parameters for ``nodes`` (rigid fits; see ``stick_init.fit_nodes``)."""
+        from .stick_init import fit_nodes
+
+        return fit_nodes(self, state, data, nodes)
+
     # -- blocks ---------------------------------------------------------------------------
     def blocks(self) -> dict[str, Block]:
         """The parameter blocks (MODEL.md section 4), each bound to this model."""

@@ -1,6 +1,6 @@
 """Moves on the state: every one has ``step(state, model, data, rng) -> (state, MoveInfo)``."""
 
-from . import conjugate, growth, indicators, rotations, slice, subtree  # noqa: F401
+from . import conjugate, growth, indicators, rotations, slice, splitmerge, subtree  # noqa: F401  (registers the built-ins)
 from .base import Move, MoveInfo, make, names, register
 from .conjugate import (
     Conjugate,
@@ -15,6 +15,7 @@ from .growth import Growth
 from .indicators import GibbsIndicators
 from .rotations import Rotations
 from .slice import LengthPrecisions, Slice
+from .splitmerge import SplitMerge
 from .subtree import SubtreeMove
 
 __all__ = [
@@ -30,6 +31,7 @@ __all__ = [
     "NoisePrecisions",
     "Rotations",
     "Slice",
+    "SplitMerge",
     "SubtreeMove",
     "Translations",
     "VerticalPrecisions",

@@ -110,4 +110,4 @@ def make(name: str, **options):
 
 
 def _load_builtins() -> None:
-    from . import conjugate, growth, indicators, rotations, slice, subtree  # noqa: F401
+    from . import conjugate, growth, indicators, rotations, slice, splitmerge, subtree  # noqa: F401  (registers the built-ins)

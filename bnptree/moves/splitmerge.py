@@ -1,0 +1,210 @@
+"""Split-merge moves: Jain & Neal (2007) non-conjugate split-merge on the tree (MODEL.md 6).
+
+Pick data i != j. If they share node k, propose splitting k into a (holding i, keeping k's
+label) and b (holding j): siblings under k's parent, or a chain (a above b, or b above a),
+each of k's child subtrees going to a or b with probability 1/2. If they are in different
+nodes that are siblings or parent and child, propose merging them into one node that takes
+both nodes' children; other pairs are rejected at once (counted under ``.merge_invalid``).
+
+Launch states are built only from the data and the parts of the state the move leaves
+unchanged: the other data of the two nodes are assigned at random, the new nodes' parameters
+come from the model's data-driven ``fit_nodes``, then ``n_scans`` restricted scans run (the
+data of S between a and b with the exact tree-prior weights, then the model's
+``param_scan``). The proposal is one further scan from the launch, whose density is known;
+the reverse move's density is that of a scan from its own launch to the current state. The
+acceptance ratio is the exact joint times the ratio of those densities and of the discrete
+choices (split type 1/3, child assignment 1/2 per child).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import tree as _tree
+from ..models.base import add_nodes, keep_nodes, node_params
+from ..prior import TreePrior
+from .base import Move, MoveInfo, register
+
+__all__ = ["SplitMerge"]
+
+SIBLING, A_ABOVE_B, B_ABOVE_A = 0, 1, 2
+LOG_TYPE = np.log(1.0 / 3.0)
+
+
+def _scan(model, state, data, a, b, S, anchors, rng, target=None):
+    """One restricted scan: data of S between a and b (when b is not None), then the
+    model's parameter scan of the nodes (parent first) with the latents of S and anchors."""
+    logq = 0.0
+    if b is not None and S.size:
+        params = node_params(model, state, [a, b])
+        lik = model.log_lik_table(state, data, params, markers=S)  # (|S|, 2)
+        c = np.array(state.indicators)
+        prior = TreePrior(state.growth)
+        K1 = state.parents.size
+        counts = _tree.node_counts(c, K1)
+        for n, i in enumerate(S):
+            counts[c[i]] -= 1
+            existing, _ = prior.reduced_weights(state.parents, counts)
+            w = np.array([existing[a] + lik[n, 0], existing[b] + lik[n, 1]])
+            w -= w.max()
+            p = np.exp(w)
+            p /= p.sum()
+            if target is not None:
+                choice = 0 if target.indicators[i] == a else 1
+            else:
+                choice = int(rng.random() >= p[0])
+            logq += float(np.log(p[choice]))
+            c[i] = (a, b)[choice]
+            counts[c[i]] += 1
+        state = state.replace(indicators=c)
+    nodes = [a] if b is None else ([b, a] if state.parents[a] == b else [a, b])
+    markers = np.concatenate([S, anchors]).astype(np.int64)
+    state, lq = model.param_scan(state, data, nodes, markers, rng, target)
+    return state, logq + lq
+
+
+def _launch(model, state, data, a, b, S, anchors, rng, n_scans):
+    """Random assignment of S (for a split), data-driven parameters, then n_scans scans."""
+    if b is not None and S.size:
+        c = np.array(state.indicators)
+        c[S] = np.where(rng.random(S.size) < 0.5, a, b)
+        state = state.replace(indicators=c)
+    nodes = [a] if b is None else ([b, a] if state.parents[a] == b else [a, b])
+    state = model.fit_nodes(state, data, nodes)
+    for _ in range(n_scans):
+        state, _ = _scan(model, state, data, a, b, S, anchors, rng)
+    return state
+
+
+@register("split-merge")
+class SplitMerge(Move):
+    """Jain-Neal split-merge proposals on the tree (paper section 3.1.2; MODEL.md section 6).
+
+    Parameters
+    ----------
+    n_scans : int
+        Intermediate restricted scans that build each launch state.
+    n_proposals : int
+        Proposals per step.
+    child_probability : bool
+        ``False`` leaves the child-assignment probability out of the acceptance ratio; this
+        is wrong, and exists to show that the Geweke test catches it.
+
+    The info reports ``split-merge.split`` and ``split-merge.merge`` (proposals and
+    acceptances) separately, and ``split-merge.merge_invalid`` for pairs that cannot merge.
+    """
+
+    name = "split-merge"
+
+    def __init__(self, n_scans: int = 3, n_proposals: int = 1, child_probability: bool = True):
+        if not isinstance(n_scans, int | np.integer) or n_scans < 0:
+            raise ValueError(f"n_scans must be a non-negative integer, got {n_scans!r}")
+        if not isinstance(n_proposals, int | np.integer) or n_proposals < 1:
+            raise ValueError(f"n_proposals must be a positive integer, got {n_proposals!r}")
+        self.n_scans = int(n_scans)
+        self.n_proposals = int(n_proposals)
+        self.child_probability = bool(child_probability)
+
+    def __repr__(self) -> str:
+        return f"SplitMerge(n_scans={self.n_scans}, n_proposals={self.n_proposals})"
+
+    def step(self, state, model, data, rng):
+        counts = {"split": [0, 0], "merge": [0, 0], "merge_invalid": [0, 0]}
+        I = state.indicators.size
+        if I < 2:
+            return state, MoveInfo()
+        lp = None
+        for _ in range(self.n_proposals):
+            i, j = (int(v) for v in rng.choice(I, 2, replace=False))
+            if lp is None:
+                lp = model.log_joint(state, data)
+            if state.indicators[i] == state.indicators[j]:
+                new, log_ratio = self._split(state, model, data, rng, i, j)
+                kind = "split"
+            else:
+                out = self._merge(state, model, data, rng, i, j)
+                if out is None:
+                    counts["merge_invalid"][0] += 1
+                    continue
+                new, log_ratio = out
+                kind = "merge"
+            counts[kind][0] += 1
+            lp_new = model.log_joint(new, data)
+            if np.log(rng.random()) < lp_new - lp + log_ratio:
+                state, lp = new, lp_new
+                counts[kind][1] += 1
+        info = MoveInfo()
+        for k, (p, a) in counts.items():
+            info = info.merge(MoveInfo.single(f"{self.name}.{k}", p, a))
+        return state, info
+
+    # -- split ----------------------------------------------------------------------------
+    def _split(self, state, model, data, rng, i, j):
+        k = int(state.indicators[i])
+        K = state.parents.size - 1
+        others = np.ones(state.indicators.size, dtype=bool)
+        others[[i, j]] = False
+        S = np.flatnonzero((state.indicators == k) & others)
+        kids = np.flatnonzero(state.parents == k)
+        kind = int(rng.integers(3))
+        to_b = rng.random(kids.size) < 0.5
+        log_choice = LOG_TYPE + kids.size * np.log(0.5)
+        # the split structure: a keeps label k, b is new (K + 1)
+        rho = int(state.parents[k])
+        b = K + 1
+        b_parent = rho if kind in (SIBLING, B_ABOVE_A) else k
+        s = add_nodes(model, state, [b_parent], node_params(model, state, [k]))
+        parents = np.array(s.parents)
+        if kind == B_ABOVE_A:
+            parents[k] = b
+        parents[kids[to_b]] = b
+        c = np.array(s.indicators)
+        c[j] = b
+        s = s.replace(parents=parents, indicators=c)
+        anchors = np.array([i, j])
+        launch = _launch(model, s, data, k, b, S, anchors, rng, self.n_scans)
+        proposal, log_fwd = _scan(model, launch, data, k, b, S, anchors, rng)
+        # reverse: the merge of a and b back into k, from its own launch
+        launch_m = _launch(model, state, data, k, None, S, anchors, rng, self.n_scans)
+        _, log_rev = _scan(model, launch_m, data, k, None, S, anchors, rng, target=state)
+        if not self.child_probability:
+            log_choice = LOG_TYPE
+        return proposal, log_rev - log_fwd - log_choice
+
+    # -- merge ----------------------------------------------------------------------------
+    def _merge(self, state, model, data, rng, i, j):
+        u, v = int(state.indicators[i]), int(state.indicators[j])
+        p = state.parents
+        if p[u] == p[v]:
+            top = u
+        elif p[v] == u:
+            top = u
+        elif p[u] == v:
+            top = v
+        else:
+            return None
+        others = np.ones(state.indicators.size, dtype=bool)
+        others[[i, j]] = False
+        S = np.flatnonzero(((state.indicators == u) | (state.indicators == v)) & others)
+        anchors = np.array([i, j])
+        kids_merged = np.flatnonzero(((p == u) | (p == v)) & (np.arange(p.size) != u)
+                                     & (np.arange(p.size) != v))
+        log_choice_rev = LOG_TYPE + kids_merged.size * np.log(0.5)
+        # merged structure: u takes v's data and children and sits where the top node was
+        parents = np.array(p)
+        parents[kids_merged] = u
+        parents[u] = p[top]
+        c = np.array(state.indicators)
+        c[c == v] = u
+        keep = np.ones(p.size, dtype=bool)
+        keep[v] = False
+        merged = keep_nodes(model, state.replace(parents=parents, indicators=c), keep)
+        m = u - int(v < u)
+        launch = _launch(model, merged, data, m, None, S, anchors, rng, self.n_scans)
+        proposal, log_fwd = _scan(model, launch, data, m, None, S, anchors, rng)
+        # reverse: the split of m into u (holding i) and v (holding j), from its own launch
+        launch_s = _launch(model, state, data, u, v, S, anchors, rng, self.n_scans)
+        _, log_rev = _scan(model, launch_s, data, u, v, S, anchors, rng, target=state)
+        if not self.child_probability:
+            log_choice_rev = LOG_TYPE
+        return proposal, log_rev + log_choice_rev - log_fwd
