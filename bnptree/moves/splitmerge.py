@@ -7,7 +7,7 @@ nodes that are siblings or parent and child, propose merging them into one node 
 both nodes' children; other pairs are rejected at once (counted under ``.merge_invalid``).
 
 Launch states are built only from the data and the parts of the state the move leaves
-unchanged: the other data of the two nodes are assigned at random, the new nodes' parameters
+unchanged: the other data of the two nodes go to the nearer anchor, the new nodes' parameters
 come from the model's data-driven ``fit_nodes``, then ``n_scans`` restricted scans run (the
 data of S between a and b with the exact tree-prior weights, then the model's
 ``param_scan``). The proposal is one further scan from the launch, whose density is known;
@@ -63,11 +63,30 @@ def _scan(model, state, data, a, b, S, anchors, rng, target=None):
     return state, logq + lq
 
 
+def _nearer_to_first(data, S, i, j, rng):
+    """For each datum of S, whether it is nearer to datum i than to j (mean squared distance
+    over the entries both observe; ties at random). Depends on the data only."""
+    x, m = data.positions, data.mask
+    if x.ndim == 2:
+        di = np.sum((x[S] - x[i]) ** 2, axis=1)
+        dj = np.sum((x[S] - x[j]) ** 2, axis=1)
+    else:
+        def dist(k):
+            both = m[S] & m[k]
+            sq = np.sum(np.where(both[..., None], (x[S] - x[k]) ** 2, 0.0), axis=(1, 2))
+            return sq / np.maximum(both.sum(axis=1), 1)
+
+        di, dj = dist(i), dist(j)
+    tie = np.isclose(di, dj)
+    return np.where(tie, rng.random(S.size) < 0.5, di < dj)
+
+
 def _launch(model, state, data, a, b, S, anchors, rng, n_scans):
-    """Random assignment of S (for a split), data-driven parameters, then n_scans scans."""
+    """Launch state: for a split, the data of S go to the nearer anchor (i or j); then
+    data-driven parameters (``model.fit_nodes``) and ``n_scans`` restricted scans."""
     if b is not None and S.size:
         c = np.array(state.indicators)
-        c[S] = np.where(rng.random(S.size) < 0.5, a, b)
+        c[S] = np.where(_nearer_to_first(data, S, anchors[0], anchors[1], rng), a, b)
         state = state.replace(indicators=c)
     nodes = [a] if b is None else ([b, a] if state.parents[a] == b else [a, b])
     state = model.fit_nodes(state, data, nodes)
@@ -96,7 +115,8 @@ class SplitMerge(Move):
 
     name = "split-merge"
 
-    def __init__(self, n_scans: int = 3, n_proposals: int = 1, child_probability: bool = True):
+    def __init__(self, n_scans: int = 3, n_proposals: int = 1,
+                 child_probability: bool = True):
         if not isinstance(n_scans, int | np.integer) or n_scans < 0:
             raise ValueError(f"n_scans must be a non-negative integer, got {n_scans!r}")
         if not isinstance(n_proposals, int | np.integer) or n_proposals < 1:
