@@ -357,6 +357,10 @@ class GaussianTreeModel:
         return lp + float(np.sum(self.log_base(state))) + float(
             np.sum(self.log_lik_data(state, data)))
 
+    def log_joint_marginal(self, state, data) -> float:
+        """The log joint (this model has no datum latents to integrate out)."""
+        return self.log_joint(state, data)
+
     def init_state(self, data, rng, how: str = "single"):
         h = self.hyper
         I, D = data.positions.shape

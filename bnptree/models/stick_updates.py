@@ -337,44 +337,92 @@ def _vm_logpdf(theta, mu, kappa):
     return vonmises_logpdf(theta, mu, kappa)
 
 
-def param_scan(model, state, data, nodes, markers, rng, target=None):
-    """One scan over the latents of ``markers`` and the parameters of ``nodes``, returning
-    ``(state, log q)``: the log density of the values it produced.
+def T_marginal_conditional(model, state, data, k: int):
+    """The Gaussian of T_k (all frames jointly) given theta, the precisions, the parent and
+    the children, with the local positions y of k's markers integrated out.
 
-    Order: y of the markers (Gaussian conditional), then for each node in the given order T
-    (Gaussian conditional), theta (eq. 19 without correction, odd then even frames), s_x,
-    s_yv, s_T (Gamma conditionals) and s_yh from ``Gamma(a + n/2, b + 1/2 sum (y_1 - l/2)^2)``
-    with the current length. With ``target``, nothing is drawn: the scan moves to the
-    target's values and returns their density (the reverse proposal of a split or merge).
+    Each marker contributes ``P^T (R D R^T + I/s_x)^{-1} P`` (the Woodbury form of MODEL.md
+    section 3), which couples the frames through the shared y_i. Returns the mean (F, 2) and
+    the precision matrix (2F, 2F) over the frames' stacked (x, y) coordinates.
+    """
+    X, M, Fi = model.observations(state, data)
+    p = state.parents
+    F = state.theta.shape[1]
+    L = stick_lengths(state.s_yh)
+    RL = L[:, None, None] * np.stack([np.cos(state.theta), np.sin(state.theta)], axis=-1)
+    rho = p[k]
+    s_rho = state.s_T[rho]
+    lam = np.full(2 * F, s_rho)
+    h = (s_rho * (RL[rho] + state.T[rho])).ravel()
+    kids = np.flatnonzero(p == k)
+    if kids.size:
+        lam += kids.size * state.s_T[k]
+        h += state.s_T[k] * (state.T[kids] - RL[k]).sum(axis=0).ravel()
+    Lam = np.diag(lam)
+    members = np.flatnonzero(state.indicators == k)
+    if members.size:
+        sx = state.s_x[k]
+        m = M[members]  # (n, F)
+        n_f = m.sum(axis=0)
+        Lam[np.arange(2 * F), np.arange(2 * F)] += sx * np.repeat(n_f, 2)
+        cos, sin = np.cos(state.theta[k]), np.sin(state.theta[k])
+        R = np.stack([np.stack([cos, -sin], -1), np.stack([sin, cos], -1)], -2)  # (F, 2, 2)
+        Q = m[:, :, None, None] * R[None]  # (n, F, 2, 2): rows of P^T R
+        Q = Q.reshape(members.size, 2 * F, 2)
+        D = np.array([1.0 / state.s_yh[k], 1.0 / state.s_yv[k]])
+        C = 1.0 / (1.0 / D[None, :] + sx * Fi[members][:, None])  # (n, 2)
+        Lam -= sx**2 * np.einsum("nad,nd,nbd->ab", Q, C, Q)
+        r = (X[members] - rotate(state.theta[k], np.array([0.5 * L[k], 0.0]))) * m[..., None]
+        r = r.reshape(members.size, 2 * F)
+        u = np.einsum("nad,na->nd", Q, r)
+        h += sx * r.sum(axis=0) - sx**2 * np.einsum("nad,nd,nd->a", Q, C, u)
+    return np.linalg.solve(Lam, h).reshape(F, 2), Lam
+
+
+def _mvn_draw_logpdf(mean, Lam, rng, value=None):
+    """Draw from N(mean, Lam^{-1}) (or take ``value``) and return (value, log density)."""
+    chol = np.linalg.cholesky(Lam)
+    flat = mean.ravel()
+    if value is None:
+        z = rng.standard_normal(flat.size)
+        v = flat + np.linalg.solve(chol.T, z)
+    else:
+        v = np.asarray(value, dtype=float).ravel()
+    w = chol.T @ (v - flat)
+    logpdf = (np.sum(np.log(np.diag(chol))) - 0.5 * flat.size * np.log(2 * np.pi)
+              - 0.5 * float(w @ w))
+    return v.reshape(mean.shape), float(logpdf)
+
+
+def param_scan(model, state, data, nodes, markers, rng, target=None):
+    """One scan over the parameters of ``nodes`` with y integrated out, returning
+    ``(state, log q)``: the log density of the values it produced (MODEL.md section 6).
+
+    For each node in the given order: T from its y-marginal Gaussian
+    (:func:`T_marginal_conditional`); theta from eq. (19) with every y_i replaced by its
+    conditional mean (odd, then even frames); s_x, s_yv and s_yh from Gamma proposals with
+    the expected sufficient statistics under y's conditional; s_T from its exact Gamma
+    conditional. These are proposals with known densities (the split-merge acceptance ratio
+    corrects them). With ``target``, nothing is drawn: the scan moves to the target's values
+    and returns their density. ``markers`` is unused (y is integrated out); the split-merge
+    move redraws the latents after an accepted proposal.
     """
     from ..distributions import gamma_logpdf
-    from .stickfigure import _gauss2
 
     h = model.hyper
     logq = 0.0
-    markers = np.asarray(markers, dtype=np.int64)
-    if markers.size:
-        X, M, Fi = model.observations(state, data)
-        k = state.indicators[markers]
-        mean, sd = y_conditional(X[markers], M[markers], Fi[markers], state.s_x[k],
-                                 state.s_yh[k], state.s_yv[k], state.T[k], state.theta[k])
-        ynew = (target.y[markers] if target is not None
-                else mean + sd * rng.standard_normal(mean.shape))
-        logq += float(np.sum(-0.5 * ((ynew - mean) / sd) ** 2 - np.log(sd)
-                             - 0.5 * np.log(2 * np.pi)))
-        y = np.array(state.y)
-        y[markers] = ynew
-        state = state.replace(y=y)
     F = state.theta.shape[1]
     for node in nodes:
         node = int(node)
-        m, prec = T_conditional(model, state, data, [node])
-        Tk = (target.T[node] if target is not None
-              else m[0] + rng.standard_normal(m[0].shape) / np.sqrt(prec[0])[:, None])
-        logq += _gauss2(Tk, m[0], prec[0])
+        # T (y integrated out)
+        mean, Lam = T_marginal_conditional(model, state, data, node)
+        Tk, lq = _mvn_draw_logpdf(mean, Lam, rng, None if target is None else target.T[node])
+        logq += lq
         T = np.array(state.T)
         T[node] = Tk
         state = state.replace(T=T)
+        # theta: eq. (19) with y at its conditional mean
+        state = _y_at_conditional_mean(model, state, data, node)
         a0, b0 = theta_proposal_terms(model, state, data)
         for fpar in (0, 1):
             cols = np.arange(fpar, F, 2)
@@ -388,22 +436,44 @@ def param_scan(model, state, data, nodes, markers, rng, target=None):
             theta = np.array(state.theta)
             theta[node, cols] = th_new
             state = state.replace(theta=theta)
-        for field, cond in (("s_x", s_x_conditional), ("s_yv", s_yv_conditional),
-                            ("s_T", s_T_conditional)):
-            shape, rate = cond(model, state, data)
+        # precisions: Gamma proposals with expected statistics under y | x, phi
+        X, M, Fi = model.observations(state, data)
+        members = np.flatnonzero(state.indicators == node)
+        k = np.full(members.size, node)
+        ym, ysd = y_conditional(X[members], M[members], Fi[members], state.s_x[k],
+                                state.s_yh[k], state.s_yv[k], state.T[k], state.theta[k])
+        res = X[members] - rotate(state.theta[node], ym[:, None, :]) - state.T[node]
+        ss_x = np.sum(M[members] * (np.sum(res**2, -1) + np.sum(ysd**2, -1)[:, None]))
+        half = 3.0 / np.sqrt(state.s_yh[node])
+        shapes_rates = {
+            "s_x": (h.a_sx + Fi[members].sum(), h.b_sx + 0.5 * ss_x),
+            "s_yv": (h.a_syv + 0.5 * members.size,
+                     h.b_syv + 0.5 * np.sum(ym[:, 1] ** 2 + ysd[:, 1] ** 2)),
+        }
+        shape_T, rate_T = s_T_conditional(model, state, data)
+        shapes_rates["s_T"] = (shape_T[node], rate_T[node])
+        shapes_rates["s_yh"] = (h.a_syh + 0.5 * members.size,
+                                h.b_syh + 0.5 * np.sum((ym[:, 0] - half) ** 2 + ysd[:, 0] ** 2))
+        for field in ("s_x", "s_yv", "s_T", "s_yh"):
+            shape, rate = shapes_rates[field]
             v = (getattr(target, field)[node] if target is not None
-                 else rng.gamma(shape[node], 1.0 / rate[node]))
-            logq += float(gamma_logpdf(v, shape[node], rate[node]))
+                 else rng.gamma(shape, 1.0 / rate))
+            logq += float(gamma_logpdf(v, shape, rate))
             arr = np.array(getattr(state, field))
             arr[node] = v
             state = state.replace(**{field: arr})
-        members = state.indicators == node
-        half = 3.0 / np.sqrt(state.s_yh[node])
-        shape = h.a_syh + 0.5 * members.sum()
-        rate = h.b_syh + 0.5 * np.sum((state.y[members, 0] - half) ** 2)
-        v = target.s_yh[node] if target is not None else rng.gamma(shape, 1.0 / rate)
-        logq += float(gamma_logpdf(v, shape, rate))
-        arr = np.array(state.s_yh)
-        arr[node] = v
-        state = state.replace(s_yh=arr)
     return state, logq
+
+
+def _y_at_conditional_mean(model, state, data, node):
+    """The state with the node's markers' y at their conditional means (for proposals)."""
+    X, M, Fi = model.observations(state, data)
+    members = np.flatnonzero(state.indicators == node)
+    if members.size == 0:
+        return state
+    k = np.full(members.size, node)
+    ym, _ = y_conditional(X[members], M[members], Fi[members], state.s_x[k], state.s_yh[k],
+                          state.s_yv[k], state.T[k], state.theta[k])
+    y = np.array(state.y)
+    y[members] = ym
+    return state.replace(y=y)

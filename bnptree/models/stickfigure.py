@@ -352,7 +352,7 @@ class StickFigureModel:
                 _gauss2(state.T[r], mean_old[0], prec_old[0]))
 
     def param_scan(self, state, data, nodes, markers, rng, target=None):
-        """A scan over ``markers``' latents and ``nodes``' parameters with its log density
+        """A scan over ``nodes``' parameters (y integrated out) with its log density
         (see :func:`bnptree.models.stick_updates.param_scan`)."""
         from .stick_updates import param_scan
 
@@ -491,6 +491,16 @@ class StickFigureModel:
         lp += float(gamma_logpdf(state.s_T[0], h.a_0T, h.b_0T))
         lp += float(np.sum(self.log_base(state)))
         return lp + float(np.sum(self.log_lik_data(state, data)))
+
+    def log_joint_marginal(self, state, data: MarkerData) -> float:
+        """log p(tree, lambda, phi, x) with every y_i integrated out (the Woodbury form)."""
+        h = self.hyper
+        lp = TreePrior(state.growth).log_prob(state.parents, state.indicators)
+        if h.growth_prior is not None:
+            lp += float(gamma_logpdf(state.growth, *h.growth_prior))
+        lp += float(gamma_logpdf(state.s_T[0], h.a_0T, h.b_0T))
+        lp += float(np.sum(self.log_base(state)))
+        return lp + float(np.sum(self.log_lik_own(state, data)))
 
     def log_lik_data(self, state, data: MarkerData) -> np.ndarray:
         """Per-marker log p(y_i | phi) + log p(x_i | y_i, phi) (observed or imputed entries)."""

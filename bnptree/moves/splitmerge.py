@@ -133,11 +133,14 @@ class SplitMerge(Move):
         I = state.indicators.size
         if I < 2:
             return state, MoveInfo()
+        # the target is the joint with datum latents integrated out; the latents of the
+        # data whose node changed are redrawn from their conditionals after an acceptance
+        target = getattr(model, "log_joint_marginal", model.log_joint)
         lp = None
         for _ in range(self.n_proposals):
             i, j = (int(v) for v in rng.choice(I, 2, replace=False))
             if lp is None:
-                lp = model.log_joint(state, data)
+                lp = target(state, data)
             if state.indicators[i] == state.indicators[j]:
                 new, log_ratio = self._split(state, model, data, rng, i, j)
                 kind = "split"
@@ -149,9 +152,11 @@ class SplitMerge(Move):
                 new, log_ratio = out
                 kind = "merge"
             counts[kind][0] += 1
-            lp_new = model.log_joint(new, data)
+            lp_new = target(new, data)
             if np.log(rng.random()) < lp_new - lp + log_ratio:
-                state, lp = new, lp_new
+                moved = np.flatnonzero(np.isin(state.indicators,
+                                               [state.indicators[i], state.indicators[j]]))
+                state, lp = model.sample_latents(new, data, moved, rng), lp_new
                 counts[kind][1] += 1
         info = MoveInfo()
         for k, (p, a) in counts.items():

@@ -1,0 +1,103 @@
+"""Structure moves (MODEL.md sections 1, 5-7): Geweke tests for both models, the planted
+mutants, and invariants checked after every move of a long randomised run."""
+
+import numpy as np
+import pytest
+
+from bnptree import Sequence, StickFigureModel, default_kernel, moves
+from bnptree import tree as T
+from bnptree.diagnostics import geweke_test
+from bnptree.models import GaussianTreeModel
+
+STICK = StickFigureModel(growth_prior=(2.0, 2.0))
+GAUSS = GaussianTreeModel(growth=3.0)
+RUN = dict(n_forward=4000, n_chains=400, n_steps=20, seed=3)
+STRUCTURE = ["K", "depth", "root_children", "largest_node"]
+
+
+def check(res, threshold=4.0):
+    assert res.passed(threshold), res.summary()
+    for name in STRUCTURE:  # the structure statistics are among those tested
+        assert name in res.names
+
+
+CASES = {
+    "stick-indicators": (STICK, moves.GibbsIndicators(), 5),
+    "stick-subtree": (STICK, moves.SubtreeMove(), 5),
+    "stick-split-merge": (STICK, moves.SplitMerge(), 5),
+    "stick-default-kernel": (STICK, default_kernel(STICK), 5),
+    "gauss-indicators": (GAUSS, moves.GibbsIndicators(), 6),
+    "gauss-subtree": (GAUSS, moves.SubtreeMove(), 6),
+    "gauss-split-merge": (GAUSS, moves.SplitMerge(), 6),
+    "gauss-default-kernel": (GAUSS, default_kernel(GAUSS), 6),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_structure_move_leaves_the_joint_invariant(name):
+    model, move, n = CASES[name]
+    check(geweke_test(model, move, n_markers=n, n_frames=2, **RUN))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model, n", [(STICK, 5), (GAUSS, 6)])
+def test_gibbs_with_the_papers_weights_fails(model, n):
+    res = geweke_test(model, moves.GibbsIndicators(weights="paper"), n_markers=n,
+                      n_frames=2, **RUN)
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
+
+
+@pytest.mark.slow
+def test_split_merge_without_the_child_assignment_probability_fails():
+    res = geweke_test(GAUSS, moves.SplitMerge(child_probability=False), n_markers=6,
+                      n_frames=2, **RUN)
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
+
+
+@pytest.mark.parametrize("model", [StickFigureModel(), GaussianTreeModel(growth=3.0)],
+                         ids=["stick", "gauss"])
+def test_no_state_with_an_empty_node_in_a_long_random_run(model):
+    rng = np.random.default_rng(21)
+    kinds = [moves.GibbsIndicators(), moves.SplitMerge(), moves.SubtreeMove(),
+             Sequence(moves.GibbsIndicators(), moves.SplitMerge(), moves.SubtreeMove())]
+    state, data = model.sample_prior(9, 2, rng)
+    seen_k = set()
+    for step in range(200):
+        state, _ = kinds[int(rng.integers(4))].step(state, model, data, rng)
+        T.validate(state.parents, state.indicators)  # no empty node, no cycle
+        assert np.bincount(state.indicators, minlength=state.parents.size)[1:].min() >= 1
+        seen_k.add(state.n_nodes)
+        if step % 10 == 0:
+            state, data = model.sample_data(state, rng, data=data)
+    assert len(seen_k) > 2  # the run explored trees of several sizes
+
+
+def test_internal_singletons_never_leave_their_node():
+    # node 1 holds datum 0 alone and has a child holding eight data that the likelihood
+    # ties firmly to it: datum 0 must stay in node 1 through every sweep
+    model = StickFigureModel()
+    rng = np.random.default_rng(4)
+    tree = (np.array([-1, 0, 1]), np.array([1] + [2] * 8))
+    state, data = model.sample_prior(9, 3, rng, tree=tree)
+    gibbs = moves.GibbsIndicators()
+    for _ in range(30):
+        state, _ = gibbs.step(state, model, data, rng)
+        # nodes 1 and 2 keep their labels (new nodes are appended, only new ones can die)
+        assert np.any(state.parents == 1)
+        assert state.indicators[0] == 1
+
+
+def test_registered_and_in_the_default_kernel():
+    for n in ("indicators", "split-merge", "subtree"):
+        assert n in moves.names()
+    names = [type(m).__name__ for m in default_kernel(StickFigureModel()).moves]
+    assert names[:3] == ["GibbsIndicators", "SplitMerge", "SubtreeMove"]
+    with pytest.raises(ValueError, match="n_aux"):
+        moves.GibbsIndicators(n_aux=0)
+    with pytest.raises(ValueError, match="weights"):
+        moves.GibbsIndicators(weights="approximate")
+    with pytest.raises(ValueError, match="n_scans"):
+        moves.SplitMerge(n_scans=-1)
