@@ -39,3 +39,22 @@ def test_help_for_every_subcommand():
     assert r.returncode == 0 and "prior" in r.stdout
     r = run("prior", "--help")
     assert r.returncode == 0 and "--growth" in r.stdout
+
+
+def test_demo_fast_writes_trace_summary_and_figures(tmp_path):
+    out = tmp_path / "demo"
+    r = run("demo", "--out", str(out), "--fast", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    for f in ("summary.txt", "trace.nc", "trace/run.pkl", "figures/map_stick_figure.png",
+              "figures/truth.png", "figures/diagnostics.png"):
+        assert (out / f).exists(), f
+    text = (out / "summary.txt").read_text()
+    assert "posterior of the number of sticks" in text and "R-hat" in text
+    import bnptree
+
+    trace = bnptree.load_trace(str(out / "trace"))
+    assert trace.n_chains == 2 and trace.n_draws == 30
+    # a second demo into the same directory is refused in one line
+    r2 = run("demo", "--out", str(out), "--fast", "--no-progress")
+    assert r2.returncode != 0 and "Traceback" not in r2.stderr
+    assert len(r2.stderr.strip().splitlines()) == 1

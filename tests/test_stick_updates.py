@@ -125,3 +125,30 @@ def test_updates_do_not_modify_their_input(setup):
         block.update(state, data, rng)
     for f, v in before.arrays().items():
         np.testing.assert_array_equal(getattr(state, f), v, err_msg=f)
+
+
+def test_y_marginal_translation_conditional(setup):
+    # log_joint_marginal(T_k = v) + 1/2 (v - mean)' Lam (v - mean) is constant in v
+    model, state, data, rng = setup
+    for k in range(1, 6):
+        mean, Lam = U.T_marginal_conditional(model, state, data, k)
+        vals = []
+        for _ in range(3):
+            v = state.T[k] + rng.normal(size=state.T[k].shape) * 0.1
+            T = np.array(state.T)
+            T[k] = v
+            dv = (v - mean).ravel()
+            vals.append(model.log_joint_marginal(state.replace(T=T), data) + 0.5 * dv @ Lam @ dv)
+        assert np.ptp(vals) < 1e-8, vals
+
+
+def test_param_scan_density_matches_its_draws(setup):
+    # the density the scan reports for its own draw equals the density evaluated in target
+    # mode at that draw (the split-merge reverse evaluation)
+    model, state, data, rng = setup
+    launch = model.fit_nodes(state, data, [2])
+    drawn, lq = model.param_scan(launch, data, [2], np.array([], dtype=int), rng)
+    _, lq_target = model.param_scan(launch, data, [2], np.array([], dtype=int), rng,
+                                    target=drawn)
+    assert lq == pytest.approx(lq_target, abs=1e-9)
+    assert np.isfinite(lq)
