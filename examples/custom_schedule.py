@@ -1,0 +1,57 @@
+"""Compose your own schedule and register your own move.
+
+    python examples/custom_schedule.py [--fast]
+"""
+
+import sys
+
+import numpy as np
+
+import bnptree
+from bnptree import Mixture, Repeat, Sequence, moves
+from bnptree.data import articulated_arm
+
+
+@moves.register("jitter-growth")
+class JitterGrowth(moves.Move):
+    """A user's move: a random-walk Metropolis update of lambda on the log scale."""
+
+    name = "jitter-growth"
+
+    def __init__(self, scale: float = 0.3):
+        self.scale = scale
+
+    def step(self, state, model, data, rng):
+        from bnptree.distributions import gamma_logpdf
+        from bnptree.prior import TreePrior
+
+        a, b = model.hyper.growth_prior
+        new = state.growth * np.exp(self.scale * rng.standard_normal())
+
+        def logp(g):
+            return (TreePrior(g).log_prob(state.parents, state.indicators)
+                    + gamma_logpdf(g, a, b) + np.log(g))  # + log Jacobian of the log scale
+
+        accept = np.log(rng.random()) < logp(new) - logp(state.growth)
+        return (state.replace(growth=new) if accept else state,
+                moves.MoveInfo.single(self.name, 1, int(accept)))
+
+
+def main(fast: bool = False) -> None:
+    data, _ = articulated_arm()
+    model = bnptree.StickFigureModel(growth_prior=(1.0, 1.0))
+    kernel = Sequence(
+        "indicators",
+        Mixture([("split-merge", 2.0), ("subtree", 1.0)]),
+        Repeat(Sequence("translations", "rotations"), 2),
+        "s_x", "s_yv", "s_T", "s_yh", "y",
+        moves.make("jitter-growth", scale=0.5),
+    )
+    trace = bnptree.sample(model, data, kernel=kernel, draws=5 if fast else 200,
+                           tune=2 if fast else 100, chains=2, seed=0, progress=not fast)
+    print(trace)
+    print({k: round(v, 3) for k, v in trace.acceptance_rates().items()})
+
+
+if __name__ == "__main__":
+    main(fast="--fast" in sys.argv)
