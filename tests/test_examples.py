@@ -15,3 +15,11 @@ def test_example_runs(script):
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.strip()
+
+
+def test_benchmark_quick_mode_runs():
+    bench = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "run.py")
+    r = subprocess.run([sys.executable, bench, "--quick"], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "full sweep" in r.stdout and "cores:" in r.stdout
