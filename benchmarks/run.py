@@ -38,17 +38,25 @@ def main(quick: bool = False) -> None:
         cases["model draw (I=58, F=30)"] = (data, None)
     print(f"{'problem':26s} {'move':16s} {'ms/call':>10s}")
     for label, (data, _) in cases.items():
-        rng = np.random.default_rng(0)
-        kernel = bnptree.default_kernel(model)
-        state = model.init_state(data, rng, "single")
-        for _ in range(5 if quick else 30):  # a few sweeps so the tree is not trivial
-            state, _ = kernel.step(state, model, data, rng)
-        for move in kernel.moves:
-            ms = 1e3 * time_call(lambda m=move: m.step(state, model, data, rng), repeat)
-            print(f"{label:26s} {move.name:16s} {ms:10.2f}")
-        ms = 1e3 * time_call(lambda: kernel.step(state, model, data, rng), repeat)
-        print(f"{label:26s} {'full sweep':16s} {ms:10.2f}   (K = {state.n_nodes})")
+        bench_problem(label, model, data, quick, repeat)
 
+
+def bench_problem(label, model, data, quick, repeat):
+    import bnptree
+
+    rng = np.random.default_rng(0)
+    kernel = bnptree.default_kernel(model)
+    state = model.init_state(data, rng, "single")
+    for _ in range(5 if quick else 30):  # a few sweeps so the tree is not trivial
+        state, _ = kernel.step(state, model, data, rng)
+
+    def call(move):
+        return lambda: move.step(state, model, data, rng)
+
+    for move in kernel.moves:
+        print(f"{label:26s} {move.name:16s} {1e3 * time_call(call(move), repeat):10.2f}")
+    ms = 1e3 * time_call(call(kernel), repeat)
+    print(f"{label:26s} {'full sweep':16s} {ms:10.2f}   (K = {state.n_nodes})")
 
 if __name__ == "__main__":
     main(quick="--quick" in sys.argv)
