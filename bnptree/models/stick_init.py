@@ -68,7 +68,7 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
     """Rigid fit of one stick to its markers: ``(theta (F,), T (F, 2), s_yh, end (F, 2))``.
 
     Per frame the angle is the principal axis of the markers, oriented away from the parent's
-    distal end at the first frame and kept within pi/2 of the previous frame after that; the
+    distal end (or, where the markers' centre sits on it, like the previous frame); the
     length is six times the spread along the axis (prior length for fewer than 3 markers).
     """
     F = X.shape[1]
@@ -85,10 +85,17 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
     away = mean - parent_end
     axis = np.where((evals[:, 1] > 1e-12)[:, None], evecs[:, :, 1], away)
     axis[~np.any(axis != 0, axis=1)] = [1.0, 0.0]
+    # orient each frame's axis away from the parent's distal end (the markers' centre lies
+    # along the stick, beyond its joint); where the centre sits on the joint, keep the
+    # previous frame's direction
+    dist = np.linalg.norm(away, axis=1)
     ang = np.empty(F)
     for f in range(F):
         v = axis[f]
-        ref = away[f] if f == 0 else np.array([np.cos(ang[f - 1]), np.sin(ang[f - 1])])
+        if dist[f] > 1e-3 or f == 0:
+            ref = away[f]
+        else:
+            ref = np.array([np.cos(ang[f - 1]), np.sin(ang[f - 1])])
         if np.dot(v, ref) < 0:
             v = -v
         ang[f] = np.arctan2(v[1], v[0])
