@@ -300,16 +300,6 @@ class GaussianTreeModel:
             state = state.replace(s=s, t=t)
         return state, logq
 
-    shift_fields = {"mean": "identity"}
-
-    def fit_params(self, state, data, members, parent: int):
-        """Mean of the members (the parent's mean if none), precisions at the prior means."""
-        h = self.hyper
-        members = np.asarray(members, dtype=np.int64)
-        mean = data.positions[members].mean(0) if members.size else state.mean[parent]
-        return {"mean": mean[None], "s": np.array([h.a_s / h.b_s]),
-                "t": np.array([h.a_t / h.b_t])}
-
     def fit_nodes(self, state, data, nodes):
         """Means at the members' average (the parent's mean if none), precisions at the
         prior means."""

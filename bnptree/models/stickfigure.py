@@ -358,24 +358,6 @@ class StickFigureModel:
 
         return param_scan(self, state, data, nodes, markers, rng, target)
 
-    #: fields a split or merge shifts by the difference of two rigid fits (and how)
-    shift_fields = {"T": "identity", "theta": "angle", "s_yh": "log"}
-
-    def fit_params(self, state, data, members, parent: int) -> NodeArrays:
-        """Rigid-fit parameters of a stick holding ``members`` under node ``parent`` (a
-        deterministic function of the data and the parent's parameters); the precisions
-        other than s_yh are at their prior means."""
-        from .stick_init import fit_geometry
-
-        h = self.hyper
-        X, M, _ = self.observations(state, data)
-        prior_len = 6.0 / np.sqrt(h.a_syh / h.b_syh)
-        th, T, syh, _ = fit_geometry(X, M, np.asarray(members, dtype=np.int64),
-                                     self.joint_means(state)[parent], prior_len)
-        return {"s_x": np.array([h.a_sx / h.b_sx]), "s_yh": np.array([syh]),
-                "s_yv": np.array([h.a_syv / h.b_syv]), "s_T": np.array([h.a_sT / h.b_sT]),
-                "T": T[None], "theta": th[None]}
-
     def fit_nodes(self, state, data, nodes):
         """Data-driven parameters for ``nodes`` (rigid fits; see ``stick_init.fit_nodes``)."""
         from .stick_init import fit_nodes

@@ -1,5 +1,4 @@
-"""Split-merge moves on the tree (paper section 3.1.2; MODEL.md section 6), in the style of
-Jain & Neal (2007): launch states from the data, restricted scans, exact acceptance ratios.
+"""Split-merge moves: Jain & Neal (2007) non-conjugate split-merge on the tree (MODEL.md 6).
 
 Pick data i != j. If they share node k, propose splitting k into a (holding i, keeping k's
 label) and b (holding j): siblings under k's parent, or a chain (a above b, or b above a),
@@ -7,20 +6,14 @@ each of k's child subtrees going to a or b with probability 1/2. If they are in 
 nodes that are siblings or parent and child, propose merging them into one node that takes
 both nodes' children; other pairs are rejected at once (counted under ``.merge_invalid``).
 
-A split is a bijection (phi_k, u) -> (phi_a, phi_b) with the new node's parameters u drawn
-from a proposal: the data of S (the other data of k) are assigned between a and b by a
-restricted scan (launch: nearer anchor, then ``n_scans`` passes that refit both nodes to their
-data and redraw S with the exact tree-prior weights; the proposal is one further pass);
-a's shift-fields (for the stick model T, theta and log s_yh) move by the difference between
-the rigid fits of a's data and of k's data, a translation of unit Jacobian (the log-scale
-field contributes its shift); b's parameters come from its rigid fit, ``n_scans`` launch
-scans and one scan with its density (``model.param_scan``). A merge is the inverse map, so
-its only proposal density is that of the reverse split, evaluated at the current state. The
-target is the joint with the datum latents integrated out; the latents of the data that
-moved are redrawn from their conditionals after an acceptance. Launches depend only on the
-data, the anchors and parameters the move leaves unchanged, never on the current values of
-the nodes being split or merged; the merged node's parameters are never proposed from a
-density, which is what made full Jain-Neal proposals fail on sticks whose posterior is broad.
+Launch states are built only from the data and the parts of the state the move leaves
+unchanged: the other data of the two nodes go to the nearer anchor, the new nodes' parameters
+come from the model's data-driven ``fit_nodes``, then ``n_scans`` restricted scans run (the
+data of S between a and b with the exact tree-prior weights, then the model's
+``param_scan``). The proposal is one further scan from the launch, whose density is known;
+the reverse move's density is that of a scan from its own launch to the current state. The
+acceptance ratio is the exact joint times the ratio of those densities and of the discrete
+choices (split type 1/3, child assignment 1/2 per child).
 """
 
 from __future__ import annotations
@@ -36,6 +29,38 @@ __all__ = ["SplitMerge"]
 
 SIBLING, A_ABOVE_B, B_ABOVE_A = 0, 1, 2
 LOG_TYPE = np.log(1.0 / 3.0)
+
+
+def _scan(model, state, data, a, b, S, anchors, rng, target=None):
+    """One restricted scan: data of S between a and b (when b is not None), then the
+    model's parameter scan of the nodes (parent first) with the latents of S and anchors."""
+    logq = 0.0
+    if b is not None and S.size:
+        params = node_params(model, state, [a, b])
+        lik = model.log_lik_table(state, data, params, markers=S)  # (|S|, 2)
+        c = np.array(state.indicators)
+        prior = TreePrior(state.growth)
+        K1 = state.parents.size
+        counts = _tree.node_counts(c, K1)
+        for n, i in enumerate(S):
+            counts[c[i]] -= 1
+            existing, _ = prior.reduced_weights(state.parents, counts)
+            w = np.array([existing[a] + lik[n, 0], existing[b] + lik[n, 1]])
+            w -= w.max()
+            p = np.exp(w)
+            p /= p.sum()
+            if target is not None:
+                choice = 0 if target.indicators[i] == a else 1
+            else:
+                choice = int(rng.random() >= p[0])
+            logq += float(np.log(p[choice]))
+            c[i] = (a, b)[choice]
+            counts[c[i]] += 1
+        state = state.replace(indicators=c)
+    nodes = [a] if b is None else ([b, a] if state.parents[a] == b else [a, b])
+    markers = np.concatenate([S, anchors]).astype(np.int64)
+    state, lq = model.param_scan(state, data, nodes, markers, rng, target)
+    return state, logq + lq
 
 
 def _nearer_to_first(data, S, i, j, rng):
@@ -56,84 +81,18 @@ def _nearer_to_first(data, S, i, j, rng):
     return np.where(tie, rng.random(S.size) < 0.5, di < dj)
 
 
-def _fits(model, state, data, groups, parent):
-    """Rigid-fit parameters (one per group of data), all under ``parent``, concatenated."""
-    parts = [model.fit_params(state, data, g, parent) for g in groups]
-    return {f: np.concatenate([p[f] for p in parts]) for f in parts[0]}
-
-
-def _assign(model, state, data, a, b, S, anchors, rho, rng, n_scans, target=None):
-    """The data of S between a and b: ``(indicators, log q)``.
-
-    Launch: S goes to the nearer anchor; then ``n_scans`` passes, each refitting both nodes
-    to their current data (``model.fit_params``, under rho) and redrawing S from the exact
-    tree-prior weights times the likelihoods under those fits. The proposal is one further
-    pass, whose probability is ``q`` (with ``target``, the probability of the target's
-    assignment). Everything depends on the data, the anchors and unchanged parameters only.
-    """
-    c = np.array(state.indicators)
-    c[S] = np.where(_nearer_to_first(data, S, anchors[0], anchors[1], rng), a, b)
-    prior = TreePrior(state.growth)
-    logq = 0.0
-    for r in range(n_scans + 1):
-        final = r == n_scans
-        groups = [np.flatnonzero(c == a), np.flatnonzero(c == b)]
-        lik = model.log_lik_table(state, data, _fits(model, state, data, groups, rho),
-                                  markers=S)
-        counts = _tree.node_counts(c, state.parents.size)
-        for n, i in enumerate(S):
-            counts[c[i]] -= 1
-            existing, _ = prior.reduced_weights(state.parents, counts)
-            w = np.array([existing[a] + lik[n, 0], existing[b] + lik[n, 1]])
-            p = np.exp(w - w.max())
-            p /= p.sum()
-            if final and target is not None:
-                choice = 0 if target[i] == a else 1
-            else:
-                choice = int(rng.random() >= p[0])
-            if final:
-                logq += float(np.log(p[choice]))
-            c[i] = (a, b)[choice]
-            counts[c[i]] += 1
-    return c, logq
-
-
-def _shift(model, state, data, a, members_a, members_all, rho, sign):
-    """Shift a's shift-fields by ``sign * (fit(a's data) - fit(all data))``: returns the new
-    state and the log Jacobian of the map (log-scale fields contribute their shift)."""
-    fa = model.fit_params(state, data, members_a, rho)
-    fall = model.fit_params(state, data, members_all, rho)
-    changes, logjac = {}, 0.0
-    for field, how in model.shift_fields.items():
-        arr = np.array(getattr(state, field), dtype=float)
-        if how == "log":
-            d = sign * float(np.log(fa[field][0]) - np.log(fall[field][0]))
-            arr[a] = arr[a] * np.exp(d)
-            logjac += d
-        elif how == "angle":
-            d = np.angle(np.exp(1j * (fa[field][0] - fall[field][0])))
-            arr[a] = np.angle(np.exp(1j * (arr[a] + sign * d)))
-        else:
-            arr[a] = arr[a] + sign * (fa[field][0] - fall[field][0])
-        changes[field] = arr
-    return state.replace(**changes), logjac
-
-
-def _new_node(model, state, data, b, rng, n_scans, target=None):
-    """b's parameters: from its rigid fit, ``n_scans`` launch scans, then one scan with its
-    density (or the density of the target's values)."""
-    fit = model.fit_params(state, data, np.flatnonzero(state.indicators == b),
-                           int(state.parents[b]))
-    changes = {}
-    for f, v in fit.items():
-        arr = np.array(getattr(state, f))
-        arr[b] = v[0]
-        changes[f] = arr
-    state = state.replace(**changes)
-    none = np.array([], dtype=np.int64)
+def _launch(model, state, data, a, b, S, anchors, rng, n_scans):
+    """Launch state: for a split, the data of S go to the nearer anchor (i or j); then
+    data-driven parameters (``model.fit_nodes``) and ``n_scans`` restricted scans."""
+    if b is not None and S.size:
+        c = np.array(state.indicators)
+        c[S] = np.where(_nearer_to_first(data, S, anchors[0], anchors[1], rng), a, b)
+        state = state.replace(indicators=c)
+    nodes = [a] if b is None else ([b, a] if state.parents[a] == b else [a, b])
+    state = model.fit_nodes(state, data, nodes)
     for _ in range(n_scans):
-        state, _ = model.param_scan(state, data, [b], none, rng)
-    return model.param_scan(state, data, [b], none, rng, target)
+        state, _ = _scan(model, state, data, a, b, S, anchors, rng)
+    return state
 
 
 @register("split-merge")
@@ -211,15 +170,15 @@ class SplitMerge(Move):
         others = np.ones(state.indicators.size, dtype=bool)
         others[[i, j]] = False
         S = np.flatnonzero((state.indicators == k) & others)
-        anchors = np.array([i, j])
         kids = np.flatnonzero(state.parents == k)
         kind = int(rng.integers(3))
         to_b = rng.random(kids.size) < 0.5
-        log_choice = LOG_TYPE + (kids.size * np.log(0.5) if self.child_probability else 0.0)
+        log_choice = LOG_TYPE + kids.size * np.log(0.5)
+        # the split structure: a keeps label k, b is new (K + 1)
         rho = int(state.parents[k])
         b = K + 1
-        s = add_nodes(model, state, [rho if kind in (SIBLING, B_ABOVE_A) else k],
-                      node_params(model, state, [k]))
+        b_parent = rho if kind in (SIBLING, B_ABOVE_A) else k
+        s = add_nodes(model, state, [b_parent], node_params(model, state, [k]))
         parents = np.array(s.parents)
         if kind == B_ABOVE_A:
             parents[k] = b
@@ -227,13 +186,15 @@ class SplitMerge(Move):
         c = np.array(s.indicators)
         c[j] = b
         s = s.replace(parents=parents, indicators=c)
-        c, log_c = _assign(model, s, data, k, b, S, anchors, rho, rng, self.n_scans)
-        s = s.replace(indicators=c)
-        all_k = np.flatnonzero(state.indicators == k)
-        s, logjac = _shift(model, s, data, k, np.flatnonzero(c == k), all_k, rho, +1)
-        proposal, log_b = _new_node(model, s, data, b, rng, self.n_scans)
-        # the reverse merge is deterministic: its proposal probability is 1
-        return proposal, logjac - log_c - log_b - log_choice
+        anchors = np.array([i, j])
+        launch = _launch(model, s, data, k, b, S, anchors, rng, self.n_scans)
+        proposal, log_fwd = _scan(model, launch, data, k, b, S, anchors, rng)
+        # reverse: the merge of a and b back into k, from its own launch
+        launch_m = _launch(model, state, data, k, None, S, anchors, rng, self.n_scans)
+        _, log_rev = _scan(model, launch_m, data, k, None, S, anchors, rng, target=state)
+        if not self.child_probability:
+            log_choice = LOG_TYPE
+        return proposal, log_rev - log_fwd - log_choice
 
     # -- merge ----------------------------------------------------------------------------
     def _merge(self, state, model, data, rng, i, j):
@@ -251,26 +212,24 @@ class SplitMerge(Move):
         others[[i, j]] = False
         S = np.flatnonzero(((state.indicators == u) | (state.indicators == v)) & others)
         anchors = np.array([i, j])
-        rho = int(p[top])
-        kids = np.flatnonzero(((p == u) | (p == v)) & (np.arange(p.size) != u)
-                              & (np.arange(p.size) != v))
-        log_choice_rev = LOG_TYPE + (kids.size * np.log(0.5) if self.child_probability
-                                     else 0.0)
-        # reverse split's densities at the current state: the assignment of S, then v's
-        _, log_c = _assign(model, state, data, u, v, S, anchors, rho, rng, self.n_scans,
-                           target=state.indicators)
-        _, log_b = _new_node(model, state, data, v, rng, self.n_scans, target=state)
-        # merged: u takes v's data and children, sits where top was, and its shift-fields
-        # move back by the difference of the two rigid fits
-        members_u = np.flatnonzero(state.indicators == u)
-        members_all = np.flatnonzero((state.indicators == u) | (state.indicators == v))
-        shifted, logjac = _shift(model, state, data, u, members_u, members_all, rho, -1)
+        kids_merged = np.flatnonzero(((p == u) | (p == v)) & (np.arange(p.size) != u)
+                                     & (np.arange(p.size) != v))
+        log_choice_rev = LOG_TYPE + kids_merged.size * np.log(0.5)
+        # merged structure: u takes v's data and children and sits where the top node was
         parents = np.array(p)
-        parents[kids] = u
-        parents[u] = rho
+        parents[kids_merged] = u
+        parents[u] = p[top]
         c = np.array(state.indicators)
         c[c == v] = u
         keep = np.ones(p.size, dtype=bool)
         keep[v] = False
-        merged = keep_nodes(model, shifted.replace(parents=parents, indicators=c), keep)
-        return merged, logjac + log_c + log_b + log_choice_rev
+        merged = keep_nodes(model, state.replace(parents=parents, indicators=c), keep)
+        m = u - int(v < u)
+        launch = _launch(model, merged, data, m, None, S, anchors, rng, self.n_scans)
+        proposal, log_fwd = _scan(model, launch, data, m, None, S, anchors, rng)
+        # reverse: the split of m into u (holding i) and v (holding j), from its own launch
+        launch_s = _launch(model, state, data, u, v, S, anchors, rng, self.n_scans)
+        _, log_rev = _scan(model, launch_s, data, u, v, S, anchors, rng, target=state)
+        if not self.child_probability:
+            log_choice_rev = LOG_TYPE
+        return proposal, log_rev + log_choice_rev - log_fwd
