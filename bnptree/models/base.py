@@ -28,7 +28,16 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Block", "Model", "NodeArrays", "add_nodes", "keep_nodes", "node_params", "remove_node"]
+__all__ = [
+    "Block",
+    "Model",
+    "NodeArrays",
+    "add_nodes",
+    "draw_nodes_in_tree_order",
+    "keep_nodes",
+    "node_params",
+    "remove_node",
+]
 
 NodeArrays = dict[str, np.ndarray]
 
@@ -151,3 +160,21 @@ def keep_nodes(model, state, keep):
     for f in model.node_fields:
         changes[f] = getattr(state, f)[keep]
     return dataclasses.replace(state, **changes)
+
+
+def draw_nodes_in_tree_order(model, state, rng):
+    """Draw every non-root node's parameters from the base distribution, level by level
+    from the root (each level in one ``sample_base`` call), as ``sample_prior`` needs."""
+    from ..tree import depths
+
+    d = depths(state.parents)
+    for level in range(1, int(d.max()) + 1):
+        nodes = np.flatnonzero(d == level)
+        draw = model.sample_base(state, state.parents[nodes], rng)
+        changes = {}
+        for f in model.node_fields:
+            arr = np.array(getattr(state, f))
+            arr[nodes] = draw[f]
+            changes[f] = arr
+        state = dataclasses.replace(state, **changes)
+    return state

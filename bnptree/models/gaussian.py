@@ -17,7 +17,7 @@ import numpy as np
 from .. import tree as _tree
 from ..distributions import LOG_2PI, gamma_logpdf
 from ..prior import TreePrior
-from .base import Block, NodeArrays
+from .base import Block, NodeArrays, draw_nodes_in_tree_order
 
 __all__ = ["GaussianHyperparameters", "GaussianTreeModel", "GaussianTreeState", "PointData"]
 
@@ -329,16 +329,7 @@ class GaussianTreeModel:
         t = np.full(K1, np.nan)
         t[0] = rng.gamma(h.a_0t, 1.0 / h.b_0t)
         state = GaussianTreeState(parents, c, mean, s, t, growth)
-        d = _tree.depths(parents)
-        for level in range(1, int(d.max()) + 1):
-            nodes = np.flatnonzero(d == level)
-            draw = self.sample_base(state, parents[nodes], rng)
-            changes = {}
-            for f in self.node_fields:
-                arr = np.array(getattr(state, f))
-                arr[nodes] = draw[f]
-                changes[f] = arr
-            state = state.replace(**changes)
+        state = draw_nodes_in_tree_order(self, state, rng)
         return self.sample_data(state, rng)
 
     def sample_data(self, state, rng, data=None, latents=True):

@@ -17,7 +17,7 @@ from .. import tree as _tree
 from ..distributions import LOG_2PI, gamma_logpdf, log_i0, vonmises_sample
 from ..markers import MarkerData
 from ..prior import TreePrior
-from .base import Block, NodeArrays
+from .base import Block, NodeArrays, draw_nodes_in_tree_order
 
 __all__ = ["StickFigureModel", "StickHyperparameters", "StickState", "rotate", "stick_lengths"]
 
@@ -418,16 +418,7 @@ class StickFigureModel:
                            s_yh=nan.copy(), s_yv=nan.copy(), s_T=s_T,
                            T=np.zeros((K + 1, F, 2)), theta=np.zeros((K + 1, F)),
                            y=np.zeros((I, 2)), growth=growth)
-        d = _tree.depths(parents)
-        for level in range(1, int(d.max()) + 1):
-            nodes = np.flatnonzero(d == level)
-            draw = self.sample_base(state, parents[nodes], rng)
-            changes = {}
-            for f in self.node_fields:
-                arr = np.array(getattr(state, f))
-                arr[nodes] = draw[f]
-                changes[f] = arr
-            state = state.replace(**changes)
+        state = draw_nodes_in_tree_order(self, state, rng)
         if mask is None:
             data = MarkerData(np.zeros((I, F, 2)), _checked=True)
         else:
@@ -482,25 +473,23 @@ class StickFigureModel:
         raise ValueError(f"unknown init {how!r}; use 'single' or 'prior'")
 
     # -- density --------------------------------------------------------------------------
-    def log_joint(self, state, data: MarkerData) -> float:
-        """log p(tree, lambda, phi, y, x): every term of MODEL.md sections 1-3."""
+    def log_prior(self, state) -> float:
+        """log p(tree, lambda, phi): the tree prior, lambda's prior, the root's s_T and the
+        base density of every node (MODEL.md sections 1-2)."""
         h = self.hyper
         lp = TreePrior(state.growth).log_prob(state.parents, state.indicators)
         if h.growth_prior is not None:
             lp += float(gamma_logpdf(state.growth, *h.growth_prior))
         lp += float(gamma_logpdf(state.s_T[0], h.a_0T, h.b_0T))
-        lp += float(np.sum(self.log_base(state)))
-        return lp + float(np.sum(self.log_lik_data(state, data)))
+        return lp + float(np.sum(self.log_base(state)))
+
+    def log_joint(self, state, data: MarkerData) -> float:
+        """log p(tree, lambda, phi, y, x): every term of MODEL.md sections 1-3."""
+        return self.log_prior(state) + float(np.sum(self.log_lik_data(state, data)))
 
     def log_joint_marginal(self, state, data: MarkerData) -> float:
         """log p(tree, lambda, phi, x) with every y_i integrated out (the Woodbury form)."""
-        h = self.hyper
-        lp = TreePrior(state.growth).log_prob(state.parents, state.indicators)
-        if h.growth_prior is not None:
-            lp += float(gamma_logpdf(state.growth, *h.growth_prior))
-        lp += float(gamma_logpdf(state.s_T[0], h.a_0T, h.b_0T))
-        lp += float(np.sum(self.log_base(state)))
-        return lp + float(np.sum(self.log_lik_own(state, data)))
+        return self.log_prior(state) + float(np.sum(self.log_lik_own(state, data)))
 
     def log_lik_data(self, state, data: MarkerData) -> np.ndarray:
         """Per-marker log p(y_i | phi) + log p(x_i | y_i, phi) (observed or imputed entries)."""
