@@ -1,0 +1,104 @@
+"""Readers: the real Hopkins 155 file from ../shared/data, CSV and NPZ, and bad files."""
+
+import os
+
+import numpy as np
+import pytest
+
+from bnptree.data import load, load_csv, load_hopkins, load_npz
+
+SHARED = os.path.join(os.path.dirname(__file__), "..", "..", "shared")
+HOPKINS = os.path.join(SHARED, "data", "hopkins155", "arm_truth.mat")
+
+
+def test_hopkins_arm_reads_tracks_and_groups():
+    data = load(HOPKINS)
+    assert data.positions.shape == (77, 30, 2)
+    assert not data.has_missing
+    np.testing.assert_array_equal(np.bincount(data.labels)[1:], [45, 32])
+    # model units: centred per frame, unit RMS radius; the units map back to pixels
+    assert np.allclose(data.positions.mean(axis=0), 0, atol=1e-9)
+    pix = data.to_original(data.positions)
+    from scipy.io import loadmat
+
+    mat = loadmat(HOPKINS)
+    np.testing.assert_allclose(pix[..., 0], mat["y"][0] / mat["y"][2], atol=1e-9)
+    np.testing.assert_allclose(pix[..., 1], -mat["y"][1] / mat["y"][2], atol=1e-9)
+    raw = load_hopkins(HOPKINS, coordinates="normalized", flip_y=False, normalize=False)
+    np.testing.assert_allclose(raw.positions[..., 0], mat["x"][0] / mat["x"][2])
+
+
+def test_bad_hopkins_files(tmp_path):
+    bad = tmp_path / "broken_truth.mat"
+    bad.write_bytes(open(HOPKINS, "rb").read()[:200])
+    with pytest.raises(ValueError, match="MATLAB"):
+        load(str(bad))
+    from scipy.io import savemat
+
+    other = tmp_path / "other.mat"
+    savemat(str(other), {"z": np.zeros(3)})
+    with pytest.raises(ValueError, match="'y'"):
+        load(str(other))
+    with pytest.raises(ValueError, match="coordinates"):
+        load_hopkins(HOPKINS, coordinates="metres")
+
+
+def test_csv_round_trip_with_gaps(tmp_path):
+    path = tmp_path / "m.csv"
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(3, 4, 2))
+    lines = ["marker,frame,x,y"]
+    for i, name in enumerate(["hip", "knee", "toe"]):
+        for f in range(4):
+            if (i, f) == (2, 1):
+                continue  # unobserved
+            lines.append(f"{name},{f},{float(x[i, f, 0])!r},{float(x[i, f, 1])!r}")
+    path.write_text("\n".join(lines) + "\n")
+    data = load(str(path), normalize=False)
+    assert data.names == ["hip", "knee", "toe"]
+    assert np.isnan(data.positions[2, 1]).all() and data.mask.sum() == 11
+    np.testing.assert_allclose(data.positions[data.mask], x[data.mask])
+
+
+@pytest.mark.parametrize("text, message", [
+    ("a,b,c\n1,2,3\n", "columns"),
+    ("marker,frame,x,y\n", "no rows"),
+    ("marker,frame,x,y\nm,zero,1,2\n", "line 2"),
+    ("marker,frame,x,y\nm,0,1,2\nm,0,3,4\n", "appears twice"),
+    ("marker,frame,x,y\nm,0,1,2\n", "at least 2 frames"),
+])
+def test_bad_csv(tmp_path, text, message):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message):
+        load_csv(str(path))
+
+
+def test_npz_round_trip_and_errors(tmp_path):
+    x = np.random.default_rng(1).normal(size=(4, 5, 2))
+    path = tmp_path / "m.npz"
+    np.savez(path, positions=x, labels=np.array([1, 1, 2, 2]), frame_rate=30.0)
+    data = load_npz(str(path))
+    np.testing.assert_allclose(data.to_original(data.positions), x)
+    assert data.frame_rate == 30.0 and list(data.labels) == [1, 1, 2, 2]
+    np.savez(tmp_path / "two.npz", a=x, b=x)
+    with pytest.raises(ValueError, match="positions"):
+        load(str(tmp_path / "two.npz"))
+    (tmp_path / "junk.npz").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="npz"):
+        load(str(tmp_path / "junk.npz"))
+
+
+def test_dispatch_errors(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        load(str(tmp_path / "missing.csv"))
+    p = tmp_path / "walk.bvh"
+    p.write_text("HIERARCHY\n")
+    with pytest.raises(ValueError, match="not supported yet"):
+        load(str(p))
+    q = tmp_path / "data.txt"
+    q.write_text("1 2 3")
+    with pytest.raises(ValueError, match="extension"):
+        load(str(q))
+    with pytest.raises(ValueError, match="unknown format"):
+        load(str(q), format="xlsx")
