@@ -131,19 +131,6 @@ class TreePrior:
             + np.sum(gammaln(counts[1:] + 1.0) - np.log(N[1:]))
         )
 
-    def log_prob_structure(self, parents, counts, n_data: int, growth=None) -> float:
-        """``log_prob`` from node counts instead of indicators (no validation; hot paths)."""
-        lam = self.growth if growth is None else growth
-        K = len(parents) - 1
-        N = _tree.subtree_sizes(parents, counts)
-        return float(
-            K * np.log(lam)
-            + gammaln(lam)
-            - gammaln(lam + n_data)
-            - gammaln(K + 1)
-            + np.sum(gammaln(np.asarray(counts[1:], dtype=float) + 1.0) - np.log(N[1:]))
-        )
-
     # -- Gibbs weights --------------------------------------------------------------------
     @staticmethod
     def path_factors(parents, N) -> np.ndarray:
