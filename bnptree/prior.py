@@ -136,35 +136,45 @@ class TreePrior:
     def path_factors(parents, N) -> np.ndarray:
         """``A(p) = prod over a on the path from p up to (not including) the root of N_a/(N_a+1)``.
 
-        Returned as logs for every node p (``A(root) = 1``). ``N`` are subtree sizes.
+        Returned as logs for every node p (``A(root) = 1``). ``N`` are subtree sizes; a node
+        with ``N = 0`` (an empty leaf, e.g. one that died during a Gibbs sweep) contributes
+        nothing, and only its own entry is then meaningless.
         """
         p = np.asarray(parents, dtype=np.int64)
         N = np.asarray(N, dtype=float)
         logA = np.zeros(p.size)
         step = np.zeros(p.size)
-        step[1:] = np.log(N[1:]) - np.log1p(N[1:])
+        nz = N > 0
+        nz[0] = False
+        step[nz] = np.log(N[nz]) - np.log1p(N[nz])
         for k in _tree.topological_order(p)[1:]:
             logA[k] = logA[p[k]] + step[k]
         return logA
 
-    def reduced_weights(self, parents, counts) -> tuple[np.ndarray, np.ndarray]:
-        """Exact log weights for adding one datum to a tree with node ``counts`` (>= 1 each).
+    def reduced_weights(self, parents, counts, alive=None) -> tuple[np.ndarray, np.ndarray]:
+        """Exact log weights for adding one datum to a tree with node ``counts``.
 
         Returns ``(existing, new)``: joining node k has weight
         ``(n_k + 1) N_k / (N_k + 1) A(rho_k)``; a new leaf under p has ``lambda / (K + 1) A(p)``.
+        ``alive`` (boolean, root included) marks the nodes of the tree; the others are empty
+        leaves that get weight zero (``-inf``) both ways and do not count in K. Every live
+        non-root node must have a count >= 1.
         """
         p = np.asarray(parents, dtype=np.int64)
         counts = np.asarray(counts, dtype=np.int64)
-        K = p.size - 1
+        alive = np.ones(p.size, dtype=bool) if alive is None else np.asarray(alive, bool)
+        live = np.flatnonzero(alive)
+        K = live.size - 1
         N = _tree.subtree_sizes(p, counts)
         logA = self.path_factors(p, N)
-        existing = np.full(K + 1, -np.inf)
-        if K:
-            Nk = N[1:].astype(float)
-            existing[1:] = (
-                np.log(counts[1:] + 1.0) + np.log(Nk) - np.log1p(Nk) + logA[p[1:]]
-            )
-        new = np.log(self.growth) - np.log(K + 1.0) + logA
+        existing = np.full(p.size, -np.inf)
+        new = np.full(p.size, -np.inf)
+        nodes = live[1:]
+        if nodes.size:
+            Nk = N[nodes].astype(float)
+            existing[nodes] = (np.log(counts[nodes] + 1.0) + np.log(Nk) - np.log1p(Nk)
+                               + logA[p[nodes]])
+        new[live] = np.log(self.growth) - np.log(K + 1.0) + logA[live]
         return existing, new
 
     def gibbs_weights(self, parents, indicators, i: int) -> GibbsWeights:

@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import tree as _tree
 from ..models.base import add_nodes, keep_nodes
+from ..prior import TreePrior
 from .base import Move, MoveInfo, register
 
 __all__ = ["GibbsIndicators"]
@@ -70,19 +71,7 @@ class GibbsIndicators(Move):
             existing[live[1:]] = np.log(counts[live[1:]])
             new[live] = np.log(growth) - np.log(K + 1.0)
             return existing, new
-        N = _tree.subtree_sizes(parents, counts)
-        p = parents.clip(0)
-        step = np.zeros(parents.size)
-        nz = N > 0
-        step[nz] = np.log(N[nz]) - np.log1p(N[nz])
-        logA = np.zeros(parents.size)
-        for k in _tree.topological_order(parents)[1:]:
-            logA[k] = logA[p[k]] + step[k]
-        nodes = live[1:]
-        existing[nodes] = (np.log(counts[nodes] + 1.0) + np.log(N[nodes]) - np.log1p(N[nodes])
-                           + logA[p[nodes]])
-        new[live] = np.log(growth) - np.log(K + 1.0) + logA[live]
-        return existing, new
+        return TreePrior(growth).reduced_weights(parents, counts, alive)
 
     def step(self, state, model, data, rng):
         m = self.n_aux

@@ -95,6 +95,20 @@ def _launch(model, state, data, a, b, S, anchors, rng, n_scans):
     return state
 
 
+def _propose(model, state, data, a, b, S, anchors, rng, n_scans, target=None):
+    """Launch from ``state`` then one final scan: ``(proposal, log density)``; with
+    ``target``, the density of the final scan reaching the target instead."""
+    launch = _launch(model, state, data, a, b, S, anchors, rng, n_scans)
+    return _scan(model, launch, data, a, b, S, anchors, rng, target=target)
+
+
+def _others(state, i, j, nodes):
+    """The data of ``nodes`` other than the anchors i and j."""
+    others = np.ones(state.indicators.size, dtype=bool)
+    others[[i, j]] = False
+    return np.flatnonzero(np.isin(state.indicators, nodes) & others)
+
+
 @register("split-merge")
 class SplitMerge(Move):
     """Jain-Neal split-merge proposals on the tree (paper section 3.1.2; MODEL.md section 6).
@@ -167,9 +181,7 @@ class SplitMerge(Move):
     def _split(self, state, model, data, rng, i, j):
         k = int(state.indicators[i])
         K = state.parents.size - 1
-        others = np.ones(state.indicators.size, dtype=bool)
-        others[[i, j]] = False
-        S = np.flatnonzero((state.indicators == k) & others)
+        S = _others(state, i, j, [k])
         kids = np.flatnonzero(state.parents == k)
         kind = int(rng.integers(3))
         to_b = rng.random(kids.size) < 0.5
@@ -187,11 +199,10 @@ class SplitMerge(Move):
         c[j] = b
         s = s.replace(parents=parents, indicators=c)
         anchors = np.array([i, j])
-        launch = _launch(model, s, data, k, b, S, anchors, rng, self.n_scans)
-        proposal, log_fwd = _scan(model, launch, data, k, b, S, anchors, rng)
+        proposal, log_fwd = _propose(model, s, data, k, b, S, anchors, rng, self.n_scans)
         # reverse: the merge of a and b back into k, from its own launch
-        launch_m = _launch(model, state, data, k, None, S, anchors, rng, self.n_scans)
-        _, log_rev = _scan(model, launch_m, data, k, None, S, anchors, rng, target=state)
+        _, log_rev = _propose(model, state, data, k, None, S, anchors, rng, self.n_scans,
+                              target=state)
         if not self.child_probability:
             log_choice = LOG_TYPE
         return proposal, log_rev - log_fwd - log_choice
@@ -208,9 +219,7 @@ class SplitMerge(Move):
             top = v
         else:
             return None
-        others = np.ones(state.indicators.size, dtype=bool)
-        others[[i, j]] = False
-        S = np.flatnonzero(((state.indicators == u) | (state.indicators == v)) & others)
+        S = _others(state, i, j, [u, v])
         anchors = np.array([i, j])
         kids_merged = np.flatnonzero(((p == u) | (p == v)) & (np.arange(p.size) != u)
                                      & (np.arange(p.size) != v))
@@ -225,11 +234,11 @@ class SplitMerge(Move):
         keep[v] = False
         merged = keep_nodes(model, state.replace(parents=parents, indicators=c), keep)
         m = u - int(v < u)
-        launch = _launch(model, merged, data, m, None, S, anchors, rng, self.n_scans)
-        proposal, log_fwd = _scan(model, launch, data, m, None, S, anchors, rng)
+        proposal, log_fwd = _propose(model, merged, data, m, None, S, anchors, rng,
+                                     self.n_scans)
         # reverse: the split of m into u (holding i) and v (holding j), from its own launch
-        launch_s = _launch(model, state, data, u, v, S, anchors, rng, self.n_scans)
-        _, log_rev = _scan(model, launch_s, data, u, v, S, anchors, rng, target=state)
+        _, log_rev = _propose(model, state, data, u, v, S, anchors, rng, self.n_scans,
+                              target=state)
         if not self.child_probability:
             log_choice_rev = LOG_TYPE
         return proposal, log_rev + log_choice_rev - log_fwd
