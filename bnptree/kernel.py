@@ -128,5 +128,10 @@ def parameter_kernel(model) -> Sequence:
 
 def default_kernel(model) -> Sequence:
     """The paper's schedule (section 3.2.4): node indicators (Gibbs), split-merge and
-    sub-tree moves, then every parameter move (:func:`parameter_kernel`)."""
-    return Sequence("indicators", "split-merge", "subtree", *parameter_kernel(model).moves)
+    sub-tree moves, then every parameter move (:func:`parameter_kernel`). For models that
+    can turn a node end for end (``flip_node``), a chain reversal follows the sub-tree
+    move (:class:`bnptree.moves.ChainReversal`)."""
+    structure = ["indicators", "split-merge", "subtree"]
+    if hasattr(model, "flip_node"):
+        structure.append("reversal")
+    return Sequence(*structure, *parameter_kernel(model).moves)

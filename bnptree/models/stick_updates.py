@@ -379,6 +379,48 @@ def T_marginal_conditional(model, state, data, k: int):
     return np.linalg.solve(Lam, h).reshape(F, 2), Lam
 
 
+def theta_T_marginal_terms(model, state, data, k: int):
+    """The (a, b) of the von Mises in theta_kf with T_kf integrated out, y held fixed.
+
+    Given y, every factor that involves T_kf (the node's data, its own prior around the
+    parent's end, its children's joints) is Gaussian in T_kf with a precision P that does
+    not depend on theta, and integrating T_kf out leaves ``a cos theta + b sin theta``: a
+    von Mises likelihood per frame. With T and theta strongly correlated (a stick turns
+    about its joint), this is the proposal that keeps split-merge's reverse densities
+    reasonable (MODEL.md section 6). Returns two (F,) arrays; the prior's neighbour terms
+    (:func:`theta_prior_terms`) are added by the caller.
+    """
+    X, M, _ = model.observations(state, data)
+    p = state.parents
+    L = stick_lengths(state.s_yh)
+    Lk = np.array([L[k], 0.0])
+    rho = p[k]
+    end_rho = rotate(state.theta[rho], np.array([L[rho], 0.0])) + state.T[rho]  # (F, 2)
+    members = np.flatnonzero(state.indicators == k)
+    kids = np.flatnonzero(p == k)
+    sx, sT = state.s_x[k], state.s_T[k]
+    m = M[members].astype(float)  # (n, F)
+    xs = X[members] * m[..., None]
+    ys = state.y[members]  # (n, 2)
+    n_f = m.sum(axis=0)
+    P = sx * n_f + state.s_T[rho] + kids.size * sT  # (F,)
+    A0 = sx * xs.sum(axis=0) + state.s_T[rho] * end_rho + sT * state.T[kids].sum(axis=0)
+    B = sx * np.einsum("nf,nd->fd", m, ys) + kids.size * sT * Lk  # (F, 2), local frame
+
+    def dot(u, v):
+        return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1]
+
+    def cross(u, v):
+        return u[..., 1] * v[..., 0] - u[..., 0] * v[..., 1]
+
+    Tc = state.T[kids]  # (h, F, 2)
+    a = (sx * dot(xs, ys[:, None, :]).sum(axis=0) + sT * dot(Tc, Lk).sum(axis=0)
+         - dot(A0, B) / P)
+    b = (sx * cross(xs, ys[:, None, :]).sum(axis=0) + sT * cross(Tc, Lk).sum(axis=0)
+         - cross(A0, B) / P)
+    return a, b
+
+
 def _mvn_draw_logpdf(mean, Lam, rng, value=None):
     """Draw from N(mean, Lam^{-1}) (or take ``value``) and return (value, log density)."""
     chol = np.linalg.cholesky(Lam)
@@ -414,21 +456,14 @@ def param_scan(model, state, data, nodes, markers, rng, target=None):
     F = state.theta.shape[1]
     for node in nodes:
         node = int(node)
-        # T (y integrated out)
-        mean, Lam = T_marginal_conditional(model, state, data, node)
-        Tk, lq = _mvn_draw_logpdf(mean, Lam, rng, None if target is None else target.T[node])
-        logq += lq
-        T = np.array(state.T)
-        T[node] = Tk
-        state = state.replace(T=T)
-        # theta: eq. (19) with y at its conditional mean
+        # theta with T integrated out, y at its conditional mean under the current values
         state = _y_at_conditional_mean(model, state, data, node)
-        a0, b0 = theta_proposal_terms(model, state, data)
+        a0, b0 = theta_T_marginal_terms(model, state, data, node)
         for fpar in (0, 1):
             cols = np.arange(fpar, F, 2)
             a1, b1 = theta_prior_terms(model, state.theta, state.parents)
-            a = (a0 + a1)[node, cols]
-            b = (b0 + b1)[node, cols]
+            a = a0[cols] + a1[node, cols]
+            b = b0[cols] + b1[node, cols]
             mu, kap = np.arctan2(b, a), np.hypot(a, b)
             th_new = (target.theta[node, cols] if target is not None
                       else vonmises_sample(mu, kap, rng))
@@ -436,6 +471,13 @@ def param_scan(model, state, data, nodes, markers, rng, target=None):
             theta = np.array(state.theta)
             theta[node, cols] = th_new
             state = state.replace(theta=theta)
+        # T given theta (y integrated out)
+        mean, Lam = T_marginal_conditional(model, state, data, node)
+        Tk, lq = _mvn_draw_logpdf(mean, Lam, rng, None if target is None else target.T[node])
+        logq += lq
+        T = np.array(state.T)
+        T[node] = Tk
+        state = state.replace(T=T)
         # precisions: Gamma proposals with expected statistics under y | x, phi
         X, M, Fi = model.observations(state, data)
         members = np.flatnonzero(state.indicators == node)

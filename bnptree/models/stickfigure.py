@@ -333,9 +333,11 @@ class StickFigureModel:
         y[markers] = mean + sd * rng.standard_normal(mean.shape)
         return state.replace(y=y)
 
-    def propose_attachment(self, state, data, r: int, new_parent: int, rng):
+    def propose_attachment(self, state, data, r: int, new_parent: int, rng,
+                           flip: bool = False):
         """Re-attach node r under ``new_parent`` with T_r redrawn from its Gaussian full
-        conditional there (MODEL.md section 7).
+        conditional there (MODEL.md section 7); with ``flip``, the stick is also turned end
+        for end first (:meth:`flip_node`).
 
         Returns ``(proposal, log q(T_new | new parent), log q(T_old | old parent))``.
         """
@@ -343,13 +345,29 @@ class StickFigureModel:
 
         mean_old, prec_old = T_conditional(self, state, data, [r])
         moved = state.replace(parents=_tree.reattach(state.parents, r, new_parent))
+        if flip:
+            moved = self.flip_node(moved, r)
         mean_new, prec_new = T_conditional(self, moved, data, [r])
         sd = 1.0 / np.sqrt(prec_new[0])[:, None]
         T_r = mean_new[0] + sd * rng.standard_normal(mean_new[0].shape)
-        T = np.array(state.T)
+        T = np.array(moved.T)
         T[r] = T_r
         return (moved.replace(T=T), _gauss2(T_r, mean_new[0], prec_new[0]),
                 _gauss2(state.T[r], mean_old[0], prec_old[0]))
+
+    def flip_node(self, state, r: int):
+        """Turn stick r end for end: theta + pi, y -> (l - y_1, -y_2) for its markers, the
+        joint moved to the old distal end. The data's fitted positions are unchanged; it is
+        an involution with unit Jacobian (up to the 2 pi wrap of theta), so a move may
+        propose it with a fixed probability. Subtree moves use it (MODEL.md section 7)."""
+        L = stick_lengths(state.s_yh)
+        theta, T, y = np.array(state.theta), np.array(state.T), np.array(state.y)
+        T[r] += rotate(theta[r], np.array([L[r], 0.0]))
+        theta[r] = np.angle(np.exp(1j * (theta[r] + np.pi)))
+        members = state.indicators == r
+        y[members, 0] = L[r] - y[members, 0]
+        y[members, 1] = -y[members, 1]
+        return state.replace(theta=theta, T=T, y=y)
 
     def param_scan(self, state, data, nodes, markers, rng, target=None):
         """A scan over ``nodes``' parameters (y integrated out) with its log density
@@ -363,6 +381,21 @@ class StickFigureModel:
         from .stick_init import fit_nodes
 
         return fit_nodes(self, state, data, nodes)
+
+    def launch_variants(self, state, data, nodes) -> list:
+        """Alternative launch states for split-merge: the rigid fit as given, and the same
+        sticks turned end for end (theta + pi, the joint moved to the old distal end).
+
+        A stick whose parent holds its joint only loosely (a root child when the root's
+        s_T is small) has a posterior mode for each orientation; a proposal that mixes
+        both launches reaches either (MODEL.md section 6).
+        """
+        nodes = np.asarray(nodes, dtype=np.int64)
+        L = stick_lengths(state.s_yh)
+        theta, T = np.array(state.theta), np.array(state.T)
+        T[nodes] += rotate(theta[nodes], np.stack([L[nodes], np.zeros(nodes.size)], -1)[:, None])
+        theta[nodes] += np.pi
+        return [state, state.replace(theta=theta, T=T)]
 
     # -- blocks ---------------------------------------------------------------------------
     def blocks(self) -> dict[str, Block]:

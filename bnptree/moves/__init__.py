@@ -1,6 +1,15 @@
 """Moves on the state: every one has ``step(state, model, data, rng) -> (state, MoveInfo)``."""
 
-from . import conjugate, growth, indicators, rotations, slice, splitmerge, subtree  # noqa: F401  (registers the built-ins)
+from . import (  # noqa: F401  (registers the built-ins)
+    conjugate,
+    growth,
+    indicators,
+    reversal,
+    rotations,
+    slice,
+    splitmerge,
+    subtree,
+)
 from .base import Move, MoveInfo, make, names, register
 from .conjugate import (
     Conjugate,
@@ -13,12 +22,14 @@ from .conjugate import (
 )
 from .growth import Growth
 from .indicators import GibbsIndicators
+from .reversal import ChainReversal
 from .rotations import Rotations
 from .slice import LengthPrecisions, Slice
 from .splitmerge import SplitMerge
 from .subtree import SubtreeMove
 
 __all__ = [
+    "ChainReversal",
     "Conjugate",
     "GibbsIndicators",
     "Growth",

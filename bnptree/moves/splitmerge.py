@@ -4,7 +4,8 @@ Pick data i != j. If they share node k, propose splitting k into a (holding i, k
 label) and b (holding j): siblings under k's parent, or a chain (a above b, or b above a),
 each of k's child subtrees going to a or b with probability 1/2. If they are in different
 nodes that are siblings or parent and child, propose merging them into one node that takes
-both nodes' children; other pairs are rejected at once (counted under ``.merge_invalid``).
+both nodes' children, or (with probability ``shift_probability``) re-partitioning their data
+between them; other pairs are rejected at once (counted under ``.merge_invalid``).
 
 Launch states are built only from the data and the parts of the state the move leaves
 unchanged: the other data of the two nodes go to the nearer anchor, the new nodes' parameters
@@ -13,12 +14,18 @@ data of S between a and b with the exact tree-prior weights, then the model's
 ``param_scan``). The proposal is one further scan from the launch, whose density is known;
 the reverse move's density is that of a scan from its own launch to the current state. The
 acceptance ratio is the exact joint times the ratio of those densities and of the discrete
-choices (split type 1/3, child assignment 1/2 per child).
+choices (split type 1/3, child assignment 1/2 per child, merge rather than shift).
+
+Two refinements keep the reverse densities of real data reasonable (docs/moves.md): the
+angle proposal integrates the joint translation out (they are strongly correlated), and the
+proposal mixes the scans from every launch variant the model offers (the stick model's
+sticks in both orientations).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import logsumexp
 
 from .. import tree as _tree
 from ..models.base import add_nodes, keep_nodes, node_params
@@ -82,24 +89,50 @@ def _nearer_to_first(data, S, i, j, rng):
 
 
 def _launch(model, state, data, a, b, S, anchors, rng, n_scans):
-    """Launch state: for a split, the data of S go to the nearer anchor (i or j); then
-    data-driven parameters (``model.fit_nodes``) and ``n_scans`` restricted scans."""
+    """Launch states: for a split, the data of S go to the nearer anchor (i or j); then
+    data-driven parameters (``model.fit_nodes``), the model's ``launch_variants`` of them
+    (if it has any), and ``n_scans`` restricted scans from each."""
     if b is not None and S.size:
         c = np.array(state.indicators)
         c[S] = np.where(_nearer_to_first(data, S, anchors[0], anchors[1], rng), a, b)
         state = state.replace(indicators=c)
     nodes = [a] if b is None else ([b, a] if state.parents[a] == b else [a, b])
     state = model.fit_nodes(state, data, nodes)
-    for _ in range(n_scans):
-        state, _ = _scan(model, state, data, a, b, S, anchors, rng)
-    return state
+    variants = getattr(model, "launch_variants", None)
+    launches = variants(state, data, nodes) if variants is not None else [state]
+    out = []
+    for launch in launches:
+        for _ in range(n_scans):
+            launch, _ = _scan(model, launch, data, a, b, S, anchors, rng)
+        out.append(launch)
+    return out
 
 
 def _propose(model, state, data, a, b, S, anchors, rng, n_scans, target=None):
-    """Launch from ``state`` then one final scan: ``(proposal, log density)``; with
-    ``target``, the density of the final scan reaching the target instead."""
-    launch = _launch(model, state, data, a, b, S, anchors, rng, n_scans)
-    return _scan(model, launch, data, a, b, S, anchors, rng, target=target)
+    """Launch from ``state`` then one final scan from a launch chosen uniformly:
+    ``(proposal, log density)``, the density being the mixture over the launches; with
+    ``target``, the mixture density of reaching the target instead."""
+    launches = _launch(model, state, data, a, b, S, anchors, rng, n_scans)
+    logq = np.empty(len(launches))
+    if target is None:
+        v = int(rng.integers(len(launches)))
+        target, logq[v] = _scan(model, launches[v], data, a, b, S, anchors, rng)
+    else:
+        v = -1
+    for n, launch in enumerate(launches):
+        if n != v:
+            logq[n] = _scan(model, launch, data, a, b, S, anchors, rng, target=target)[1]
+    return target, float(logsumexp(logq) - np.log(len(launches)))
+
+
+def _pair_top(parents, u, v):
+    """The upper node of a mergeable pair (siblings: u; a parent and its child: the parent),
+    or None when u and v are neither."""
+    if parents[u] == parents[v] or parents[v] == u:
+        return u
+    if parents[u] == v:
+        return v
+    return None
 
 
 def _others(state, i, j, nodes):
@@ -122,6 +155,12 @@ class SplitMerge(Move):
     child_probability : bool
         ``False`` leaves the child-assignment probability out of the acceptance ratio; this
         is wrong, and exists to show that the Geweke test catches it.
+    shift_probability : float
+        When i and j are in two nodes that could merge, the probability of proposing
+        instead to re-partition the two nodes' data between them (same tree, a launch and
+        final scan exactly as for a split, reversed by the same move) rather than a merge.
+        It moves a boundary between two sticks in one step, where a merge then a split
+        would have to pass through a much worse state.
 
     The info reports ``split-merge.split`` and ``split-merge.merge`` (proposals and
     acceptances) separately, and ``split-merge.merge_invalid`` for pairs that cannot merge.
@@ -130,7 +169,7 @@ class SplitMerge(Move):
     name = "split-merge"
 
     def __init__(self, n_scans: int = 3, n_proposals: int = 1,
-                 child_probability: bool = True):
+                 child_probability: bool = True, shift_probability: float = 0.5):
         if not isinstance(n_scans, int | np.integer) or n_scans < 0:
             raise ValueError(f"n_scans must be a non-negative integer, got {n_scans!r}")
         if not isinstance(n_proposals, int | np.integer) or n_proposals < 1:
@@ -138,12 +177,17 @@ class SplitMerge(Move):
         self.n_scans = int(n_scans)
         self.n_proposals = int(n_proposals)
         self.child_probability = bool(child_probability)
+        if not 0.0 <= shift_probability < 1.0:
+            raise ValueError(f"shift_probability must be in [0, 1), got {shift_probability!r}")
+        self.shift_probability = float(shift_probability)
+        self._log_merge = float(np.log1p(-self.shift_probability))
 
     def __repr__(self) -> str:
-        return f"SplitMerge(n_scans={self.n_scans}, n_proposals={self.n_proposals})"
+        return (f"SplitMerge(n_scans={self.n_scans}, n_proposals={self.n_proposals}, "
+                f"shift_probability={self.shift_probability})")
 
     def step(self, state, model, data, rng):
-        counts = {"split": [0, 0], "merge": [0, 0], "merge_invalid": [0, 0]}
+        counts = {"split": [0, 0], "merge": [0, 0], "shift": [0, 0], "merge_invalid": [0, 0]}
         I = state.indicators.size
         if I < 2:
             return state, MoveInfo()
@@ -158,12 +202,15 @@ class SplitMerge(Move):
             if state.indicators[i] == state.indicators[j]:
                 new, log_ratio = self._split(state, model, data, rng, i, j)
                 kind = "split"
+            elif _pair_top(state.parents, int(state.indicators[i]),
+                           int(state.indicators[j])) is None:
+                counts["merge_invalid"][0] += 1
+                continue
+            elif rng.random() < self.shift_probability:
+                new, log_ratio = self._shift(state, model, data, rng, i, j)
+                kind = "shift"
             else:
-                out = self._merge(state, model, data, rng, i, j)
-                if out is None:
-                    counts["merge_invalid"][0] += 1
-                    continue
-                new, log_ratio = out
+                new, log_ratio = self._merge(state, model, data, rng, i, j)
                 kind = "merge"
             counts[kind][0] += 1
             lp_new = target(new, data)
@@ -205,20 +252,25 @@ class SplitMerge(Move):
                               target=state)
         if not self.child_probability:
             log_choice = LOG_TYPE
-        return proposal, log_rev - log_fwd - log_choice
+        return proposal, log_rev + self._log_merge - log_fwd - log_choice
+
+    # -- shift ----------------------------------------------------------------------------
+    def _shift(self, state, model, data, rng, i, j):
+        """Re-partition the data of c_i and c_j between them, tree unchanged: a launch and
+        final scan from the data, reversed by the same move from its own launch."""
+        u, v = int(state.indicators[i]), int(state.indicators[j])
+        S = _others(state, i, j, [u, v])
+        anchors = np.array([i, j])
+        proposal, log_fwd = _propose(model, state, data, u, v, S, anchors, rng, self.n_scans)
+        _, log_rev = _propose(model, state, data, u, v, S, anchors, rng, self.n_scans,
+                              target=state)
+        return proposal, log_rev - log_fwd
 
     # -- merge ----------------------------------------------------------------------------
     def _merge(self, state, model, data, rng, i, j):
         u, v = int(state.indicators[i]), int(state.indicators[j])
         p = state.parents
-        if p[u] == p[v]:
-            top = u
-        elif p[v] == u:
-            top = u
-        elif p[u] == v:
-            top = v
-        else:
-            return None
+        top = _pair_top(p, u, v)
         S = _others(state, i, j, [u, v])
         anchors = np.array([i, j])
         kids_merged = np.flatnonzero(((p == u) | (p == v)) & (np.arange(p.size) != u)
@@ -241,4 +293,4 @@ class SplitMerge(Move):
                               target=state)
         if not self.child_probability:
             log_choice_rev = LOG_TYPE
-        return proposal, log_rev + log_choice_rev - log_fwd
+        return proposal, log_rev + log_choice_rev - log_fwd - self._log_merge

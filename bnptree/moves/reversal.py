@@ -1,0 +1,83 @@
+"""Chain reversal: turn a path of sticks that hangs from the root upside down.
+
+A stick figure grown from the wrong end (the root's child at the free end of a limb, the
+limb's real base at the bottom of the chain) is a poor local mode that single re-attachments
+cannot leave: every stick of the path would have to flip and re-attach at once. This move
+does exactly that, deterministically, so it needs no proposal density.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import tree as _tree
+from .base import Move, MoveInfo, register
+
+__all__ = ["ChainReversal"]
+
+
+def reverse_path(parents, path) -> np.ndarray:
+    """Parents with ``path`` (a root child first, then descendants, each the parent of the
+    next) hung from the root in reverse order; subtrees off the path keep their parents."""
+    p = np.array(parents)
+    path = [int(v) for v in path]
+    p[path[-1]] = p[path[0]]
+    for upper, lower in zip(path[:-1], path[1:], strict=True):
+        p[upper] = lower
+    return p
+
+
+@register("reversal")
+class ChainReversal(Move):
+    """Metropolis-Hastings reversal of a root-anchored path (MODEL.md section 7, extended).
+
+    Choose a root child r uniformly and a node v uniformly from r's subtree (v = r is a
+    pure flip of r); the path r -> ... -> v is re-hung from the root in reverse order
+    (v under the root, each node under its old child) and every stick on it is turned end
+    for end with the model's ``flip_node``. Off-path subtrees keep their parents. The map
+    is an involution with unit Jacobian and the reverse move makes the same choices with the
+    same probabilities (v is a root child afterwards, and its subtree holds the same nodes),
+    so the acceptance ratio is the joint ratio alone. Models without ``flip_node`` are left
+    unchanged.
+
+    Parameters
+    ----------
+    n_proposals : int
+        Proposals per step.
+    """
+
+    name = "reversal"
+
+    def __init__(self, n_proposals: int = 1):
+        if not isinstance(n_proposals, int | np.integer) or n_proposals < 1:
+            raise ValueError(f"n_proposals must be a positive integer, got {n_proposals!r}")
+        self.n_proposals = int(n_proposals)
+
+    def __repr__(self) -> str:
+        return f"ChainReversal(n_proposals={self.n_proposals})"
+
+    def step(self, state, model, data, rng):
+        if not hasattr(model, "flip_node"):
+            return state, MoveInfo.single(self.name, 0, 0)
+        n_prop = n_acc = 0
+        lp = None
+        for _ in range(self.n_proposals):
+            p = state.parents
+            roots = np.flatnonzero(p == 0)
+            if roots.size == 0:
+                break
+            r = int(rng.choice(roots))
+            v = int(rng.choice(np.flatnonzero(_tree.in_subtree(p, r))))
+            path = _tree.path_to_root(p, v)  # v, ..., r (the root excluded or not)
+            path = [int(u) for u in path if u != 0][::-1]
+            proposal = state.replace(parents=reverse_path(p, path))
+            for u in path:
+                proposal = model.flip_node(proposal, u)
+            if lp is None:
+                lp = model.log_joint(state, data)
+            lp_new = model.log_joint(proposal, data)
+            n_prop += 1
+            if np.log(rng.random()) < lp_new - lp:
+                state, lp = proposal, lp_new
+                n_acc += 1
+        return state, MoveInfo.single(self.name, n_prop, n_acc)
