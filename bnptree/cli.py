@@ -117,49 +117,149 @@ def summary_text(trace) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _cmd_demo(args) -> int:
+def _write_outputs(trace, data, out: str, elapsed: float, truth=None) -> str:
+    """Write trace.nc, summary.txt and the figures of a finished run into ``out``."""
     import os
-    import time
 
-    import matplotlib
-
-    matplotlib.use("Agg")
     from . import plot
-    from .data import articulated_arm
-    from .kernel import default_kernel
-    from .models import StickFigureModel
-    from .sampling import sample
 
-    out = args.out
-    if os.path.exists(os.path.join(out, "trace", "run.pkl")):
-        raise UserError(f"{out} already holds a demo run; choose another --out")
     os.makedirs(os.path.join(out, "figures"), exist_ok=True)
-    data, truth = articulated_arm(seed=args.seed)
-    model = StickFigureModel()
-    draws, tune, chains = (30, 10, 2) if args.fast else (args.draws, args.tune, args.chains)
-    print(f"bnptree demo: the articulated arm (I = {data.n_markers}, F = {data.n_frames}), "
-          f"{chains} chains x ({tune} + {draws}) sweeps of the default kernel")
-    t0 = time.perf_counter()
-    trace = sample(model, data, kernel=default_kernel(model), draws=draws, tune=tune,
-                   chains=chains, seed=args.seed, progress=args.progress,
-                   checkpoint=os.path.join(out, "trace"))
-    elapsed = time.perf_counter() - t0
     trace.to_netcdf(os.path.join(out, "trace.nc"))
     text = summary_text(trace) + f"\nsampling took {elapsed:.1f} s\n"
     with open(os.path.join(out, "summary.txt"), "w") as fh:
         fh.write(text)
-    best = trace.map_state()
-    frames = np.linspace(0, data.n_frames - 1, 4).astype(int)
-    plot.plot_stick_figure(best, data, frames, title="maximum a posteriori stick figure"
-                           ).savefig(os.path.join(out, "figures", "map_stick_figure.png"),
-                                     dpi=110)
-    plot.plot_stick_figure(truth, data, frames, title="true arm").savefig(
-        os.path.join(out, "figures", "truth.png"), dpi=110)
-    plot.plot_diagnostics(trace).savefig(os.path.join(out, "figures", "diagnostics.png"),
-                                         dpi=110)
+    _write_figures(trace, os.path.join(out, "figures"), "all")
+    if truth is not None:
+        frames = np.linspace(0, data.n_frames - 1, 4).astype(int)
+        plot.plot_stick_figure(truth, data, frames, title="truth").savefig(
+            os.path.join(out, "figures", "truth.png"), dpi=110)
+    return text
+
+
+PLOT_KINDS = ("stick", "diagnostics", "all")
+
+
+def _write_figures(trace, out: str, kind: str) -> list[str]:
+    """Write the figures of ``kind`` for a trace into the directory ``out``."""
+    import os
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from . import plot
+
+    os.makedirs(out, exist_ok=True)
+    written = []
+    data = trace.data
+    if kind in ("stick", "all"):
+        frames = np.linspace(0, data.n_frames - 1, 4).astype(int)
+        fig = plot.plot_stick_figure(trace.map_state(), data, frames,
+                                     title="maximum a posteriori stick figure")
+        written.append(os.path.join(out, "map_stick_figure.png"))
+        fig.savefig(written[-1], dpi=110)
+        plt.close(fig)
+    if kind in ("diagnostics", "all"):
+        fig = plot.plot_diagnostics(trace)
+        written.append(os.path.join(out, "diagnostics.png"))
+        fig.savefig(written[-1], dpi=110)
+        plt.close(fig)
+    return written
+
+
+def _run(model, data, args, out: str, truth=None) -> int:
+    """Sample with the default kernel into ``out`` (checkpointed) and write the outputs."""
+    import os
+    import time
+
+    from .kernel import default_kernel
+    from .sampling import sample
+
+    if os.path.exists(os.path.join(out, "trace", "run.pkl")):
+        raise UserError(f"{out} already holds a run; choose another --out")
+    os.makedirs(out, exist_ok=True)
+    t0 = time.perf_counter()
+    trace = sample(model, data, kernel=default_kernel(model), draws=args.draws, tune=args.tune,
+                   chains=args.chains, seed=args.seed, progress=args.progress,
+                   checkpoint=os.path.join(out, "trace"))
+    text = _write_outputs(trace, data, out, time.perf_counter() - t0, truth)
     print(text)
     print(f"wrote {out}/trace (checkpoint store), {out}/trace.nc (ArviZ), {out}/summary.txt "
           f"and {out}/figures/")
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    from .data import articulated_arm
+    from .models import StickFigureModel
+
+    data, truth = articulated_arm(seed=args.seed)
+    if args.fast:
+        args.draws, args.tune, args.chains = 30, 10, 2
+    print(f"bnptree demo: the articulated arm (I = {data.n_markers}, F = {data.n_frames}), "
+          f"{args.chains} chains x ({args.tune} + {args.draws}) sweeps of the default kernel")
+    return _run(StickFigureModel(), data, args, args.out, truth)
+
+
+def _cmd_fit(args) -> int:
+    from .data import load, occlude
+    from .models import StickFigureModel
+
+    options = {}
+    for item in args.option or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise UserError(f"--option expects KEY=VALUE, got {item!r}")
+        options[key] = _parse_value(value)
+    try:
+        data = load(args.data, format=args.format, **options)
+    except TypeError as exc:
+        raise UserError(f"bad reader option: {exc}") from None
+    if args.occlude is not None:
+        data = occlude(data, width=args.occlude)
+    print(f"bnptree fit: {args.data} ({data!r}), {args.chains} chains x "
+          f"({args.tune} + {args.draws}) sweeps, missing data: {args.missing}")
+    return _run(StickFigureModel(missing=args.missing), data, args, args.out)
+
+
+def _parse_value(text: str):
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return {"true": True, "false": False}.get(text.lower(), text)
+
+
+def _open_trace(path: str):
+    import os
+
+    from .trace import load_trace
+
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"no such trace: {path}")
+    store = os.path.join(path, "trace")
+    if not os.path.exists(os.path.join(path, "run.pkl")) and os.path.exists(store):
+        path = store  # the output directory of demo or fit
+    if not os.path.exists(os.path.join(path, "run.pkl")):
+        raise UserError(f"{path} is not a bnptree trace store (no run.pkl); pass the --out "
+                        "directory of 'bnptree fit' or 'bnptree demo', or its trace/ folder")
+    return load_trace(path)
+
+
+def _cmd_summary(args) -> int:
+    print(summary_text(_open_trace(args.trace)), end="")
+    return 0
+
+
+def _cmd_plot(args) -> int:
+    import os
+
+    trace = _open_trace(args.trace)
+    out = args.out or os.path.join(args.trace, "figures")
+    for path in _write_figures(trace, out, args.kind):
+        print(f"wrote {path}")
     return 0
 
 
@@ -172,13 +272,20 @@ def _print_histogram(name: str, values: np.ndarray, out) -> None:
         print(f"  {name} = {v:3d}: {c / values.size:7.4f} {bar}", file=out)
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (no usage block) and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="bnptree",
         description="Stick-figure models learned from motion data with a nonparametric "
         "Bayesian prior over trees.",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
     p = sub.add_parser(
@@ -202,14 +309,59 @@ def build_parser() -> argparse.ArgumentParser:
         "and write the trace (checkpoint store and ArviZ netCDF), a text summary and figures.",
     )
     d.add_argument("--out", default="bnptree-demo", help="output directory")
-    d.add_argument("--draws", type=_positive_int, default=300, help="kept draws per chain")
-    d.add_argument("--tune", type=int, default=200, help="warm-up draws per chain")
+    d.add_argument("--draws", type=_positive_int, default=200, help="kept draws per chain")
+    d.add_argument("--tune", type=int, default=300, help="warm-up draws per chain")
     d.add_argument("--chains", type=_positive_int, default=4, help="number of chains")
     d.add_argument("--seed", type=int, default=0, help="random seed")
     d.add_argument("--fast", action="store_true", help="a few draws only (a smoke test)")
     d.add_argument("--no-progress", dest="progress", action="store_false",
                    help="do not show progress bars")
     d.set_defaults(func=_cmd_demo)
+
+    f = sub.add_parser(
+        "fit",
+        help="fit a stick figure to a recording (any supported format)",
+        description="Fit a stick-figure model to DATA with the default kernel and write the "
+        "trace, a text summary and figures to --out. Formats: hopkins (.mat), csv, npz.",
+    )
+    f.add_argument("data", help="the recording to fit")
+    f.add_argument("--format", default=None, help="reader (default: from the extension)")
+    f.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="an option for the reader, e.g. --option scale=auto (repeatable)")
+    f.add_argument("--draws", type=_positive_int, default=300, help="kept draws per chain")
+    f.add_argument("--tune", type=int, default=300, help="warm-up draws per chain")
+    f.add_argument("--chains", type=_positive_int, default=4, help="number of chains")
+    f.add_argument("--seed", type=int, default=0, help="random seed")
+    f.add_argument("--missing", choices=("marginalize", "impute"), default="marginalize",
+                   help="how unobserved markers are handled (MODEL.md section 3)")
+    f.add_argument("--occlude", type=_positive_float, default=None, metavar="WIDTH",
+                   help="hide the markers behind the paper's moving bar, WIDTH a fraction "
+                   "of the data's horizontal extent")
+    f.add_argument("--out", default="bnptree-fit", help="output directory")
+    f.add_argument("--no-progress", dest="progress", action="store_false",
+                   help="do not show progress bars")
+    f.set_defaults(func=_cmd_fit)
+
+    s = sub.add_parser(
+        "summary",
+        help="summarise a trace: sticks, MAP tree, acceptance, R-hat and ESS",
+        description="Print the posterior of the number of sticks, the maximum a posteriori "
+        "tree with marker counts and stick lengths, acceptance rates, and R-hat and ESS "
+        "from ArviZ.",
+    )
+    s.add_argument("trace", help="the --out directory of fit/demo, or its trace/ folder")
+    s.set_defaults(func=_cmd_summary)
+
+    pl = sub.add_parser(
+        "plot",
+        help="draw the figures of a trace",
+        description="Draw the figures of a trace as PNG files.",
+    )
+    pl.add_argument("trace", help="the --out directory of fit/demo, or its trace/ folder")
+    pl.add_argument("--kind", choices=PLOT_KINDS, default="all", help="which figures")
+    pl.add_argument("--out", default=None, help="directory for the files "
+                    "(default: TRACE/figures)")
+    pl.set_defaults(func=_cmd_plot)
     return parser
 
 

@@ -68,3 +68,22 @@ def test_parameter_moves_recover_lengths_and_angles_with_the_tree_fixed():
     assert np.all(np.abs(z_ang) < 4), np.abs(z_ang).max()
     assert acc / prop > 0.9  # the I0 correction rarely rejects on the arm
     np.testing.assert_array_equal(state.parents, truth.parents)
+
+
+@pytest.mark.slow
+def test_default_kernel_recovers_the_arm_from_a_single_stick():
+    """Issue 5's recovery test: 4 chains from the single-node start, default kernel."""
+    from bnptree import sample
+    from bnptree.diagnostics import adjusted_rand_index
+    from bnptree.tree import canonical_form
+
+    data, truth = articulated_arm(seed=0)
+    trace = sample(StickFigureModel(), data, draws=200, tune=400, chains=4, seed=0,
+                   progress=False)
+    k = np.asarray(trace.posterior["n_sticks"]).ravel()
+    assert np.bincount(k).argmax() == 4  # posterior mode of the number of sticks
+    best = trace.map_state()
+    assert adjusted_rand_index(truth.indicators, best.indicators) >= 0.9
+    # the tree is the true chain: pivot -> 1 -> 2 -> 3 -> 4 (labels may differ)
+    assert canonical_form(best.parents, best.indicators) == canonical_form(
+        truth.parents, truth.indicators)

@@ -39,6 +39,10 @@ def test_help_for_every_subcommand():
     assert r.returncode == 0 and "prior" in r.stdout
     r = run("prior", "--help")
     assert r.returncode == 0 and "--growth" in r.stdout
+    for cmd, flag in (("demo", "--fast"), ("fit", "--occlude"), ("summary", "trace"),
+                      ("plot", "--kind")):
+        r = run(cmd, "--help")
+        assert r.returncode == 0 and flag in r.stdout, cmd
 
 
 def test_demo_fast_writes_trace_summary_and_figures(tmp_path):
@@ -58,3 +62,53 @@ def test_demo_fast_writes_trace_summary_and_figures(tmp_path):
     r2 = run("demo", "--out", str(out), "--fast", "--no-progress")
     assert r2.returncode != 0 and "Traceback" not in r2.stderr
     assert len(r2.stderr.strip().splitlines()) == 1
+
+
+@pytest.fixture(scope="module")
+def arm_file(tmp_path_factory):
+    import numpy as np
+
+    from bnptree.data import articulated_arm
+
+    data, _ = articulated_arm(seed=0, n_frames=8)
+    path = tmp_path_factory.mktemp("data") / "arm.npz"
+    np.savez(path, positions=data.positions)
+    return path
+
+
+def test_fit_summary_and_plot_end_to_end(arm_file, tmp_path):
+    out = tmp_path / "fit"
+    r = run("fit", str(arm_file), "--draws", "6", "--tune", "2", "--chains", "2",
+            "--occlude", "0.2", "--missing", "impute", "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert "missing data: impute" in r.stdout
+    for f in ("summary.txt", "trace.nc", "trace/run.pkl", "figures/map_stick_figure.png",
+              "figures/diagnostics.png"):
+        assert (out / f).exists(), f
+    r = run("summary", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "maximum a posteriori tree" in r.stdout and "R-hat" in r.stdout
+    assert "2 chains x 6 draws" in r.stdout
+    # the store folder itself works too, and plot writes where it is told
+    r = run("plot", str(out / "trace"), "--kind", "stick", "--out", str(tmp_path / "figs"))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "figs" / "map_stick_figure.png").exists()
+    assert not (tmp_path / "figs" / "diagnostics.png").exists()
+
+
+@pytest.mark.parametrize("args, words", [
+    (("fit", "no-such-file.npz"), "no such file"),
+    (("fit", "README.md"), "format"),
+    (("fit", "README.md", "--format", "bvh2"), "unknown format"),
+    (("fit", "README.md", "--option", "novalue"), "KEY=VALUE"),
+    (("fit", "README.md", "--occlude", "-1"), "positive"),
+    (("summary", "no-such-dir"), "no such trace"),
+    (("summary", "docs"), "not a bnptree trace store"),
+    (("plot", "docs", "--kind", "pie"), "invalid choice"),
+])
+def test_user_errors_print_one_line_and_exit_non_zero(args, words):
+    r = run(*args)
+    assert r.returncode != 0
+    assert "Traceback" not in r.stderr
+    assert words in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

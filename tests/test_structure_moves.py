@@ -25,6 +25,7 @@ CASES = {
     "stick-indicators": (STICK, moves.GibbsIndicators(), 5),
     "stick-subtree": (STICK, moves.SubtreeMove(), 5),
     "stick-split-merge": (STICK, moves.SplitMerge(), 5),
+    "stick-reversal": (STICK, moves.ChainReversal(), 5),
     "stick-default-kernel": (STICK, default_kernel(STICK), 5),
     "gauss-indicators": (GAUSS, moves.GibbsIndicators(), 6),
     "gauss-subtree": (GAUSS, moves.SubtreeMove(), 6),
@@ -62,7 +63,8 @@ def test_split_merge_without_the_child_assignment_probability_fails():
 def test_no_state_with_an_empty_node_in_a_long_random_run(model):
     rng = np.random.default_rng(21)
     kinds = [moves.GibbsIndicators(), moves.SplitMerge(), moves.SubtreeMove(),
-             Sequence(moves.GibbsIndicators(), moves.SplitMerge(), moves.SubtreeMove())]
+             Sequence(moves.GibbsIndicators(), moves.SplitMerge(), moves.SubtreeMove(),
+                      moves.ChainReversal())]
     state, data = model.sample_prior(9, 2, rng)
     seen_k = set()
     for step in range(200):
@@ -91,13 +93,25 @@ def test_internal_singletons_never_leave_their_node():
 
 
 def test_registered_and_in_the_default_kernel():
-    for n in ("indicators", "split-merge", "subtree"):
+    for n in ("indicators", "split-merge", "subtree", "reversal"):
         assert n in moves.names()
     names = [type(m).__name__ for m in default_kernel(StickFigureModel()).moves]
+    assert names[:4] == ["GibbsIndicators", "SplitMerge", "SubtreeMove", "ChainReversal"]
+    # the Gaussian tree cannot flip a node, so its default kernel has no reversal
+    names = [type(m).__name__ for m in default_kernel(GAUSS).moves]
     assert names[:3] == ["GibbsIndicators", "SplitMerge", "SubtreeMove"]
+    assert "ChainReversal" not in names
     with pytest.raises(ValueError, match="n_aux"):
         moves.GibbsIndicators(n_aux=0)
     with pytest.raises(ValueError, match="weights"):
         moves.GibbsIndicators(weights="approximate")
     with pytest.raises(ValueError, match="n_scans"):
         moves.SplitMerge(n_scans=-1)
+    with pytest.raises(ValueError, match="shift_probability"):
+        moves.SplitMerge(shift_probability=1.0)
+    with pytest.raises(ValueError, match="refit_probability"):
+        moves.SubtreeMove(refit_probability=2.0)
+    with pytest.raises(ValueError, match="flip_probability"):
+        moves.SubtreeMove(flip_probability=-0.1)
+    with pytest.raises(ValueError, match="n_proposals"):
+        moves.ChainReversal(n_proposals=0)

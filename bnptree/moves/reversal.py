@@ -27,6 +27,15 @@ def reverse_path(parents, path) -> np.ndarray:
     return p
 
 
+def reverse_chain(model, state, path):
+    """The state with ``path`` re-hung in reverse (:func:`reverse_path`) and every stick on
+    it turned end for end (``model.flip_node``): the move's deterministic map."""
+    out = state.replace(parents=reverse_path(state.parents, path))
+    for u in path:
+        out = model.flip_node(out, int(u))
+    return out
+
+
 @register("reversal")
 class ChainReversal(Move):
     """Metropolis-Hastings reversal of a root-anchored path (MODEL.md section 7, extended).
@@ -70,9 +79,7 @@ class ChainReversal(Move):
             v = int(rng.choice(np.flatnonzero(_tree.in_subtree(p, r))))
             path = _tree.path_to_root(p, v)  # v, ..., r (the root excluded or not)
             path = [int(u) for u in path if u != 0][::-1]
-            proposal = state.replace(parents=reverse_path(p, path))
-            for u in path:
-                proposal = model.flip_node(proposal, u)
+            proposal = reverse_chain(model, state, path)
             if lp is None:
                 lp = model.log_joint(state, data)
             lp_new = model.log_joint(proposal, data)

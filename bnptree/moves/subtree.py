@@ -27,26 +27,64 @@ class SubtreeMove(Move):
     that hangs from the root with its joint at the wrong end can then re-attach where its
     true joint is.
 
+    With probability ``refit_probability`` (for models with split-merge support:
+    ``fit_nodes``, ``param_scan``, ``log_joint_marginal``) the proposal instead re-fits all
+    of r's parameters under the new parent the way a merge proposes a node (a launch from
+    the data, restricted scans, one final scan with its density), and the reverse density
+    is that of the same procedure under the old parent. A stick that hangs from the wrong
+    joint is usually also at the wrong angles and length for the right one; redrawing T
+    alone cannot move it. These proposals are counted under ``subtree.refit``.
+
     Parameters
     ----------
     n_proposals : int
         Proposals per step.
     flip_probability : float
         Probability of also flipping r (ignored for models without ``flip_node``).
+    refit_probability : float
+        Probability that a proposal re-fits r's parameters (ignored for models without
+        the split-merge methods).
+    n_scans : int
+        Restricted scans that build each refit launch state.
     """
 
     name = "subtree"
 
-    def __init__(self, n_proposals: int = 1, flip_probability: float = 0.5):
+    def __init__(self, n_proposals: int = 1, flip_probability: float = 0.5,
+                 refit_probability: float = 0.5, n_scans: int = 3):
         if not isinstance(n_proposals, int | np.integer) or n_proposals < 1:
             raise ValueError(f"n_proposals must be a positive integer, got {n_proposals!r}")
-        if not 0.0 <= flip_probability <= 1.0:
-            raise ValueError(f"flip_probability must be in [0, 1], got {flip_probability!r}")
+        for name, v in (("flip_probability", flip_probability),
+                        ("refit_probability", refit_probability)):
+            if not 0.0 <= v <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {v!r}")
+        if not isinstance(n_scans, int | np.integer) or n_scans < 0:
+            raise ValueError(f"n_scans must be a non-negative integer, got {n_scans!r}")
         self.n_proposals = int(n_proposals)
         self.flip_probability = float(flip_probability)
+        self.refit_probability = float(refit_probability)
+        self.n_scans = int(n_scans)
+
+    def _refit(self, state, model, data, rng, r, q):
+        """Re-attach r under q with its parameters re-proposed from a data launch; returns
+        ``(proposal, log target ratio + log proposal ratio)`` on the y-marginal joint."""
+        from .splitmerge import _propose
+
+        S = np.flatnonzero(state.indicators == r)
+        none = np.zeros(0, dtype=np.int64)
+        moved = state.replace(parents=_tree.reattach(state.parents, r, q))
+        proposal, log_fwd = _propose(model, moved, data, r, None, S, none, rng, self.n_scans)
+        _, log_rev = _propose(model, state, data, r, None, S, none, rng, self.n_scans,
+                              target=state)
+        ratio = (model.log_joint_marginal(proposal, data) - model.log_joint_marginal(state, data)
+                 + log_rev - log_fwd)
+        return proposal, ratio, S
 
     def step(self, state, model, data, rng):
         n_prop = n_acc = 0
+        refit = [0, 0]
+        can_refit = all(hasattr(model, f) for f in ("fit_nodes", "param_scan",
+                                                    "log_joint_marginal"))
         lp = None
         for _ in range(self.n_proposals):
             K = state.parents.size - 1
@@ -60,6 +98,13 @@ class SubtreeMove(Move):
             if candidates.size == 0:
                 continue
             q = int(rng.choice(candidates))
+            if can_refit and rng.random() < self.refit_probability:
+                proposal, ratio, moved = self._refit(state, model, data, rng, r, q)
+                refit[0] += 1
+                if np.log(rng.random()) < ratio:
+                    state, lp = model.sample_latents(proposal, data, moved, rng), None
+                    refit[1] += 1
+                continue
             if hasattr(model, "flip_node") and rng.random() < self.flip_probability:
                 out = model.propose_attachment(state, data, r, q, rng, flip=True)
             else:
@@ -72,8 +117,10 @@ class SubtreeMove(Move):
             if np.log(rng.random()) < lp_new - lp + log_rev - log_fwd:
                 state, lp = proposal, lp_new
                 n_acc += 1
-        return state, MoveInfo.single(self.name, n_prop, n_acc)
+        info = MoveInfo.single(self.name, n_prop, n_acc)
+        return state, info.merge(MoveInfo.single(f"{self.name}.refit", *refit))
 
     def __repr__(self) -> str:
         return (f"SubtreeMove(n_proposals={self.n_proposals}, "
-                f"flip_probability={self.flip_probability})")
+                f"flip_probability={self.flip_probability}, "
+                f"refit_probability={self.refit_probability})")

@@ -1,0 +1,91 @@
+"""Turning sticks end for end (flip_node), the chain reversal it enables, and the move
+variants built on it (docs/moves.md): deterministic properties that the Geweke tests in
+test_structure_moves.py rely on."""
+
+import numpy as np
+
+from bnptree import StickFigureModel, moves
+from bnptree.data import articulated_arm
+from bnptree.models.stickfigure import rotate
+from bnptree.moves.reversal import reverse_chain, reverse_path
+
+MODEL = StickFigureModel()
+
+
+def fitted_positions(state):
+    c = state.indicators
+    return rotate(state.theta[c], state.y[:, None, :]) + state.T[c]
+
+
+def test_flip_is_an_involution_that_keeps_every_marker_in_place():
+    data, truth = articulated_arm(seed=0)
+    flipped = MODEL.flip_node(truth, 2)
+    np.testing.assert_allclose(fitted_positions(flipped), fitted_positions(truth), atol=1e-12)
+    # the joint moved to the old distal end, the angle turned by pi
+    np.testing.assert_allclose(flipped.T[2], MODEL.joint_means(truth)[2], atol=1e-12)
+    np.testing.assert_allclose(np.cos(flipped.theta[2]), -np.cos(truth.theta[2]), atol=1e-12)
+    back = MODEL.flip_node(flipped, 2)
+    for f in ("T", "y"):
+        np.testing.assert_allclose(getattr(back, f), getattr(truth, f), atol=1e-12)
+    np.testing.assert_allclose(np.exp(1j * back.theta), np.exp(1j * truth.theta), atol=1e-12)
+    # local positions keep their prior density (mirrored about l/2), so only the tree terms
+    # (the joint and the angles relative to parent and child) change the log joint
+    assert np.isfinite(MODEL.log_joint(flipped, data))
+    assert MODEL.log_joint(flipped, data) < MODEL.log_joint(truth, data) - 100
+
+
+def test_reverse_path_reverses_and_is_its_own_inverse():
+    p = np.array([-1, 0, 1, 2, 2, 0])  # 1 -> 2 -> {3, 4}; 5 a second root child
+    q = reverse_path(p, [1, 2, 3])
+    np.testing.assert_array_equal(q, [-1, 2, 3, 0, 2, 0])  # 3 under the root, 4 stays on 2
+    np.testing.assert_array_equal(reverse_path(q, [3, 2, 1]), p)
+
+
+def test_chain_reversal_turns_an_upside_down_arm_the_right_way_up():
+    data, truth = articulated_arm(seed=0)
+    # the arm grown from its free end: every stick flipped and the chain re-hung
+    upside = reverse_chain(MODEL, truth, [1, 2, 3, 4])
+    np.testing.assert_array_equal(upside.parents, [-1, 2, 3, 4, 0])
+    np.testing.assert_allclose(fitted_positions(upside), fitted_positions(truth), atol=1e-12)
+    assert MODEL.log_joint(upside, data) < MODEL.log_joint(truth, data) - 1000
+    # the move's map, applied to the reversed path, is the way back (an involution)
+    back = reverse_chain(MODEL, upside, [4, 3, 2, 1])
+    np.testing.assert_array_equal(back.parents, truth.parents)
+    for f in ("T", "y"):
+        np.testing.assert_allclose(getattr(back, f), getattr(truth, f), atol=1e-12)
+    np.testing.assert_allclose(np.exp(1j * back.theta), np.exp(1j * truth.theta), atol=1e-12)
+    # and the move proposes it (r = 4 is the only root child, v = 1 one of four choices)
+    # and accepts it: from the upside-down arm, every accepted proposal raises the joint
+    rng = np.random.default_rng(0)
+    move = moves.ChainReversal()
+    state, lp, accepted = upside, MODEL.log_joint(upside, data), 0
+    for _ in range(40):
+        state, info = move.step(state, MODEL, data, rng)
+        accepted += info.counts["reversal"][1]
+        assert MODEL.log_joint(state, data) >= lp - 50
+        lp = MODEL.log_joint(state, data)
+    assert accepted >= 1
+    assert lp > MODEL.log_joint(upside, data) + 1000
+
+
+def test_launch_variants_hold_both_orientations():
+    data, truth = articulated_arm(seed=0)
+    variants = MODEL.launch_variants(truth, data, [3, 4])
+    assert len(variants) == 2 and variants[0] is truth
+    other = variants[1]
+    np.testing.assert_allclose(np.cos(other.theta[[3, 4]]), -np.cos(truth.theta[[3, 4]]),
+                               atol=1e-12)
+    np.testing.assert_allclose(other.T[3], MODEL.joint_means(truth)[3], atol=1e-12)
+    np.testing.assert_array_equal(other.theta[[1, 2]], truth.theta[[1, 2]])
+
+
+def test_shift_and_refit_proposals_are_counted():
+    rng = np.random.default_rng(2)
+    data, truth = articulated_arm(seed=0)
+    sm = moves.SplitMerge(n_proposals=40, shift_probability=0.9)
+    _, info = sm.step(truth, MODEL, data, rng)
+    assert info.counts["split-merge.shift"][0] > 0
+    st = moves.SubtreeMove(n_proposals=10, refit_probability=1.0)
+    _, info = st.step(truth, MODEL, data, rng)
+    # (proposals for the root child of a chain have no candidate parent and are skipped)
+    assert info.counts["subtree.refit"][0] > 0 and info.counts["subtree"][0] == 0
