@@ -136,7 +136,7 @@ def _write_outputs(trace, data, out: str, elapsed: float, truth=None) -> str:
     return text
 
 
-PLOT_KINDS = ("stick", "diagnostics", "all")
+PLOT_KINDS = ("stick", "density", "samples", "diagnostics", "gif", "all")
 
 
 def _write_figures(trace, out: str, kind: str) -> list[str]:
@@ -153,18 +153,25 @@ def _write_figures(trace, out: str, kind: str) -> list[str]:
     os.makedirs(out, exist_ok=True)
     written = []
     data = trace.data
+    frames = np.linspace(0, data.n_frames - 1, 4).astype(int)
+
+    def save(fig, name):
+        written.append(os.path.join(out, name))
+        fig.savefig(written[-1], dpi=110)
+        plt.close(fig)
+
     if kind in ("stick", "all"):
-        frames = np.linspace(0, data.n_frames - 1, 4).astype(int)
-        fig = plot.plot_stick_figure(trace.map_state(), data, frames,
-                                     title="maximum a posteriori stick figure")
-        written.append(os.path.join(out, "map_stick_figure.png"))
-        fig.savefig(written[-1], dpi=110)
-        plt.close(fig)
+        save(plot.plot_stick_figure(trace.map_state(), data, frames,
+                                    title="maximum a posteriori stick figure"),
+             "map_stick_figure.png")
+    if kind in ("density", "all"):
+        save(plot.plot_predictive_density(trace, frames[1:]), "predictive_density.png")
+    if kind in ("samples", "all"):
+        save(plot.plot_posterior_samples(trace, n=3), "posterior_samples.png")
     if kind in ("diagnostics", "all"):
-        fig = plot.plot_diagnostics(trace)
-        written.append(os.path.join(out, "diagnostics.png"))
-        fig.savefig(written[-1], dpi=110)
-        plt.close(fig)
+        save(plot.plot_diagnostics(trace), "diagnostics.png")
+    if kind in ("gif", "all"):
+        written.append(plot.animate(trace.map_state(), data, os.path.join(out, "map.gif")))
     return written
 
 

@@ -50,7 +50,8 @@ def test_demo_fast_writes_trace_summary_and_figures(tmp_path):
     r = run("demo", "--out", str(out), "--fast", "--no-progress")
     assert r.returncode == 0, r.stderr
     for f in ("summary.txt", "trace.nc", "trace/run.pkl", "figures/map_stick_figure.png",
-              "figures/truth.png", "figures/diagnostics.png"):
+              "figures/truth.png", "figures/diagnostics.png", "figures/predictive_density.png",
+              "figures/posterior_samples.png", "figures/map.gif"):
         assert (out / f).exists(), f
     text = (out / "summary.txt").read_text()
     assert "posterior of the number of sticks" in text and "R-hat" in text

@@ -2,6 +2,7 @@
 
 import matplotlib
 import numpy as np
+import pytest
 
 from bnptree import plot
 from bnptree.data import articulated_arm
@@ -31,3 +32,62 @@ def test_diagnostics_figure():
     fig = plot.plot_diagnostics(trace)
     assert len(fig.axes) == 3
     assert len(fig.axes[0].lines) == 2  # one line per chain
+
+
+def _short_trace(missing="marginalize", data=None):
+    import bnptree
+
+    if data is None:
+        data, _ = articulated_arm()
+    model = bnptree.StickFigureModel(missing=missing)
+    return bnptree.sample(model, data, draws=6, tune=2, chains=2, seed=0, progress=False)
+
+
+def test_predictive_density_is_a_normalised_density_with_contours_per_frame():
+    trace = _short_trace()
+    xs, ys, logd = plot.predictive_log_density(trace, 5, grid=120, n_draws=4, pad=0.6)
+    cell = (xs[1] - xs[0]) * (ys[1] - ys[0])
+    # a mixture of Gaussians in the original units: integrates to about one on a wide grid
+    assert np.exp(logd).sum() * cell == pytest.approx(1.0, abs=0.05)
+    # it is highest near the observed markers
+    x = trace.data.to_original(trace.data.positions)[:, 5]
+    i = np.abs(ys[:, None] - x[None, :, 1]).argmin(axis=0)
+    j = np.abs(xs[:, None] - x[None, :, 0]).argmin(axis=0)
+    assert np.median(logd[i, j]) > np.percentile(logd, 75)
+    fig = plot.plot_predictive_density(trace, frames=[0, 10], grid=30, n_draws=3)
+    panels = [ax for ax in fig.axes if ax.get_title().startswith("frame")]
+    assert len(panels) == 2
+    from matplotlib.collections import PathCollection
+
+    for ax in panels:
+        assert any(not isinstance(c, PathCollection) for c in ax.collections)  # contours
+        assert any(isinstance(c, PathCollection) for c in ax.collections)  # markers
+
+
+def test_posterior_samples_side_by_side():
+    trace = _short_trace()
+    fig = plot.plot_posterior_samples(trace, frame=3, n=3)
+    assert len(fig.axes) == 3
+    for ax in fig.axes:
+        n = int(ax.get_title().split(": ")[1].split()[0])
+        assert len(ax.lines) == n  # one stick drawn per stick of that draw
+
+
+def test_imputed_against_true_markers_and_the_animation(tmp_path):
+    from PIL import Image
+
+    from bnptree.data import bar_edges, occlude
+
+    data, truth = articulated_arm()
+    hidden = occlude(data, width=0.2)
+    trace = _short_trace("impute", hidden)
+    fig = plot.plot_imputed(trace, data, frames=[10, 20], bar=bar_edges(data, 0.2))
+    for ax, f in zip(fig.axes, [10, 20], strict=True):
+        n_hidden = int((~hidden.mask[:, f]).sum())
+        sizes = sorted(len(c.get_offsets()) for c in ax.collections
+                       if hasattr(c, "get_offsets"))
+        assert sizes.count(n_hidden) >= 2  # true and imputed, one point per hidden marker
+        assert ax.patches  # the bar
+    path = plot.animate(truth, data, str(tmp_path / "arm.gif"), fps=10)
+    with Image.open(path) as im:
+        assert im.n_frames == data.n_frames

@@ -14,9 +14,9 @@ import numpy as np
 
 from ..markers import MarkerData
 
-__all__ = ["FORMATS", "load", "load_csv", "load_hopkins", "load_npz"]
+__all__ = ["FORMATS", "load", "load_bvh", "load_csv", "load_hopkins", "load_npz"]
 
-PLANNED = {".bvh": "bvh", ".c3d": "c3d"}
+PLANNED = {".c3d": "c3d"}
 
 
 def _finish(raw, normalize, names=None, labels=None, frame_rate=None):
@@ -132,14 +132,21 @@ def load_npz(path, normalize: bool = True) -> MarkerData:
                    frame_rate=rate)
 
 
-FORMATS = {"hopkins": load_hopkins, "csv": load_csv, "npz": load_npz}
-EXTENSIONS = {".mat": "hopkins", ".csv": "csv", ".npz": "npz"}
+def load_bvh(path, **options) -> MarkerData:
+    """A BVH motion-capture file with virtual markers (see :func:`bnptree.data.bvh.load_bvh`)."""
+    from .bvh import load_bvh as _load
+
+    return _load(path, **options)
+
+
+FORMATS = {"bvh": load_bvh, "hopkins": load_hopkins, "csv": load_csv, "npz": load_npz}
+EXTENSIONS = {".bvh": "bvh", ".mat": "hopkins", ".csv": "csv", ".npz": "npz"}
 
 
 def load(path, format: str | None = None, **options) -> MarkerData:
     """Read a file into MarkerData, choosing the reader from ``format`` or the extension.
 
-    Formats: ``hopkins`` (.mat), ``csv``, ``npz``. Raises FileNotFoundError for a missing
+    Formats: ``bvh``, ``hopkins`` (.mat), ``csv``, ``npz``. Raises FileNotFoundError for a missing
     file and ValueError for an unknown format or a malformed file.
     """
     if not os.path.exists(path):

@@ -1,0 +1,39 @@
+"""The occluded articulated arm (paper section 4.2, Fig. 9): a vertical bar passes left to
+right through the frames; the hidden markers are imputed (or integrated out) while the
+structure is learned.
+
+    python examples/occluded_arm.py [--fast] [--marginalize]
+"""
+
+import sys
+
+import numpy as np
+
+import bnptree
+from bnptree.data import articulated_arm, occlude
+from bnptree.diagnostics import adjusted_rand_index
+
+
+def main(fast: bool = False, missing: str = "impute") -> None:
+    data, truth = articulated_arm(seed=0)
+    hidden = occlude(data, width=0.2)
+    print(f"occluded arm: {(~hidden.mask).sum()} of {hidden.mask.size} marker positions "
+          f"hidden by the bar; missing data: {missing}")
+    model = bnptree.StickFigureModel(missing=missing)
+    draws, tune, chains = (4, 2, 1) if fast else (200, 400, 4)
+    trace = bnptree.sample(model, hidden, draws=draws, tune=tune, chains=chains, seed=0,
+                           progress=not fast)
+    best = trace.map_state()
+    ari = adjusted_rand_index(truth.indicators, best.indicators)
+    print(f"MAP: {best.n_nodes} sticks, adjusted Rand index against the truth {ari:.3f}")
+    pred = np.asarray(trace.posterior["missing_predictive"])  # (chain, draw, I, F, 2)
+    gone = ~hidden.mask
+    mean = pred.reshape((-1,) + pred.shape[2:]).mean(axis=0)  # NaN only where observed
+    err = np.linalg.norm(mean[gone] - data.positions[gone], axis=-1)
+    print(f"imputed positions: RMSE {np.sqrt(np.mean(err**2)):.4f} model units "
+          f"(marker noise sd 0.03) over {gone.sum()} hidden entries")
+
+
+if __name__ == "__main__":
+    main(fast="--fast" in sys.argv, missing="marginalize" if "--marginalize" in sys.argv
+         else "impute")

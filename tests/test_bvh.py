@@ -1,0 +1,83 @@
+"""The BVH reader on the CMU walker (subject 35, trial 01) and on damaged files."""
+
+import os
+
+import numpy as np
+import pytest
+
+from bnptree.data import load, load_bvh, read_bvh
+
+SHARED = os.path.join(os.path.dirname(__file__), "..", "..", "shared")
+WALK = os.path.join(SHARED, "data", "cmu", "35_01.bvh")
+
+
+def test_hierarchy_and_motion_of_the_cmu_walker():
+    bvh = read_bvh(WALK)
+    assert bvh.names[0] == "Hips" and bvh.parents[0] == -1
+    assert sum(n.endswith("_end") for n in bvh.names) == 7  # 31 joints + 7 end sites
+    assert len(bvh.names) == 38
+    assert bvh.motion.shape == (359, 96)  # 6 root channels + 30 joints x 3
+    assert bvh.frame_time == pytest.approx(1 / 120, rel=1e-3)
+
+
+def test_forward_kinematics_keeps_every_bone_length_over_the_frames():
+    bvh = read_bvh(WALK)
+    pos = bvh.positions()  # (F, J, 3)
+    child = np.flatnonzero(bvh.parents >= 0)
+    lengths = np.linalg.norm(pos[:, child] - pos[:, bvh.parents[child]], axis=-1)
+    np.testing.assert_allclose(lengths, np.linalg.norm(bvh.offsets[child], axis=1)[None]
+                               * np.ones((bvh.n_frames, 1)), atol=1e-9)
+    # a walk: the root travels, the head stays above the hips, the feet near the floor
+    j = {n: k for k, n in enumerate(bvh.names)}
+    assert np.linalg.norm(pos[-1, 0, [0, 2]] - pos[0, 0, [0, 2]]) > 30
+    assert np.all(pos[:, j["Head"], 1] > pos[:, j["Hips"], 1])
+    feet = pos[:, [j["LeftFoot"], j["RightFoot"]], 1]
+    assert np.all(feet < pos[:, [j["Hips"]], 1] - 10)
+    # the feet take turns in front (the stride alternates)
+    ahead = np.sign(pos[1:, j["LeftFoot"], 2] - pos[1:, j["RightFoot"], 2])
+    assert np.count_nonzero(np.diff(ahead)) >= 2
+
+
+def test_walker_markers_like_the_papers_walking_man():
+    data = load(WALK)
+    assert data.positions.shape == (40, 35, 2)
+    assert data.labels.min() == 1 and np.all(np.bincount(data.labels)[1:] >= 1)
+    # per-frame centring and an invertible scale (MODEL.md section 8)
+    np.testing.assert_allclose(data.positions.mean(axis=0), 0.0, atol=1e-12)
+    raw = load_bvh(WALK, normalize=False)
+    np.testing.assert_allclose(data.to_original(data.positions), raw.positions, atol=1e-9)
+    # side view: the vertical axis is the file's Y, the horizontal the direction of travel
+    x = raw.positions[..., 0]
+    assert x.mean(axis=0)[-1] - x.mean(axis=0)[0] > 30
+    # markers of one bone move rigidly with it: their distances stay constant in 3-D, so in
+    # the side view the spread along a leg bone stays bounded
+    front = load_bvh(WALK, view="front", normalize=False)
+    assert not np.allclose(front.positions, raw.positions)
+    few = load_bvh(WALK, n_markers=30, n_frames=10, start=5)
+    assert few.positions.shape == (30, 10, 2)
+
+
+def test_bad_options_and_damaged_files(tmp_path):
+    with pytest.raises(ValueError, match="view"):
+        load_bvh(WALK, view="top")
+    with pytest.raises(ValueError, match="n_frames"):
+        load_bvh(WALK, n_frames=1000)
+    with pytest.raises(ValueError, match="n_markers"):
+        load_bvh(WALK, n_markers=3)
+    text = open(WALK).read()
+    cases = {
+        "truncated.bvh": (text[: len(text) // 2], "truncated"),
+        "nohier.bvh": ("MOTION\nFrames: 1\n", "not a BVH"),
+        "hieronly.bvh": (text[: text.index("MOTION")], "no MOTION"),
+        "noframes.bvh": (text[: text.index("Frames:")] + "Frames: 0\nFrame Time: .01\n",
+                         "no frames"),
+    }
+    head, _, rows = text.partition("Frame Time: .0083333\n")
+    bad_row = rows.splitlines()
+    bad_row[3] = " ".join(bad_row[3].split()[:-1])
+    cases["channels.bvh"] = (head + "Frame Time: .0083333\n" + "\n".join(bad_row), "channels")
+    for name, (content, words) in cases.items():
+        p = tmp_path / name
+        p.write_text(content)
+        with pytest.raises(ValueError, match=words):
+            load(str(p))
