@@ -92,10 +92,6 @@ def test_npz_round_trip_and_errors(tmp_path):
 def test_dispatch_errors(tmp_path):
     with pytest.raises(FileNotFoundError):
         load(str(tmp_path / "missing.csv"))
-    p = tmp_path / "take.c3d"
-    p.write_bytes(b"\0" * 16)
-    with pytest.raises(ValueError, match="not supported yet"):
-        load(str(p))
     q = tmp_path / "data.txt"
     q.write_text("1 2 3")
     with pytest.raises(ValueError, match="extension"):

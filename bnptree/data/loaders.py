@@ -14,9 +14,8 @@ import numpy as np
 
 from ..markers import MarkerData
 
-__all__ = ["FORMATS", "load", "load_bvh", "load_csv", "load_hopkins", "load_npz"]
+__all__ = ["FORMATS", "load", "load_bvh", "load_c3d", "load_csv", "load_hopkins", "load_npz"]
 
-PLANNED = {".c3d": "c3d"}
 
 
 def _finish(raw, normalize, names=None, labels=None, frame_rate=None):
@@ -139,23 +138,29 @@ def load_bvh(path, **options) -> MarkerData:
     return _load(path, **options)
 
 
-FORMATS = {"bvh": load_bvh, "hopkins": load_hopkins, "csv": load_csv, "npz": load_npz}
-EXTENSIONS = {".bvh": "bvh", ".mat": "hopkins", ".csv": "csv", ".npz": "npz"}
+def load_c3d(path, **options) -> MarkerData:
+    """A C3D file (optional extra ``bnptree[c3d]``; see :func:`bnptree.data.c3d_io.load_c3d`)."""
+    from .c3d_io import load_c3d as _load
+
+    return _load(path, **options)
+
+
+FORMATS = {"bvh": load_bvh, "c3d": load_c3d, "hopkins": load_hopkins, "csv": load_csv,
+           "npz": load_npz}
+EXTENSIONS = {".bvh": "bvh", ".c3d": "c3d", ".mat": "hopkins", ".csv": "csv", ".npz": "npz"}
 
 
 def load(path, format: str | None = None, **options) -> MarkerData:
     """Read a file into MarkerData, choosing the reader from ``format`` or the extension.
 
-    Formats: ``bvh``, ``hopkins`` (.mat), ``csv``, ``npz``. Raises FileNotFoundError for a missing
-    file and ValueError for an unknown format or a malformed file.
+    Formats: ``bvh``, ``c3d`` (optional extra), ``hopkins`` (.mat), ``csv``, ``npz``. Raises
+    FileNotFoundError for a missing file and ValueError for an unknown format or a malformed
+    file.
     """
     if not os.path.exists(path):
         raise FileNotFoundError(f"no such file: {path}")
     ext = os.path.splitext(str(path))[1].lower()
     if format is None:
-        if ext in PLANNED:
-            raise ValueError(f"{PLANNED[ext]} files are not supported yet (planned); "
-                             f"supported formats: {', '.join(FORMATS)}")
         if ext not in EXTENSIONS:
             raise ValueError(f"cannot tell the format of {path!r} from its extension; pass "
                              f"format= one of {', '.join(FORMATS)}")

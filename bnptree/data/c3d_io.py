@@ -1,0 +1,94 @@
+"""C3D optical motion-capture files through the ``c3d`` package (the optional extra
+``pip install "bnptree[c3d]"``): a reader to MarkerData and a writer (used by the tests)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+__all__ = ["PLANES", "load_c3d", "write_c3d"]
+
+PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zy": (2, 1), "zx": (2, 0)}
+
+
+def _c3d():
+    try:
+        import c3d
+    except ImportError:  # pragma: no cover - exercised only without the extra
+        raise ValueError("reading C3D files needs the optional package 'c3d': "
+                         "pip install \"bnptree[c3d]\"") from None
+    return c3d
+
+
+def read_c3d_points(path):
+    """``(positions (I, F, 3) with NaN in gaps, names, point rate)`` from a C3D file."""
+    c3d = _c3d()
+    try:
+        with open(path, "rb") as fh, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            reader = c3d.Reader(fh)
+            names = [str(n).strip() for n in reader.point_labels]
+            rate = float(reader.point_rate)
+            frames = [p for _, p, _ in reader.read_frames(copy=True)]
+    except (OSError, ValueError, KeyError, IndexError, EOFError, AssertionError) as exc:
+        raise ValueError(f"{path}: not a readable C3D file ({exc})") from None
+    except Exception as exc:  # struct.error and friends from a damaged file
+        raise ValueError(f"{path}: not a readable C3D file ({type(exc).__name__}: {exc})"
+                         ) from None
+    if not frames:
+        raise ValueError(f"{path}: the file has no frames")
+    pts = np.stack(frames, axis=1)  # (I, F, 5): x, y, z, residual, cameras
+    xyz = pts[..., :3].astype(float)
+    xyz[pts[..., 3] < 0] = np.nan  # a negative residual marks a gap
+    if len(names) != xyz.shape[0]:
+        names = [f"marker{i}" for i in range(xyz.shape[0])]
+    return xyz, names, rate
+
+
+def load_c3d(path, plane: str = "xz", drop_empty: bool = True, normalize: bool = True):
+    """A C3D file as :class:`~bnptree.MarkerData`: marker labels kept as ``names``, gaps as
+    NaN, projected orthographically onto ``plane`` (two of x, y, z; default ``"xz"``: x
+    across, z up, the usual laboratory frame). Markers never observed are dropped (with
+    ``drop_empty``) or are an error."""
+    from ..markers import MarkerData
+
+    if plane not in PLANES:
+        raise ValueError(f"plane must be one of {', '.join(PLANES)}, got {plane!r}")
+    xyz, names, rate = read_c3d_points(path)
+    raw = xyz[..., list(PLANES[plane])]
+    seen = ~np.all(np.isnan(raw[..., 0]), axis=1)
+    if drop_empty and not seen.all():
+        raw = raw[seen]
+        names = [n for n, s in zip(names, seen, strict=True) if s]
+    if raw.shape[0] == 0:
+        raise ValueError(f"{path}: no marker is observed in any frame")
+    if normalize:
+        return MarkerData.from_raw(raw, names=names, frame_rate=rate)
+    return MarkerData(raw, names=names, frame_rate=rate)
+
+
+def write_c3d(path, positions, names=None, rate: float = 100.0) -> None:
+    """Write 3-D marker positions (I, F, 3), NaN for gaps, to a C3D file."""
+    c3d = _c3d()
+    x = np.asarray(positions, dtype=float)
+    if x.ndim != 3 or x.shape[2] != 3:
+        raise ValueError(f"positions must have shape (I, F, 3), got {x.shape}")
+    I, F, _ = x.shape
+    names = [f"marker{i}" for i in range(I)] if names is None else [str(n) for n in names]
+    if len(names) != I:
+        raise ValueError(f"need {I} names, got {len(names)}")
+    writer = c3d.Writer(point_rate=float(rate))
+    frames = []
+    for f in range(F):
+        p = np.zeros((I, 5), dtype=np.float32)
+        gap = np.isnan(x[:, f, 0])
+        p[:, :3] = np.where(gap[:, None], 0.0, x[:, f])
+        p[gap, 3] = -1.0
+        frames.append((p, np.zeros((0, 0), dtype=np.float32)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "no analog data": markers only, by design
+        writer.add_frames(frames)
+        writer.set_point_labels(names)
+        with open(path, "wb") as fh:
+            writer.write(fh)
