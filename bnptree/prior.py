@@ -165,8 +165,14 @@ class TreePrior:
         alive = np.ones(p.size, dtype=bool) if alive is None else np.asarray(alive, bool)
         live = np.flatnonzero(alive)
         K = live.size - 1
-        N = _tree.subtree_sizes(p, counts)
-        logA = self.path_factors(p, N)
+        anc = _tree.ancestor_matrix(p)  # cached per tree: the sweep's hot path
+        N = anc.T @ counts
+        N[0] = counts.sum()
+        step = np.zeros(p.size)
+        nz = N > 0
+        nz[0] = False
+        step[nz] = np.log(N[nz]) - np.log1p(N[nz])
+        logA = anc @ step  # = path_factors(p, N)
         existing = np.full(p.size, -np.inf)
         new = np.full(p.size, -np.inf)
         nodes = live[1:]

@@ -11,6 +11,8 @@ All functions are pure: they take arrays and return new arrays. Labels carry no 
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 __all__ = [
@@ -20,6 +22,7 @@ __all__ = [
     "children",
     "depths",
     "in_subtree",
+    "ancestor_matrix",
     "node_counts",
     "node_sets",
     "path_to_root",
@@ -140,6 +143,27 @@ def depths(parents) -> np.ndarray:
 def tree_depth(parents) -> int:
     """Largest node depth (0 for a tree with only the root)."""
     return int(depths(parents).max())
+
+
+@lru_cache(maxsize=512)
+def _ancestors_cached(key: bytes) -> np.ndarray:
+    p = np.frombuffer(key, dtype=np.int64)
+    n = p.size
+    anc = np.zeros((n, n))
+    for k in topological_order(p)[1:]:
+        anc[k] = anc[p[k]]
+        anc[k, k] = 1.0
+    anc.setflags(write=False)
+    return anc
+
+
+def ancestor_matrix(parents) -> np.ndarray:
+    """``M[k, a] = 1`` when a is k or one of its ancestors, the root excluded (read-only,
+    cached per tree). ``M.T @ counts`` gives the subtree sizes of the non-root nodes and
+    ``M @ v`` sums v along every path to the root: the vectorised form of the Gibbs path
+    factors (MODEL.md section 1)."""
+    p = np.ascontiguousarray(parents, dtype=np.int64)
+    return _ancestors_cached(p.tobytes())
 
 
 def subtree_sizes(parents, counts) -> np.ndarray:

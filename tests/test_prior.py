@@ -257,3 +257,31 @@ def test_bad_arguments_raise():
         prior.update_growth(6, 5, rng, 1.0, 1.0)
     with pytest.raises(ValueError, match="datum"):
         prior.gibbs_weights([-1, 0], [1, 1], 5)
+
+
+def test_reduced_weights_fast_path_equals_the_path_factor_definition():
+    # the vectorised (ancestor-matrix) weights against the definition of MODEL.md section 1
+    from bnptree import tree as T
+
+    rng = np.random.default_rng(5)
+    prior = TreePrior(1.7)
+    for _ in range(200):
+        parents, c = prior.sample(int(rng.integers(1, 15)), rng)
+        counts = T.node_counts(c, parents.size)
+        alive = np.ones(parents.size, dtype=bool)
+        leaves = [k for k in range(1, parents.size) if not np.any(parents == k)]
+        if leaves and rng.random() < 0.3:  # an empty leaf, as during a Gibbs sweep
+            dead = int(rng.choice(leaves))
+            counts[dead], alive[dead] = 0, False
+        existing, new = prior.reduced_weights(parents, counts, alive)
+        N = T.subtree_sizes(parents, counts)
+        logA = prior.path_factors(parents, N)
+        K = alive.sum() - 1
+        for k in range(parents.size):
+            if not alive[k]:
+                assert existing[k] == -np.inf and new[k] == -np.inf
+                continue
+            assert new[k] == pytest.approx(np.log(1.7) - np.log(K + 1) + logA[k], abs=1e-12)
+            if k:
+                want = np.log(counts[k] + 1) + np.log(N[k] / (N[k] + 1)) + logA[parents[k]]
+                assert existing[k] == pytest.approx(want, abs=1e-12)

@@ -259,14 +259,22 @@ class StickFigureModel:
         return out
 
     def _sample_theta_chain(self, theta_parent, rng) -> np.ndarray:
+        """theta_k1 ~ vM(theta_rho1, kappa_rho), then frame by frame the normalised product
+        of eq. (5) (MODEL.md section 2), vectorised over the B nodes. The draws are those of
+        ``vonmises_sample`` (numpy's sampler around 0, shifted and wrapped), inlined because
+        this loop is the hot path of the Gibbs auxiliaries."""
         h = self.hyper
         B, F = theta_parent.shape
         th = np.empty((B, F))
+        zeros = np.zeros(B)
+        two_pi = 2.0 * np.pi
         th[:, 0] = vonmises_sample(theta_parent[:, 0], h.kappa_rho, rng)
+        cos_p, sin_p = h.kappa_rho * np.cos(theta_parent), h.kappa_rho * np.sin(theta_parent)
         for f in range(1, F):
-            c = h.kappa_nd * np.cos(th[:, f - 1]) + h.kappa_rho * np.cos(theta_parent[:, f])
-            s = h.kappa_nd * np.sin(th[:, f - 1]) + h.kappa_rho * np.sin(theta_parent[:, f])
-            th[:, f] = vonmises_sample(np.arctan2(s, c), np.hypot(c, s), rng)
+            c = h.kappa_nd * np.cos(th[:, f - 1]) + cos_p[:, f]
+            s = h.kappa_nd * np.sin(th[:, f - 1]) + sin_p[:, f]
+            draw = rng.vonmises(zeros, np.hypot(c, s))
+            th[:, f] = np.mod(draw + np.arctan2(s, c) + np.pi, two_pi) - np.pi
         return th
 
     def theta_log_prior(self, theta, theta_parent) -> np.ndarray:
