@@ -2,6 +2,10 @@
 right through the frames; the hidden markers are imputed (or integrated out) while the
 structure is learned.
 
+The bar is a tenth of the arm's horizontal extent wide. With a bar twice as wide, whole
+sticks vanish in some frames (15 stick-frames); the paper's kappa_nd = 1 then leaves their
+angles almost free there, and no model-based imputation of those markers can be good.
+
     python examples/occluded_arm.py [--fast] [--marginalize]
 """
 
@@ -13,10 +17,12 @@ import bnptree
 from bnptree.data import articulated_arm, occlude
 from bnptree.diagnostics import adjusted_rand_index
 
+WIDTH = 0.1
+
 
 def main(fast: bool = False, missing: str = "impute") -> None:
     data, truth = articulated_arm(seed=0)
-    hidden = occlude(data, width=0.2)
+    hidden = occlude(data, width=WIDTH)
     print(f"occluded arm: {(~hidden.mask).sum()} of {hidden.mask.size} marker positions "
           f"hidden by the bar; missing data: {missing}")
     model = bnptree.StickFigureModel(missing=missing)
@@ -32,6 +38,9 @@ def main(fast: bool = False, missing: str = "impute") -> None:
     err = np.linalg.norm(mean[gone] - data.positions[gone], axis=-1)
     print(f"imputed positions: RMSE {np.sqrt(np.mean(err**2)):.4f} model units "
           f"(marker noise sd 0.03) over {gone.sum()} hidden entries")
+    near = bnptree.StickFigureModel(missing="impute").initial_imputation(hidden)  # nearest frame
+    base = np.linalg.norm(near[gone] - data.positions[gone], axis=-1)
+    print(f"for comparison, the nearest observed frame: RMSE {np.sqrt(np.mean(base**2)):.4f}")
 
 
 if __name__ == "__main__":

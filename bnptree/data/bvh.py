@@ -193,7 +193,8 @@ def _view_axes(view, pos: np.ndarray, up: int) -> np.ndarray:
 
 def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 1,
              stop: int | None = None, view="side", up: str = "Y", min_bone: float = 0.1,
-             marker_offset: float = 0.05, seed: int = 0, normalize: bool = True):
+             marker_offset: float = 0.05, seed: int = 0, normalize: bool = True,
+             scale="auto"):
     """A BVH recording as :class:`~bnptree.MarkerData` with virtual markers on its bones.
 
     Forward kinematics gives every joint's 3-D position; each bone (a joint to its child,
@@ -203,7 +204,8 @@ def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 
     like optical markers. Frames ``start`` to ``stop`` (the CMU files' frame 0 is a T-pose)
     are subsampled evenly to ``n_frames`` (None keeps them all); ``view`` projects
     orthographically ('side' by default, as the paper's walking man). ``labels`` is the bone
-    (1-based, in ``names`` order) each marker sits on.
+    (1-based, in ``names`` order) each marker sits on. ``scale`` is passed to
+    ``MarkerData.from_raw`` (``"auto"``: the centred cloud gets radius about 1).
     """
     from ..markers import MarkerData
 
@@ -254,5 +256,6 @@ def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 
     rate = 1.0 / bvh.frame_time if bvh.frame_time > 0 else None
     labels = np.array(labels)
     if normalize:
-        return MarkerData.from_raw(raw, names=names, labels=labels, frame_rate=rate)
+        return MarkerData.from_raw(raw, names=names, labels=labels, frame_rate=rate,
+                                   scale=scale)
     return MarkerData(raw, names=names, labels=labels, frame_rate=rate)

@@ -53,14 +53,12 @@ def _scan(model, state, data, a, b, S, anchors, rng, target=None):
             counts[c[i]] -= 1
             existing, _ = prior.reduced_weights(state.parents, counts)
             w = np.array([existing[a] + lik[n, 0], existing[b] + lik[n, 1]])
-            w -= w.max()
-            p = np.exp(w)
-            p /= p.sum()
+            logp = w - np.logaddexp(w[0], w[1])  # stable even where one choice has p ~ 0
             if target is not None:
                 choice = 0 if target.indicators[i] == a else 1
             else:
-                choice = int(rng.random() >= p[0])
-            logq += float(np.log(p[choice]))
+                choice = int(rng.random() >= np.exp(logp[0]))
+            logq += float(logp[choice])
             c[i] = (a, b)[choice]
             counts[c[i]] += 1
         state = state.replace(indicators=c)
