@@ -152,3 +152,41 @@ def test_param_scan_density_matches_its_draws(setup):
                                     target=drawn)
     assert lq == pytest.approx(lq_target, abs=1e-9)
     assert np.isfinite(lq)
+
+
+def test_theta_with_T_integrated_out_is_von_mises():
+    # MODEL.md section 6 proposal: given y, integrating T_kf out of every factor that holds
+    # it leaves a cos(theta) + b sin(theta) + const; checked against 2-D quadrature over T
+    from scipy.special import logsumexp
+
+    from bnptree.data import articulated_arm
+    from bnptree.models.stick_updates import theta_T_marginal_terms
+    from bnptree.models.stickfigure import rotate, stick_lengths
+
+    data, truth = articulated_arm(seed=0)
+    model = StickFigureModel()
+    state = truth.replace(s_x=np.full(5, 150.0), s_T=np.full(5, 60.0))
+    k, f = 2, 12  # a middle stick: a parent above and a child below
+    a, b = theta_T_marginal_terms(model, state, data, k)
+    L = stick_lengths(state.s_yh)
+    members = np.flatnonzero(state.indicators == k)
+    end_parent = rotate(state.theta[1, f], np.array([L[1], 0.0])) + state.T[1, f]
+    child_T = state.T[3, f]
+
+    def log_integral(theta):
+        centre = state.T[k, f]
+        g = np.linspace(-0.25, 0.25, 241)
+        TX, TY = np.meshgrid(centre[0] + g, centre[1] + g)
+        T = np.stack([TX, TY], -1)
+        lp = -0.5 * state.s_T[1] * np.sum((T - end_parent) ** 2, -1)
+        for i in members:
+            pred = rotate(theta, state.y[i]) + T
+            lp = lp - 0.5 * state.s_x[k] * np.sum((data.positions[i, f] - pred) ** 2, -1)
+        tip = rotate(theta, np.array([L[k], 0.0])) + T
+        lp = lp - 0.5 * state.s_T[k] * np.sum((child_T - tip) ** 2, -1)
+        return logsumexp(lp) + 2 * np.log(g[1] - g[0])
+
+    thetas = state.theta[k, f] + np.array([-0.15, -0.05, 0.0, 0.05, 0.15])
+    got = np.array([log_integral(t) for t in thetas])
+    want = a[f] * np.cos(thetas) + b[f] * np.sin(thetas)
+    np.testing.assert_allclose(got - got[2], want - want[2], atol=1e-6)
