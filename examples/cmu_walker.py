@@ -22,12 +22,12 @@ WALK = os.path.join(SHARED, "data", "cmu", "35_01.bvh")
 LIMBS = {"left leg": ("LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase"),
          "right leg": ("RightUpLeg", "RightLeg", "RightFoot", "RightToeBase"),
          "left arm": ("LeftArm", "LeftForeArm", "LeftHand"),
-         "right arm": ("RightArm", "RightForeArm", "RightHand")}
+         "right arm": ("RightArm", "RightForeArm", "RightHand")}  # bones by their start joint
 
 
 def limb_markers(data):
     """The markers of each limb, from the bone in each marker's name."""
-    bone = np.array([n.rsplit("-", 1)[0] for n in data.names])
+    bone = np.array([n.rsplit("-", 1)[0].split(">")[0] for n in data.names])
     return {limb: np.flatnonzero(np.isin(bone, bones)) for limb, bones in LIMBS.items()}
 
 

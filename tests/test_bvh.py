@@ -81,3 +81,31 @@ def test_bad_options_and_damaged_files(tmp_path):
         p.write_text(content)
         with pytest.raises(ValueError, match=words):
             load(str(p))
+
+
+def test_each_marker_sits_on_the_bone_it_is_named_after():
+    bvh = read_bvh(WALK)
+    raw = load_bvh(WALK, normalize=False, n_frames=10)
+    frames = np.round(np.linspace(1, bvh.n_frames - 1, 10)).astype(int)
+    pos = bvh.positions(frames)
+    idx = {n: k for k, n in enumerate(bvh.names)}
+    x = raw.positions
+    # the side view's horizontal axis: the root's direction of travel in the ground plane
+    travel = pos[-1, 0, [0, 2]] - pos[0, 0, [0, 2]]
+    travel /= np.linalg.norm(travel)
+    for i, name in enumerate(raw.names):
+        bone = name.rsplit("-", 1)[0]
+        start, _, end = bone.partition(">")
+        a = idx[start]
+        b = idx[end] if end else int(np.flatnonzero(bvh.parents == a)[0])
+        seg = np.stack([pos[:, a], pos[:, b]], 1)  # (F, 2, 3)
+        seg2 = np.stack([seg[..., [0, 2]] @ travel, seg[..., 1]], -1)  # projected (F, 2, 2)
+        d = seg2[:, 1] - seg2[:, 0]
+        t = np.clip(np.sum((x[i] - seg2[:, 0]) * d, -1) / np.sum(d * d, -1), 0, 1)
+        gap = np.linalg.norm(x[i] - (seg2[:, 0] + t[:, None] * d), axis=-1)
+        assert gap.max() < 1.5, (name, gap.max())  # offsets are ~0.2 units, bones 2-8
+    # bones are named by the joint they start at: the thigh (LeftUpLeg) carries more
+    # markers than the toe
+    count = {b: sum(n.startswith(b + "-") for n in raw.names) for b in ("LeftUpLeg",
+                                                                        "LeftToeBase")}
+    assert count["LeftUpLeg"] > count["LeftToeBase"] >= 1

@@ -201,8 +201,10 @@ def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 
     bones shorter than ``min_bone`` times the longest left out) carries markers in proportion
     to its length (at least one), spread evenly along it with small fixed offsets
     (``marker_offset`` times the mean bone length, in the bone's frame, so they move with it),
-    like optical markers. Frames ``start`` to ``stop`` (the CMU files' frame 0 is a T-pose)
-    are subsampled evenly to ``n_frames`` (None keeps them all); ``view`` projects
+    like optical markers; a marker is named ``<bone>-<n>``, a bone by the joint it starts at
+    (``Spine1>Neck`` where a joint starts several). Frames ``start`` to ``stop`` (the CMU
+    files' frame 0 is a T-pose) are subsampled evenly to ``n_frames`` (None keeps them all);
+    ``view`` projects
     orthographically ('side' by default, as the paper's walking man). ``labels`` is the bone
     (1-based, in ``names`` order) each marker sits on. ``scale`` is passed to
     ``MarkerData.from_raw`` (``"auto"``: the centred cloud gets radius about 1).
@@ -234,6 +236,12 @@ def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 
         counts[np.argmax(np.where(counts > 1, counts, 0))] -= 1
     rng = np.random.default_rng(seed)
     sd = marker_offset * blen.mean()
+    # a bone is named by the joint it starts at (the BVH convention), "start>end" when that
+    # joint starts several kept bones
+    starts = bvh.parents[bones]
+    bone_names = [bvh.names[a] if np.count_nonzero(starts == a) == 1
+                  else f"{bvh.names[a]}>{bvh.names[j]}" for a, j in zip(starts, bones,
+                                                                     strict=True)]
     raw3, labels, names = [], [], []
     for b, (j, m) in enumerate(zip(bones, counts, strict=True)):
         a, e = pos[:, bvh.parents[j]], pos[:, j]
@@ -249,7 +257,7 @@ def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 
             dv, dw = rng.normal(0.0, sd, 2)
             raw3.append(a + t * axis + dv * v + dw * w)
             labels.append(b + 1)
-            names.append(f"{bvh.names[j]}-{n}")
+            names.append(f"{bone_names[b]}-{n}")
     raw3 = np.stack(raw3)  # (I, F, 3)
     P = _view_axes(view, pos, AXES[up.upper()])
     raw = np.einsum("ab,ifb->ifa", P, raw3)
