@@ -255,6 +255,13 @@ def _open_trace(path: str):
     return load_trace(path)
 
 
+def _cmd_bench(args) -> int:
+    from .bench import main as bench
+
+    bench(quick=args.quick)
+    return 0
+
+
 def _cmd_summary(args) -> int:
     print(summary_text(_open_trace(args.trace)), end="")
     return 0
@@ -369,6 +376,16 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--out", default=None, help="directory for the files "
                     "(default: TRACE/figures)")
     pl.set_defaults(func=_cmd_plot)
+
+    b = sub.add_parser(
+        "bench",
+        help="time the moves and sweeps (one table)",
+        description="Time every move of the default kernel and full sweeps on the arm, at "
+        "giraffe size and over a scaling series; time to the arm's true structure; ESS per "
+        "second; peak memory. Under 10 minutes on a 2-core machine; --quick under a minute.",
+    )
+    b.add_argument("--quick", action="store_true", help="a small version of every section")
+    b.set_defaults(func=_cmd_bench)
     return parser
 
 

@@ -23,3 +23,12 @@ def test_benchmark_quick_mode_runs():
                        timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "full sweep" in r.stdout and "cores:" in r.stdout
+    for section in ("per move", "against I x F", "fitted exponent", "single-node start",
+                    "ESS/s", "peak resident memory"):
+        assert section in r.stdout, section
+
+
+def test_bench_subcommand_is_the_same_benchmark():
+    r = subprocess.run([sys.executable, "-m", "bnptree", "bench", "--help"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "--quick" in r.stdout
