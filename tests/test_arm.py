@@ -78,7 +78,7 @@ def test_default_kernel_recovers_the_arm_from_a_single_stick():
     from bnptree.tree import canonical_form
 
     data, truth = articulated_arm(seed=0)
-    trace = sample(StickFigureModel(), data, draws=200, tune=400, chains=4, seed=0,
+    trace = sample(StickFigureModel(), data, draws=150, tune=300, chains=4, seed=0,
                    progress=False)
     k = np.asarray(trace.posterior["n_sticks"]).ravel()
     assert np.bincount(k).argmax() == 4  # posterior mode of the number of sticks

@@ -34,11 +34,17 @@ CASES = {
 }
 
 
+# the stick model's split-merge proposals cost ~25 ms each at this size, so those two cases
+# run 10 steps per chain (a Geweke chain is exact at every step; 400 chains keep the power)
+SHORT = {"stick-split-merge", "stick-default-kernel"}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_structure_move_leaves_the_joint_invariant(name):
     model, move, n = CASES[name]
-    check(geweke_test(model, move, n_markers=n, n_frames=2, **RUN))
+    run = dict(RUN, n_steps=10) if name in SHORT else RUN
+    check(geweke_test(model, move, n_markers=n, n_frames=2, **run))
 
 
 @pytest.mark.slow
