@@ -286,6 +286,17 @@ def _print_histogram(name: str, values: np.ndarray, out) -> None:
         print(f"  {name} = {v:3d}: {c / values.size:7.4f} {bar}", file=out)
 
 
+def _add_run_options(p, out: str, draws: int) -> None:
+    """The sampling options that demo and fit share."""
+    p.add_argument("--out", default=out, help="output directory")
+    p.add_argument("--draws", type=_positive_int, default=draws, help="kept draws per chain")
+    p.add_argument("--tune", type=int, default=300, help="warm-up draws per chain")
+    p.add_argument("--chains", type=_positive_int, default=4, help="number of chains")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--no-progress", dest="progress", action="store_false",
+                   help="do not show progress bars")
+
+
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line (no usage block) and exit status 2."""
 
@@ -322,38 +333,27 @@ def build_parser() -> argparse.ArgumentParser:
         description="Fit the paper's articulated arm (I = 32, F = 33) with the default kernel "
         "and write the trace (checkpoint store and ArviZ netCDF), a text summary and figures.",
     )
-    d.add_argument("--out", default="bnptree-demo", help="output directory")
-    d.add_argument("--draws", type=_positive_int, default=200, help="kept draws per chain")
-    d.add_argument("--tune", type=int, default=300, help="warm-up draws per chain")
-    d.add_argument("--chains", type=_positive_int, default=4, help="number of chains")
-    d.add_argument("--seed", type=int, default=0, help="random seed")
+    _add_run_options(d, out="bnptree-demo", draws=200)
     d.add_argument("--fast", action="store_true", help="a few draws only (a smoke test)")
-    d.add_argument("--no-progress", dest="progress", action="store_false",
-                   help="do not show progress bars")
     d.set_defaults(func=_cmd_demo)
 
     f = sub.add_parser(
         "fit",
         help="fit a stick figure to a recording (any supported format)",
         description="Fit a stick-figure model to DATA with the default kernel and write the "
-        "trace, a text summary and figures to --out. Formats: hopkins (.mat), csv, npz.",
+        "trace, a text summary and figures to --out. Formats: bvh, c3d (optional extra), "
+        "hopkins (.mat), csv, npz.",
     )
     f.add_argument("data", help="the recording to fit")
     f.add_argument("--format", default=None, help="reader (default: from the extension)")
     f.add_argument("--option", action="append", metavar="KEY=VALUE",
                    help="an option for the reader, e.g. --option scale=auto (repeatable)")
-    f.add_argument("--draws", type=_positive_int, default=300, help="kept draws per chain")
-    f.add_argument("--tune", type=int, default=300, help="warm-up draws per chain")
-    f.add_argument("--chains", type=_positive_int, default=4, help="number of chains")
-    f.add_argument("--seed", type=int, default=0, help="random seed")
+    _add_run_options(f, out="bnptree-fit", draws=300)
     f.add_argument("--missing", choices=("marginalize", "impute"), default="marginalize",
                    help="how unobserved markers are handled (MODEL.md section 3)")
     f.add_argument("--occlude", type=_positive_float, default=None, metavar="WIDTH",
                    help="hide the markers behind the paper's moving bar, WIDTH a fraction "
                    "of the data's horizontal extent")
-    f.add_argument("--out", default="bnptree-fit", help="output directory")
-    f.add_argument("--no-progress", dest="progress", action="store_false",
-                   help="do not show progress bars")
     f.set_defaults(func=_cmd_fit)
 
     s = sub.add_parser(
