@@ -398,12 +398,10 @@ class StickFigureModel:
         s_T is small) has a posterior mode for each orientation; a proposal that mixes
         both launches reaches either (MODEL.md section 6).
         """
-        nodes = np.asarray(nodes, dtype=np.int64)
-        L = stick_lengths(state.s_yh)
-        theta, T = np.array(state.theta), np.array(state.T)
-        T[nodes] += rotate(theta[nodes], np.stack([L[nodes], np.zeros(nodes.size)], -1)[:, None])
-        theta[nodes] += np.pi
-        return [state, state.replace(theta=theta, T=T)]
+        flipped = state
+        for k in nodes:
+            flipped = self.flip_node(flipped, int(k))
+        return [state, flipped]
 
     # -- blocks ---------------------------------------------------------------------------
     def blocks(self) -> dict[str, Block]:
