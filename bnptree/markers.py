@@ -61,6 +61,11 @@ class MarkerData:
         self.filled = np.where(self.mask[..., None], x, 0.0)
         self.filled.setflags(write=False)
         self.n_observed = self.mask.sum(axis=1)
+        # float copies for the likelihoods (made once: the samplers read them every move)
+        self.mask_float = self.mask.astype(float)
+        self.n_observed_float = self.n_observed.astype(float)
+        for a in (self.n_observed, self.mask_float, self.n_observed_float):
+            a.setflags(write=False)
         self.names = None if names is None else [str(n) for n in names]
         if self.names is not None and len(self.names) != I:
             raise ValueError(f"names has {len(self.names)} entries for {I} markers")

@@ -142,12 +142,33 @@ def test_y_marginal_translation_conditional(setup):
         assert np.ptp(vals) < 1e-8, vals
 
 
+def test_T_draw_and_density_from_the_canonical_form(setup):
+    # the split-merge scan draws T_k from (h, Lam) with one Cholesky factorisation; its
+    # density is the multivariate normal with mean Lam^-1 h and covariance Lam^-1
+    model, state, data, rng = setup
+    for k in range(1, 6):
+        h, Lam = U.T_marginal_canonical(model, state, data, k)
+        mean, Lam2 = U.T_marginal_conditional(model, state, data, k)
+        np.testing.assert_allclose(Lam @ mean.ravel(), h, rtol=1e-9, atol=1e-9)
+        v, lq = U._mvn_draw_logpdf(h, Lam, rng)
+        ref = stats.multivariate_normal(mean.ravel(), np.linalg.inv(Lam)).logpdf(v.ravel())
+        assert lq == pytest.approx(ref, abs=1e-7)
+        _, lq2 = U._mvn_draw_logpdf(h, Lam, rng, value=v)
+        assert lq2 == pytest.approx(lq, abs=1e-9)
+    draws = np.array([U._mvn_draw_logpdf(h, Lam, rng)[0].ravel() for _ in range(4000)])
+    z = (draws.mean(axis=0) - mean.ravel()) / np.sqrt(np.diag(np.linalg.inv(Lam)) / 4000)
+    assert np.abs(z).max() < 4.5
+
+
 def test_param_scan_density_matches_its_draws(setup):
     # the density the scan reports for its own draw equals the density evaluated in target
-    # mode at that draw (the split-merge reverse evaluation)
+    # mode at that draw (the split-merge reverse evaluation); the input state is unchanged
     model, state, data, rng = setup
     launch = model.fit_nodes(state, data, [2])
+    before = launch.copy()
     drawn, lq = model.param_scan(launch, data, [2], np.array([], dtype=int), rng)
+    for f, v in before.arrays().items():
+        np.testing.assert_array_equal(getattr(launch, f), v, err_msg=f)
     _, lq_target = model.param_scan(launch, data, [2], np.array([], dtype=int), rng,
                                     target=drawn)
     assert lq == pytest.approx(lq_target, abs=1e-9)

@@ -98,6 +98,34 @@ def test_internal_singletons_never_leave_their_node():
         assert state.indicators[0] == 1
 
 
+def test_restricted_scan_weights_equal_the_tree_prior():
+    # split-merge's restricted scan keeps the exact weights incrementally; they equal
+    # TreePrior.reduced_weights on the same counts after every remove / add
+    from bnptree.moves.splitmerge import _PairPrior
+    from bnptree.prior import TreePrior
+
+    rng = np.random.default_rng(4)
+    for _ in range(30):
+        parents, c = TreePrior(2.0).sample(12, rng)
+        K1 = parents.size
+        if K1 < 3:
+            continue
+        a, b = rng.choice(np.arange(1, K1), size=2, replace=False)
+        counts = np.bincount(c, minlength=K1)
+        pair = _PairPrior(parents, counts, a, b)
+        for _ in range(10):
+            k = (a, b)[rng.integers(2)]
+            if counts[k] < 2:
+                continue
+            counts[k] -= 1
+            pair.remove(k)
+            existing, _ = TreePrior(2.0).reduced_weights(parents, counts)
+            np.testing.assert_allclose(pair.log_weights(), existing[[a, b]], rtol=1e-12)
+            k = (a, b)[rng.integers(2)]
+            counts[k] += 1
+            pair.add(k)
+
+
 def test_registered_and_in_the_default_kernel():
     for n in ("indicators", "split-merge", "subtree", "reversal"):
         assert n in moves.names()

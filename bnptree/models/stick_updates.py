@@ -338,12 +338,21 @@ def _vm_logpdf(theta, mu, kappa):
 
 
 def T_marginal_conditional(model, state, data, k: int):
+    """Mean (F, 2) and precision (2F, 2F) of T_k given everything but y_k (see
+    :func:`T_marginal_canonical`)."""
+    h, Lam = T_marginal_canonical(model, state, data, k)
+    F = state.theta.shape[1]
+    return np.linalg.solve(Lam, h).reshape(F, 2), Lam
+
+
+def T_marginal_canonical(model, state, data, k: int):
     """The Gaussian of T_k (all frames jointly) given theta, the precisions, the parent and
     the children, with the local positions y of k's markers integrated out.
 
     Each marker contributes ``P^T (R D R^T + I/s_x)^{-1} P`` (the Woodbury form of MODEL.md
-    section 3), which couples the frames through the shared y_i. Returns the mean (F, 2) and
-    the precision matrix (2F, 2F) over the frames' stacked (x, y) coordinates.
+    section 3), which couples the frames through the shared y_i. Returns the canonical form:
+    the precision matrix Lam (2F, 2F) over the frames' stacked (x, y) coordinates and
+    h = Lam @ mean (2F,).
     """
     X, M, Fi = model.observations(state, data)
     p = state.parents
@@ -362,21 +371,25 @@ def T_marginal_conditional(model, state, data, k: int):
     members = np.flatnonzero(state.indicators == k)
     if members.size:
         sx = state.s_x[k]
-        m = M[members]  # (n, F)
-        n_f = m.sum(axis=0)
-        Lam[np.arange(2 * F), np.arange(2 * F)] += sx * np.repeat(n_f, 2)
+        m = M[members].astype(float)  # (n, F)
+        Lam[np.arange(2 * F), np.arange(2 * F)] += sx * np.repeat(m.sum(axis=0), 2)
         cos, sin = np.cos(state.theta[k]), np.sin(state.theta[k])
         R = np.stack([np.stack([cos, -sin], -1), np.stack([sin, cos], -1)], -2)  # (F, 2, 2)
-        Q = m[:, :, None, None] * R[None]  # (n, F, 2, 2): rows of P^T R
-        Q = Q.reshape(members.size, 2 * F, 2)
         D = np.array([1.0 / state.s_yh[k], 1.0 / state.s_yv[k]])
         C = 1.0 / (1.0 / D[None, :] + sx * Fi[members][:, None])  # (n, 2)
-        Lam -= sx**2 * np.einsum("nad,nd,nbd->ab", Q, C, Q)
         r = (X[members] - rotate(state.theta[k], np.array([0.5 * L[k], 0.0]))) * m[..., None]
-        r = r.reshape(members.size, 2 * F)
-        u = np.einsum("nad,na->nd", Q, r)
-        h += sx * r.sum(axis=0) - sx**2 * np.einsum("nad,nd,nd->a", Q, C, u)
-    return np.linalg.solve(Lam, h).reshape(F, 2), Lam
+        u = np.einsum("fad,nfa->nd", R, r)  # Q_n^T r_n
+        # sum_n Q_n C_n Q_n^T = sum_d (R[:, :, d] outer R[:, :, d]) * G_d, with the F x F
+        # G_d = m^T diag(C[:, d]) m (matrix products: O(n F^2) in BLAS, not a 4-index sum)
+        Lam4 = Lam.reshape(F, 2, F, 2)
+        for d in range(2):
+            G = (m * C[:, d, None]).T @ m
+            Rd = R[:, :, d]
+            Lam4 -= sx**2 * (Rd[:, :, None, None] * Rd[None, None, :, :]
+                             * G[:, None, :, None])
+            h -= sx**2 * (Rd * (m.T @ (C[:, d] * u[:, d]))[:, None]).ravel()
+        h += sx * r.sum(axis=0).ravel()
+    return h, Lam
 
 
 def theta_T_marginal_terms(model, state, data, k: int):
@@ -421,101 +434,115 @@ def theta_T_marginal_terms(model, state, data, k: int):
     return a, b
 
 
-def _mvn_draw_logpdf(mean, Lam, rng, value=None):
-    """Draw from N(mean, Lam^{-1}) (or take ``value``) and return (value, log density)."""
-    chol = np.linalg.cholesky(Lam)
-    flat = mean.ravel()
+def _mvn_draw_logpdf(h, Lam, rng, value=None):
+    """Draw from N(Lam^{-1} h, Lam^{-1}) (or take ``value``, (F, 2)) and return (value as
+    (F, 2), log density), with one Cholesky factorisation (LAPACK directly: at the arm's
+    size the wrappers' overhead exceeds the arithmetic)."""
+    from scipy.linalg.lapack import dpotrf, dtrtrs
+
+    U, info = dpotrf(Lam, lower=0)  # Lam = U^T U
+    if info != 0:
+        raise np.linalg.LinAlgError("T's precision is not positive definite")
+    w, _ = dtrtrs(U, h, lower=0, trans=1)  # U^T w = h
+    flat, _ = dtrtrs(U, w, lower=0)  # the mean
     if value is None:
-        z = rng.standard_normal(flat.size)
-        v = flat + np.linalg.solve(chol.T, z)
+        v = flat + dtrtrs(U, rng.standard_normal(flat.size), lower=0)[0]
     else:
         v = np.asarray(value, dtype=float).ravel()
-    w = chol.T @ (v - flat)
-    logpdf = (np.sum(np.log(np.diag(chol))) - 0.5 * flat.size * np.log(2 * np.pi)
+    w = U @ (v - flat)
+    logpdf = (np.sum(np.log(np.diag(U))) - 0.5 * flat.size * np.log(2 * np.pi)
               - 0.5 * float(w @ w))
-    return v.reshape(mean.shape), float(logpdf)
+    return v.reshape(-1, 2), float(logpdf)
 
 
 def param_scan(model, state, data, nodes, markers, rng, target=None):
     """One scan over the parameters of ``nodes`` with y integrated out, returning
     ``(state, log q)``: the log density of the values it produced (MODEL.md section 6).
 
-    For each node in the given order: T from its y-marginal Gaussian
-    (:func:`T_marginal_conditional`); theta from eq. (19) with every y_i replaced by its
-    conditional mean (odd, then even frames); s_x, s_yv and s_yh from Gamma proposals with
-    the expected sufficient statistics under y's conditional; s_T from its exact Gamma
-    conditional. These are proposals with known densities (the split-merge acceptance ratio
-    corrects them). With ``target``, nothing is drawn: the scan moves to the target's values
-    and returns their density. ``markers`` is unused (y is integrated out); the split-merge
-    move redraws the latents after an accepted proposal.
+    For each node in the given order: theta from eq. (19) with T integrated out
+    (:func:`theta_T_marginal_terms`, every y_i at its conditional mean; odd, then even
+    frames); T from its y-marginal Gaussian (:func:`T_marginal_conditional`); s_x, s_yv and
+    s_yh from Gamma proposals with the expected sufficient statistics under y's conditional;
+    s_T from its exact Gamma conditional. These are proposals with known densities (the
+    split-merge acceptance ratio corrects them). With ``target``, nothing is drawn: the scan
+    moves to the target's values and returns their density. ``markers`` is unused (y is
+    integrated out); the split-merge move redraws the latents after an accepted proposal.
     """
     from ..distributions import gamma_logpdf
 
     h = model.hyper
     logq = 0.0
     F = state.theta.shape[1]
+    # one working copy of the fields the scan changes, updated in place
+    state = state.replace(**{f: np.array(getattr(state, f)) for f in _SCANNED})
+    X, M, Fi = model.observations(state, data)
     for node in nodes:
         node = int(node)
+        members = np.flatnonzero(state.indicators == node)
+        kids = np.flatnonzero(state.parents == node)
         # theta with T integrated out, y at its conditional mean under the current values
-        state = _y_at_conditional_mean(model, state, data, node)
+        if members.size:
+            state.y[members] = _y_conditional_node(X, M, Fi, state, node, members)[0]
         a0, b0 = theta_T_marginal_terms(model, state, data, node)
         for fpar in (0, 1):
             cols = np.arange(fpar, F, 2)
-            a1, b1 = theta_prior_terms(model, state.theta, state.parents)
-            a = a0[cols] + a1[node, cols]
-            b = b0[cols] + b1[node, cols]
+            a1, b1 = _theta_prior_terms_node(model, state.theta, state.parents, node, kids)
+            a = a0[cols] + a1[cols]
+            b = b0[cols] + b1[cols]
             mu, kap = np.arctan2(b, a), np.hypot(a, b)
             th_new = (target.theta[node, cols] if target is not None
                       else vonmises_sample(mu, kap, rng))
             logq += float(np.sum(_vm_logpdf(th_new, mu, kap)))
-            theta = np.array(state.theta)
-            theta[node, cols] = th_new
-            state = state.replace(theta=theta)
+            state.theta[node, cols] = th_new
         # T given theta (y integrated out)
-        mean, Lam = T_marginal_conditional(model, state, data, node)
-        Tk, lq = _mvn_draw_logpdf(mean, Lam, rng, None if target is None else target.T[node])
+        hT, Lam = T_marginal_canonical(model, state, data, node)
+        Tk, lq = _mvn_draw_logpdf(hT, Lam, rng, None if target is None else target.T[node])
         logq += lq
-        T = np.array(state.T)
-        T[node] = Tk
-        state = state.replace(T=T)
+        state.T[node] = Tk
         # precisions: Gamma proposals with expected statistics under y | x, phi
-        X, M, Fi = model.observations(state, data)
-        members = np.flatnonzero(state.indicators == node)
-        k = np.full(members.size, node)
-        ym, ysd = y_conditional(X[members], M[members], Fi[members], state.s_x[k],
-                                state.s_yh[k], state.s_yv[k], state.T[k], state.theta[k])
+        ym, ysd = _y_conditional_node(X, M, Fi, state, node, members)
         res = X[members] - rotate(state.theta[node], ym[:, None, :]) - state.T[node]
         ss_x = np.sum(M[members] * (np.sum(res**2, -1) + np.sum(ysd**2, -1)[:, None]))
         half = 3.0 / np.sqrt(state.s_yh[node])
+        end = model.joint_means(state)[node]
         shapes_rates = {
             "s_x": (h.a_sx + Fi[members].sum(), h.b_sx + 0.5 * ss_x),
             "s_yv": (h.a_syv + 0.5 * members.size,
                      h.b_syv + 0.5 * np.sum(ym[:, 1] ** 2 + ysd[:, 1] ** 2)),
+            # the exact conditional of s_T (:func:`s_T_conditional`) for this node
+            "s_T": (h.a_sT + kids.size * F,
+                    h.b_sT + 0.5 * np.sum((state.T[kids] - end) ** 2)),
+            "s_yh": (h.a_syh + 0.5 * members.size,
+                     h.b_syh + 0.5 * np.sum((ym[:, 0] - half) ** 2 + ysd[:, 0] ** 2)),
         }
-        shape_T, rate_T = s_T_conditional(model, state, data)
-        shapes_rates["s_T"] = (shape_T[node], rate_T[node])
-        shapes_rates["s_yh"] = (h.a_syh + 0.5 * members.size,
-                                h.b_syh + 0.5 * np.sum((ym[:, 0] - half) ** 2 + ysd[:, 0] ** 2))
         for field in ("s_x", "s_yv", "s_T", "s_yh"):
             shape, rate = shapes_rates[field]
             v = (getattr(target, field)[node] if target is not None
                  else rng.gamma(shape, 1.0 / rate))
             logq += float(gamma_logpdf(v, shape, rate))
-            arr = np.array(getattr(state, field))
-            arr[node] = v
-            state = state.replace(**{field: arr})
+            getattr(state, field)[node] = v
     return state, logq
 
 
-def _y_at_conditional_mean(model, state, data, node):
-    """The state with the node's markers' y at their conditional means (for proposals)."""
-    X, M, Fi = model.observations(state, data)
-    members = np.flatnonzero(state.indicators == node)
-    if members.size == 0:
-        return state
+_SCANNED = ("theta", "T", "s_x", "s_yv", "s_T", "s_yh", "y")
+
+
+def _y_conditional_node(X, M, Fi, state, node, members):
+    """:func:`y_conditional` for the markers ``members`` of ``node``."""
     k = np.full(members.size, node)
-    ym, _ = y_conditional(X[members], M[members], Fi[members], state.s_x[k], state.s_yh[k],
-                          state.s_yv[k], state.T[k], state.theta[k])
-    y = np.array(state.y)
-    y[members] = ym
-    return state.replace(y=y)
+    return y_conditional(X[members], M[members], Fi[members], state.s_x[k], state.s_yh[k],
+                         state.s_yv[k], state.T[k], state.theta[k])
+
+
+def _theta_prior_terms_node(model, theta, parents, node, kids):
+    """Row ``node`` of :func:`theta_prior_terms` (its parent, children and neighbours)."""
+    h = model.hyper
+    cos, sin = np.cos(theta[node]), np.sin(theta[node])
+    rho = parents[node]
+    a = h.kappa_rho * (np.cos(theta[rho]) + np.cos(theta[kids]).sum(axis=0))
+    b = h.kappa_rho * (np.sin(theta[rho]) + np.sin(theta[kids]).sum(axis=0))
+    a[1:] += h.kappa_nd * cos[:-1]
+    a[:-1] += h.kappa_nd * cos[1:]
+    b[1:] += h.kappa_nd * sin[:-1]
+    b[:-1] += h.kappa_nd * sin[1:]
+    return a, b

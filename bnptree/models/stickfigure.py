@@ -213,7 +213,7 @@ class StickFigureModel:
             X = np.where(data.mask[..., None], data.filled, state.x_missing)
             M = np.ones(data.mask.shape)
             return X, M, M.sum(axis=1)
-        return data.filled, data.mask.astype(float), data.n_observed.astype(float)
+        return data.filled, data.mask_float, data.n_observed_float
 
     def initial_imputation(self, data: MarkerData) -> np.ndarray | None:
         """Unobserved entries filled from the same marker's nearest observed frame (paper)."""

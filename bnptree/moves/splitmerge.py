@@ -24,12 +24,13 @@ sticks in both orientations).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.special import logsumexp
 
 from .. import tree as _tree
 from ..models.base import add_nodes, keep_nodes, node_params
-from ..prior import TreePrior
 from .base import Move, MoveInfo, register
 
 __all__ = ["SplitMerge"]
@@ -46,26 +47,66 @@ def _scan(model, state, data, a, b, S, anchors, rng, target=None):
         params = node_params(model, state, [a, b])
         lik = model.log_lik_table(state, data, params, markers=S)  # (|S|, 2)
         c = np.array(state.indicators)
-        prior = TreePrior(state.growth)
-        K1 = state.parents.size
-        counts = _tree.node_counts(c, K1)
+        pair = _PairPrior(state.parents, _tree.node_counts(c, state.parents.size), a, b)
         for n, i in enumerate(S):
-            counts[c[i]] -= 1
-            existing, _ = prior.reduced_weights(state.parents, counts)
-            w = np.array([existing[a] + lik[n, 0], existing[b] + lik[n, 1]])
-            logp = w - np.logaddexp(w[0], w[1])  # stable even where one choice has p ~ 0
+            pair.remove(c[i])
+            w0, w1 = pair.log_weights()
+            w0, w1 = w0 + lik[n, 0], w1 + lik[n, 1]
+            norm = np.logaddexp(w0, w1)  # stable even where one choice has p ~ 0
             if target is not None:
                 choice = 0 if target.indicators[i] == a else 1
             else:
-                choice = int(rng.random() >= np.exp(logp[0]))
-            logq += float(logp[choice])
+                choice = int(rng.random() >= math.exp(w0 - norm))
+            logq += float((w0, w1)[choice] - norm)
             c[i] = (a, b)[choice]
-            counts[c[i]] += 1
+            pair.add(c[i])
         state = state.replace(indicators=c)
     nodes = [a] if b is None else ([b, a] if state.parents[a] == b else [a, b])
     markers = np.concatenate([S, anchors]).astype(np.int64)
     state, lq = model.param_scan(state, data, nodes, markers, rng, target)
     return state, logq + lq
+
+
+class _PairPrior:
+    """The exact tree-prior log weights (:meth:`TreePrior.reduced_weights`) of joining node a
+    or node b, for the restricted scan: ``log(n_k + 1) + sum_j log(N_j / (N_j + 1))`` over k
+    and its non-root ancestors j (N the subtree counts), kept up to date incrementally as one
+    datum at a time leaves and rejoins a or b."""
+
+    def __init__(self, parents, counts, a, b):
+        self.n = [int(v) for v in counts]
+        self.N = [int(v) for v in _tree.ancestor_matrix(parents).T @ counts]
+        self.path = {k: _root_path(parents, k) for k in (a, b)}
+        self.a, self.b = a, b
+
+    def remove(self, k):
+        self.n[k] -= 1
+        for j in self.path[k]:
+            self.N[j] -= 1
+
+    def add(self, k):
+        self.n[k] += 1
+        for j in self.path[k]:
+            self.N[j] += 1
+
+    def _log_weight(self, k):
+        N = self.N
+        if N[k] == 0:
+            return -math.inf
+        return math.log(self.n[k] + 1.0) + sum(math.log(N[j]) - math.log1p(N[j])
+                                               for j in self.path[k] if N[j] > 0)
+
+    def log_weights(self):
+        return self._log_weight(self.a), self._log_weight(self.b)
+
+
+def _root_path(parents, k):
+    """k and its ancestors, the root excluded."""
+    out = []
+    while k > 0:
+        out.append(int(k))
+        k = parents[k]
+    return out
 
 
 def _nearer_to_first(data, S, i, j, rng):
