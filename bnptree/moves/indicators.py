@@ -1,16 +1,25 @@
-"""Gibbs sampling of node indicators: Neal (2000) Algorithm 8 on the tree (MODEL.md sec. 5).
+"""Gibbs sampling of node indicators: Neal (2000) Algorithm 8 on the tree (MODEL.md sec. 5),
+with the auxiliaries reused across data (Favaro & Teh 2013, "ReUse").
 
 For each datum i: remove it (an internal singleton stays put; a leaf singleton's node dies
-and its parameters become one of its parent's auxiliary children); every potential parent p
-(the root and every live node) gets ``n_aux`` auxiliary children drawn from G(. | phi_p),
-each with prior weight ``lambda / (K + 1) * A(p) / n_aux``; existing nodes have the exact
-weights ``(n_k + 1) N_k / (N_k + 1) A(rho_k)`` (MODEL.md section 1). The datum's node is drawn
-with those weights times its likelihood with the datum latents integrated out. Datum latents
-are redrawn for every datum that moved.
+and its parameters replace a uniformly chosen auxiliary child of its parent); every potential
+parent p (the root and every live node) has ``n_aux`` auxiliary children, draws from
+G(. | phi_p), each with prior weight ``lambda / (K + 1) * A(p) / n_aux``; existing nodes have
+the exact weights ``(n_k + 1) N_k / (N_k + 1) A(rho_k)`` (MODEL.md section 1). The datum's
+node is drawn with those weights times its likelihood with the datum latents integrated out.
+Datum latents are redrawn for every datum that moved.
 
-Node parameters do not change during a sweep, so the likelihood table of the existing nodes
-and the auxiliary draws under them are computed in one batch; dead nodes keep their slot
-until the end of the sweep, so labels stay fixed while it runs.
+The auxiliaries are part of an extended state in which they are independent draws from G
+given the nodes: they are drawn fresh at the start of the sweep and kept from datum to datum
+(the moves of the extended chain leave that joint invariant), except that an auxiliary whose
+parameters become a new node's is replaced by a fresh draw, a new node gets fresh auxiliary
+children, and a dead node's auxiliary children are dropped. So a sweep draws O(K n_aux) node
+parameter sets instead of O(I K n_aux) (Neal's fresh draws per datum), and the likelihood of
+every datum under every auxiliary is one batched table.
+
+Node parameters do not change during a sweep, so the likelihood table of the existing nodes is
+computed once; dead nodes keep their slot until the end of the sweep, so labels stay fixed
+while it runs.
 """
 
 from __future__ import annotations
@@ -25,10 +34,6 @@ from .base import Move, MoveInfo, register
 __all__ = ["GibbsIndicators"]
 
 WEIGHTS = ("exact", "paper")
-
-
-def _take(params, idx):
-    return {f: v[idx] for f, v in params.items()}
 
 
 @register("indicators")
@@ -82,65 +87,49 @@ class GibbsIndicators(Move):
         counts = _tree.node_counts(c, K0 + 1)
         alive = np.ones(K0 + 1, dtype=bool)
         start = np.array(c)
-        # batch: likelihood of every datum under every existing node, and auxiliaries under
-        # every existing potential parent for every datum (fresh draws per datum)
-        lik = np.zeros((I, K0 + 1))
-        lik[:, 0] = -np.inf
+        # likelihood of every datum under every existing node, in one batch
+        lik = np.full((I, K0 + 1), -np.inf)
         if K0:
             lik[:, 1:] = model.log_lik_table(state, data)
-        aux_par = np.tile(np.repeat(np.arange(K0 + 1), m), I)
-        aux = model.sample_base(state, aux_par, rng)
-        aux = {f: v.reshape((I, (K0 + 1) * m) + v.shape[1:]) for f, v in aux.items()}
-        aux_lik = model.log_lik_table(state, data, aux, paired=True)  # (I, (K0+1) m)
-        order = rng.permutation(I)
-        for i in order:
+        pool = _AuxPool(model, state, data, rng, m, np.arange(K0 + 1))
+        log_m = np.log(m)
+        for i in rng.permutation(I):
             k = c[i]
             counts[k] -= 1
             if counts[k] == 0 and np.any(parents[alive] == k):
                 counts[k] += 1  # internal singleton: stays put (MODEL.md section 1)
                 continue
-            a_params = _take(aux, i)
-            a_lik = aux_lik[i].copy()
-            a_parent = np.repeat(np.arange(K0 + 1), m)
-            dead_reuse = None
+            dead = None
             if counts[k] == 0:
-                alive[k] = False  # leaf singleton: its node dies, params become an auxiliary
-                slot = int(np.flatnonzero(a_parent == parents[k])[0])
-                for f in a_params:
-                    a_params[f] = np.array(a_params[f])
-                    a_params[f][slot] = getattr(state, f)[k]
-                a_lik[slot] = lik[i, k]
-                dead_reuse = (slot, k)
-            K_now = parents.size - 1
-            if K_now > K0:
-                # auxiliaries under nodes created earlier in this sweep
-                extra_par = np.repeat(np.arange(K0 + 1, K_now + 1), m)
-                extra = model.sample_base(state, extra_par, rng)
-                extra_lik = model.log_lik_table(state, data, extra, markers=[i])[0]
-                a_params = {f: np.concatenate([a_params[f], extra[f]]) for f in a_params}
-                a_lik = np.concatenate([a_lik, extra_lik])
-                a_parent = np.concatenate([a_parent, extra_par])
+                # leaf singleton: its node dies, its parameters take the place of one of its
+                # parent's auxiliaries (chosen uniformly), and its own auxiliaries go
+                alive[k] = False
+                pool.drop_parent(k)
+                dead = (pool.absorb(state, k, parents[k], lik[:, k]), k)
             existing, new = self._log_weights(parents, counts, alive, state.growth)
-            logits = np.concatenate([existing + lik[i], new[a_parent] - np.log(m) + a_lik])
-            logits -= logits.max()
-            prob = np.exp(logits)
-            choice = int(rng.choice(prob.size, p=prob / prob.sum()))
+            logits = np.concatenate([existing + lik[i], new[pool.parent] - log_m
+                                     + pool.lik[i]])
+            choice = _draw(logits, rng)
+            K_now = parents.size - 1
             if choice <= K_now:
                 c[i] = choice
             else:
                 j = choice - K_now - 1
-                if dead_reuse is not None and j == dead_reuse[0]:
-                    alive[dead_reuse[1]] = True  # back into its own node
-                    c[i] = dead_reuse[1]
+                if dead is not None and j == dead[0]:
+                    alive[dead[1]] = True  # back into its own node
+                    c[i] = dead[1]
                 else:
-                    p_new = int(a_parent[j])
-                    chosen = {f: v[j][None] for f, v in a_params.items()}
-                    state = add_nodes(model, state, [p_new], chosen)
-                    parents = np.append(parents, p_new)
+                    chosen = {f: v[j][None] for f, v in pool.params.items()}
+                    state = add_nodes(model, state, [int(pool.parent[j])], chosen)
+                    parents = np.append(parents, pool.parent[j])
                     counts = np.append(counts, 0)
                     alive = np.append(alive, True)
-                    lik = np.concatenate([lik, model.log_lik_table(state, data, chosen)], axis=1)
+                    lik = np.concatenate([lik, pool.lik[:, j, None]], axis=1)
                     c[i] = parents.size - 1
+                # the chosen auxiliary is now a node's: its slot gets a fresh draw, and the
+                # new potential parent gets auxiliaries of its own
+                pool.refresh(state, j)
+                pool.extend(state, [c[i]])
             counts[c[i]] += 1
         moved = np.flatnonzero(c != start)
         state = state.replace(indicators=c)
@@ -149,3 +138,58 @@ class GibbsIndicators(Move):
         if moved.size:  # y redrawn for every datum that changed node
             state = model.sample_latents(state, data, moved, rng)
         return state, MoveInfo.single(self.name, I, moved.size)
+
+
+def _draw(logits, rng) -> int:
+    """An index with probabilities proportional to exp(logits) (one uniform, as
+    ``Generator.choice`` with ``p`` draws it)."""
+    cdf = np.cumsum(np.exp(logits - logits.max()))
+    return int(np.searchsorted(cdf / cdf[-1], rng.random(), side="right"))
+
+
+class _AuxPool:
+    """The auxiliary children of every potential parent, kept across the data of a sweep
+    (Favaro & Teh 2013, "ReUse"): ``n_aux`` draws from G(. | phi_p) per live node p, with
+    the log likelihood of every datum under each. A slot is redrawn only when its
+    parameters become a node's; a dying leaf's parameters replace a uniformly chosen
+    auxiliary of its parent."""
+
+    def __init__(self, model, state, data, rng, m, under):
+        self.model, self.data, self.rng, self.m = model, data, rng, m
+        self.parent = np.empty(0, dtype=np.int64)
+        self.params = None
+        self.lik = np.empty((state.indicators.size, 0))
+        self.extend(state, under)
+
+    def _draw(self, state, parents):
+        params = self.model.sample_base(state, parents, self.rng)
+        return params, self.model.log_lik_table(state, self.data, params)
+
+    def extend(self, state, under):
+        par = np.repeat(np.asarray(under, dtype=np.int64), self.m)
+        params, lik = self._draw(state, par)
+        self.parent = np.concatenate([self.parent, par])
+        self.params = params if self.params is None else {
+            f: np.concatenate([self.params[f], params[f]]) for f in params}
+        self.lik = np.concatenate([self.lik, lik], axis=1)
+
+    def refresh(self, state, j):
+        params, lik = self._draw(state, self.parent[j:j + 1])
+        self._set(j, params, lik[:, 0])
+
+    def _set(self, j, params, lik):
+        for f in self.params:
+            self.params[f][j] = params[f][0]
+        self.lik[:, j] = lik
+
+    def absorb(self, state, k, parent, lik_k) -> int:
+        slots = np.flatnonzero(self.parent == parent)
+        j = int(slots[self.rng.integers(slots.size)])
+        self._set(j, {f: getattr(state, f)[k][None] for f in self.params}, lik_k)
+        return j
+
+    def drop_parent(self, k):
+        keep = self.parent != k
+        self.parent = self.parent[keep]
+        self.params = {f: v[keep] for f, v in self.params.items()}
+        self.lik = self.lik[:, keep]
