@@ -4,7 +4,8 @@ how often the posterior gives both legs and both arms sticks of their own.
     python examples/cmu_walker.py [--fast]
 
 The BVH file is read from ../shared/data/cmu/35_01.bvh (or $BNPTREE_SHARED/data/...):
-forward kinematics, 40 virtual markers on the bones, side view, 35 frames.
+forward kinematics, 40 virtual markers on the bones placed like the CMU optical marker set
+(7 on each arm), side view, 35 frames.
 """
 
 import os
@@ -19,10 +20,12 @@ from bnptree.data import load_bvh, read_bvh
 HERE = os.path.dirname(os.path.abspath(__file__))
 SHARED = os.environ.get("BNPTREE_SHARED", os.path.join(HERE, "..", "..", "shared"))
 WALK = os.path.join(SHARED, "data", "cmu", "35_01.bvh")
-LIMBS = {"left leg": ("LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase"),
-         "right leg": ("RightUpLeg", "RightLeg", "RightFoot", "RightToeBase"),
-         "left arm": ("LeftArm", "LeftForeArm", "LeftHand"),
-         "right arm": ("RightArm", "RightForeArm", "RightHand")}  # bones by their start joint
+LIMBS = {  # bones by their start joint
+    "left leg": ("LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase"),
+    "right leg": ("RightUpLeg", "RightLeg", "RightFoot", "RightToeBase"),
+    "left arm": ("LeftArm", "LeftForeArm", "LeftHand", "LeftFingerBase"),
+    "right arm": ("RightArm", "RightForeArm", "RightHand", "RightFingerBase"),
+}
 
 
 def limb_markers(data):
@@ -32,13 +35,17 @@ def limb_markers(data):
 
 
 def limbs_separate(indicators, limbs) -> bool:
-    """True when no stick holds markers of two different limbs."""
+    """True when every limb has a stick of its own (one holding only that limb's markers)
+    and no stick holds markers of two different limbs."""
     sets = [set(indicators[m]) for m in limbs.values()]
-    return all(not (sets[a] & sets[b]) for a in range(4) for b in range(a + 1, 4))
+    if any(sets[a] & sets[b] for a in range(4) for b in range(a + 1, 4)):
+        return False
+    return all(any(set(np.flatnonzero(indicators == k)) <= set(m) for k in set(indicators[m]))
+               for m in limbs.values())
 
 
 def main(fast: bool = False) -> None:
-    data = load_bvh(WALK, n_frames=8 if fast else 35)
+    data = load_bvh(WALK, n_frames=8 if fast else 35, layout="cmu")
     bvh = read_bvh(WALK)
     print(f"walker: {data!r}, {len(bvh.names)} joints and end sites, "
           f"{data.labels.max()} bones carry markers")

@@ -109,3 +109,32 @@ def test_each_marker_sits_on_the_bone_it_is_named_after():
     count = {b: sum(n.startswith(b + "-") for n in raw.names) for b in ("LeftUpLeg",
                                                                         "LeftToeBase")}
     assert count["LeftUpLeg"] > count["LeftToeBase"] >= 1
+
+
+def test_marker_layouts():
+    from collections import Counter
+
+    from bnptree.data.bvh import CMU_LAYOUT
+
+    d = load_bvh(WALK, layout="cmu", n_frames=5)
+    assert d.n_markers == sum(CMU_LAYOUT.values()) == 40
+    per_bone = Counter(n.rsplit("-", 1)[0] for n in d.names)
+    assert per_bone == Counter({k: v for k, v in CMU_LAYOUT.items()})
+    arm = ("LeftArm", "LeftForeArm", "LeftFingerBase")
+    assert sum(per_bone[b] for b in arm) == 7  # as the CMU optical set's left arm
+    # labels follow the bones: one label per bone name
+    for bone in per_bone:
+        idx = [i for i, n in enumerate(d.names) if n.startswith(bone + "-")]
+        assert len(set(d.labels[idx])) == 1
+    # the length layout is the default and puts fewer markers on the arms
+    d0 = load_bvh(WALK, n_frames=5)
+    n0 = Counter(n.rsplit("-", 1)[0] for n in d0.names)
+    assert d0.n_markers == 40 and sum(n0[b] for b in arm) < 7
+    d2 = load_bvh(WALK, layout={"LeftUpLeg": 3, "Head": 2}, n_frames=5)
+    assert d2.n_markers == 5 and d2.labels.max() == 2
+    with pytest.raises(ValueError, match="does not have"):
+        load_bvh(WALK, layout={"Tail": 3})
+    with pytest.raises(ValueError, match="layout must be"):
+        load_bvh(WALK, layout="optical")
+    with pytest.raises(ValueError, match="non-negative"):
+        load_bvh(WALK, layout={"Head": -1})

@@ -32,3 +32,23 @@ def test_bench_subcommand_is_the_same_benchmark():
     r = subprocess.run([sys.executable, "-m", "bnptree", "bench", "--help"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and "--quick" in r.stdout
+
+
+def test_walker_limb_check():
+    # the walker example's criterion: each limb has a stick of its own, no stick shared
+    import importlib.util
+
+    import numpy as np
+
+    spec = importlib.util.spec_from_file_location("cmu_walker",
+                                                  os.path.join(EXAMPLES, "cmu_walker.py"))
+    walker = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(walker)
+    limbs = {"a": [0, 1], "b": [2, 3], "c": [4], "d": [5, 6]}
+    assert walker.limbs_separate(np.array([1, 1, 2, 2, 3, 4, 4, 5]), limbs)
+    # arm split over its own stick and the torso's stick: still has a stick of its own
+    assert walker.limbs_separate(np.array([1, 5, 2, 2, 3, 4, 4, 5]), limbs)
+    # limb c only on the torso's stick (with marker 7, no limb): not separate
+    assert not walker.limbs_separate(np.array([1, 1, 2, 2, 5, 4, 4, 5]), limbs)
+    # two limbs on one stick
+    assert not walker.limbs_separate(np.array([1, 1, 1, 2, 3, 4, 4, 5]), limbs)

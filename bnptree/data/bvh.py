@@ -191,10 +191,69 @@ def _view_axes(view, pos: np.ndarray, up: int) -> np.ndarray:
     return P
 
 
+# markers per bone like the CMU optical set (41 markers: 7 per arm incl. the finger, 7 per leg
+# incl. heel and toe, 4 on the pelvis, 4 on the head, 5 on the torso; one torso marker fewer
+# here), keyed by the bone names of the CMU skeleton's BVH files
+CMU_LAYOUT = {
+    "LHipJoint": 2, "RHipJoint": 2,
+    "LeftUpLeg": 2, "LeftLeg": 2, "LeftFoot": 2, "LeftToeBase": 1,
+    "RightUpLeg": 2, "RightLeg": 2, "RightFoot": 2, "RightToeBase": 1,
+    "LowerBack": 1, "Spine": 1, "LeftShoulder": 1, "RightShoulder": 1,
+    "Neck1": 1, "Head": 3,
+    "LeftArm": 3, "LeftForeArm": 3, "LeftFingerBase": 1,
+    "RightArm": 3, "RightForeArm": 3, "RightFingerBase": 1,
+}
+LAYOUTS = ("length", "cmu")
+
+
+def _bone_names(bvh, bones):
+    """A bone is named by the joint it starts at (the BVH convention), "start>end" when that
+    joint starts several of ``bones``."""
+    starts = bvh.parents[bones]
+    return [bvh.names[a] if np.count_nonzero(starts == a) == 1
+            else f"{bvh.names[a]}>{bvh.names[j]}" for a, j in zip(starts, bones, strict=True)]
+
+
+def _allocate(bvh, n_markers, min_bone, layout):
+    """(bones, names, markers per bone) for ``layout``: 'length' spreads ``n_markers`` over
+    the bones longer than ``min_bone`` times the longest, in proportion to length (at least
+    one each); 'cmu' or a dict {bone name: count} places the given counts."""
+    child = np.flatnonzero(bvh.parents >= 0)
+    length = np.linalg.norm(bvh.offsets[child], axis=1)
+    if isinstance(layout, str) and layout == "length":
+        bones = child[length >= min_bone * length.max()]
+        blen = np.linalg.norm(bvh.offsets[bones], axis=1)
+        if n_markers < bones.size:
+            raise ValueError(f"n_markers must be at least the number of bones ({bones.size})")
+        counts = np.maximum(1, np.floor(n_markers * blen / blen.sum())).astype(int)
+        while counts.sum() < n_markers:  # largest remainders first
+            counts[np.argmax(n_markers * blen / blen.sum() - counts)] += 1
+        while counts.sum() > n_markers:
+            counts[np.argmax(np.where(counts > 1, counts, 0))] -= 1
+        return bones, _bone_names(bvh, bones), counts
+    if isinstance(layout, str):
+        if layout != "cmu":
+            raise ValueError(f"layout must be one of {LAYOUTS} or a dict, got {layout!r}")
+        layout = CMU_LAYOUT
+    if not isinstance(layout, dict) or not layout:
+        raise ValueError(f"layout must be one of {LAYOUTS} or a non-empty dict, got {layout!r}")
+    bones = child[length > 0]
+    names = _bone_names(bvh, bones)
+    unknown = sorted(set(layout) - set(names))
+    if unknown:
+        raise ValueError(f"layout names bones this file does not have: {unknown} "
+                         f"(its bones: {names})")
+    counts = [layout.get(n, 0) for n in names]
+    if any(not isinstance(c, int | np.integer) or c < 0 for c in counts) or sum(counts) < 1:
+        raise ValueError("layout counts must be non-negative integers, at least one positive")
+    keep = np.flatnonzero(np.array(counts) > 0)
+    return bones[keep], [names[k] for k in keep], np.array(counts)[keep]
+
+
 def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 1,
              stop: int | None = None, view="side", up: str = "Y", min_bone: float = 0.1,
              marker_offset: float = 0.05, seed: int = 0, normalize: bool = True,
-             scale="auto"):
+             scale="auto", layout="length"):
     """A BVH recording as :class:`~bnptree.MarkerData` with virtual markers on its bones.
 
     Forward kinematics gives every joint's 3-D position; each bone (a joint to its child,
@@ -208,6 +267,11 @@ def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 
     orthographically ('side' by default, as the paper's walking man). ``labels`` is the bone
     (1-based, in ``names`` order) each marker sits on. ``scale`` is passed to
     ``MarkerData.from_raw`` (``"auto"``: the centred cloud gets radius about 1).
+
+    ``layout`` chooses how many markers each bone carries: ``"length"`` (``n_markers`` in
+    proportion to bone length), ``"cmu"`` (the CMU optical marker set's counts per body part,
+    :data:`CMU_LAYOUT`: 40 markers, 7 on each arm; ``n_markers`` and ``min_bone`` are then
+    not used) or a dict {bone name: count}.
     """
     from ..markers import MarkerData
 
@@ -223,25 +287,10 @@ def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 
             raise ValueError(f"n_frames must be between 2 and {frames.size}, got {n_frames}")
         frames = frames[np.round(np.linspace(0, frames.size - 1, n_frames)).astype(int)]
     pos = bvh.positions(frames)  # (F, J, 3)
-    child = np.flatnonzero(bvh.parents >= 0)
-    length = np.linalg.norm(bvh.offsets[child], axis=1)
-    bones = child[length >= min_bone * length.max()]
+    bones, bone_names, counts = _allocate(bvh, n_markers, min_bone, layout)
     blen = np.linalg.norm(bvh.offsets[bones], axis=1)
-    if n_markers < bones.size:
-        raise ValueError(f"n_markers must be at least the number of bones ({bones.size})")
-    counts = np.maximum(1, np.floor(n_markers * blen / blen.sum())).astype(int)
-    while counts.sum() < n_markers:  # largest remainders first
-        counts[np.argmax(n_markers * blen / blen.sum() - counts)] += 1
-    while counts.sum() > n_markers:
-        counts[np.argmax(np.where(counts > 1, counts, 0))] -= 1
     rng = np.random.default_rng(seed)
     sd = marker_offset * blen.mean()
-    # a bone is named by the joint it starts at (the BVH convention), "start>end" when that
-    # joint starts several kept bones
-    starts = bvh.parents[bones]
-    bone_names = [bvh.names[a] if np.count_nonzero(starts == a) == 1
-                  else f"{bvh.names[a]}>{bvh.names[j]}" for a, j in zip(starts, bones,
-                                                                     strict=True)]
     raw3, labels, names = [], [], []
     for b, (j, m) in enumerate(zip(bones, counts, strict=True)):
         a, e = pos[:, bvh.parents[j]], pos[:, j]
