@@ -70,13 +70,18 @@ def test_chain_reversal_turns_an_upside_down_arm_the_right_way_up():
 
 def test_launch_variants_hold_both_orientations():
     data, truth = articulated_arm(seed=0)
-    variants = MODEL.launch_variants(truth, data, [3, 4])
+    assert truth.parents[1] == 0 and np.all(truth.parents[[2, 3, 4]] > 0)
+    # a root child (here with its child in the same launch): both orientations
+    variants = MODEL.launch_variants(truth, data, [1, 2])
     assert len(variants) == 2 and variants[0] is truth
     other = variants[1]
-    np.testing.assert_allclose(np.cos(other.theta[[3, 4]]), -np.cos(truth.theta[[3, 4]]),
+    np.testing.assert_allclose(np.cos(other.theta[[1, 2]]), -np.cos(truth.theta[[1, 2]]),
                                atol=1e-12)
-    np.testing.assert_allclose(other.T[3], MODEL.joint_means(truth)[3], atol=1e-12)
-    np.testing.assert_array_equal(other.theta[[1, 2]], truth.theta[[1, 2]])
+    np.testing.assert_allclose(other.T[1], MODEL.joint_means(truth)[1], atol=1e-12)
+    np.testing.assert_array_equal(other.theta[[3, 4]], truth.theta[[3, 4]])
+    # deeper sticks have their joint pinned at the parent's end: the fit alone
+    variants = MODEL.launch_variants(truth, data, [3, 4])
+    assert len(variants) == 1 and variants[0] is truth
 
 
 def test_shift_and_refit_proposals_are_counted():

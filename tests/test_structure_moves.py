@@ -38,9 +38,9 @@ CASES = {
 }
 
 
-# the stick model's split-merge proposals cost ~25 ms each at this size, so those two cases
-# run 10 steps per chain (a Geweke chain is exact at every step; 400 chains keep the power)
-SHORT = {"stick-split-merge", "stick-default-kernel"}
+# the default kernel on the stick model costs ~40 ms per step at this size, so that case runs
+# 10 steps per chain (a Geweke chain is exact at every step; 400 chains keep the power)
+SHORT = {"stick-default-kernel"}
 # seed 3's forward sample has a heavy tail in T^2 that raises |z| ~ 4.4-4.6 on moves that
 # pass on other seeds (the session-2 note); the reuse case runs on seed 5 (seed 7: max |z| 2.84)
 SEEDS = {"stick-indicators-reuse": 5}

@@ -391,13 +391,19 @@ class StickFigureModel:
         return fit_nodes(self, state, data, nodes)
 
     def launch_variants(self, state, data, nodes) -> list:
-        """Alternative launch states for split-merge: the rigid fit as given, and the same
-        sticks turned end for end (theta + pi, the joint moved to the old distal end).
+        """Alternative launch states for split-merge: the rigid fit as given, and, when one
+        of ``nodes`` hangs from the root, the same sticks turned end for end (theta + pi,
+        the joint moved to the old distal end).
 
         A stick whose parent holds its joint only loosely (a root child when the root's
         s_T is small) has a posterior mode for each orientation; a proposal that mixes
-        both launches reaches either (MODEL.md section 6).
+        both launches reaches either (MODEL.md section 6). Deeper sticks have their joint
+        pinned at the parent's end, where the flipped launch adds nothing but cost. The
+        choice depends only on the launch's tree, which the move builds from the parts of
+        the state it leaves unchanged, so forward and reverse densities use the same rule.
         """
+        if not np.any(state.parents[np.asarray(nodes, dtype=np.int64)] == 0):
+            return [state]
         flipped = state
         for k in nodes:
             flipped = self.flip_node(flipped, int(k))
