@@ -18,6 +18,8 @@ import time
 
 import numpy as np
 
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
 
 def time_call(fn, repeat, budget=None):
     """Mean seconds per call over ``repeat`` calls (fewer if ``budget`` seconds run out)."""
@@ -40,6 +42,10 @@ def header():
 
     print(f"cores: {os.cpu_count()}  python {sys.version.split()[0]}  numpy {np.__version__}  "
           f"scipy {scipy.__version__}  arviz {arviz.__version__}  bnptree {bnptree.__version__}")
+    threads = {v: os.environ[v] for v in BLAS_THREADS if v in os.environ}
+    print("BLAS threads: " + (", ".join(f"{k}={v}" for k, v in threads.items()) or
+                              "library default (set OPENBLAS_NUM_THREADS=1 to compare; "
+                              "docs/performance.md)"))
 
 
 def chain_tree(I, K):
