@@ -113,8 +113,20 @@ def summary_text(trace) -> str:
             rhat, ess = az.rhat(ds), az.ess(ds)
         lines += ["", "convergence (ArviZ):"]
         for v in ("lp", "n_sticks"):
-            lines.append(f"  {v:10s} R-hat {float(rhat[v]):6.3f}   ESS {float(ess[v]):8.1f}")
+            lines.append(f"  {v:10s} R-hat {_rhat_text(float(rhat[v]))}   "
+                         f"ESS {float(ess[v]):8.1f}")
+        if any(float(rhat[v]) > 1.1 for v in ("lp", "n_sticks")):
+            lines.append("  (R-hat above 1.1: the chains disagree; run longer or look at "
+                         "'bnptree plot TRACE --kind diagnostics')")
     return "\n".join(lines) + "\n"
+
+
+def _rhat_text(r: float) -> str:
+    """R-hat to 3 decimals; '>1000' when chains sit at different constant values (R-hat is
+    then huge or infinite), 'nan' when undefined (every draw equal)."""
+    if not np.isfinite(r) and not np.isinf(r):
+        return "   nan"
+    return " >1000" if r > 1000 else f"{r:6.3f}"
 
 
 def _write_outputs(trace, data, out: str, elapsed: float, truth=None) -> str:

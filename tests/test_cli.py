@@ -113,3 +113,11 @@ def test_user_errors_print_one_line_and_exit_non_zero(args, words):
     assert "Traceback" not in r.stderr
     assert words in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_rhat_text_for_stuck_chains():
+    from bnptree.cli import _rhat_text
+
+    assert _rhat_text(1.0123) == " 1.012"
+    assert _rhat_text(6.5e15) == " >1000" and _rhat_text(float("inf")) == " >1000"
+    assert _rhat_text(float("nan")).strip() == "nan"
