@@ -119,8 +119,9 @@ class GibbsIndicators(Move):
             drawn = {f: v[b * width:(b + 1) * width] for f, v in pre.items()}
             pool = _AuxPool(model, state, data, rng, m, block, pre_parent[:width], drawn,
                             None if pre_lik is None else pre_lik[b:b + 1])
-            pool.drop_parents(np.flatnonzero(~alive))
-            pool.extend(state, np.flatnonzero(alive)[np.flatnonzero(alive) > K0])
+            if alive.size > K0 + 1 or not alive.all():
+                pool.drop_parents(np.flatnonzero(~alive))
+                pool.extend(state, np.flatnonzero(alive[K0 + 1:]) + K0 + 1)
             for i in block:
                 state, parents, counts, alive, lik = self._datum(
                     i, model, state, c, parents, counts, alive, lik, pool, log_m)
@@ -194,7 +195,7 @@ class _AuxPool:
         self.markers = np.asarray(markers)
         self.row = {int(i): r for r, i in enumerate(self.markers)}
         self.parent = np.asarray(parent, dtype=np.int64)
-        self.params = {f: np.array(v) for f, v in params.items()}
+        self.params = dict(params)  # the caller's arrays, changed in place (used once)
         self.lik = self._lik(state, self.params) if lik is None else np.array(lik)
 
     def _lik(self, state, params):
