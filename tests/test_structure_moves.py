@@ -64,6 +64,34 @@ def test_gibbs_with_the_papers_weights_fails(model, n):
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
 
 
+# a Gaussian tree whose data barely tell the nodes apart: the indicator moves are driven by
+# the prior weights, so errors in how the auxiliaries are reused show in K
+WEAK = GaussianTreeModel(growth=3.0, a_s=4.0, b_s=4.0, b_t=0.1)
+
+
+@pytest.mark.slow
+def test_reused_auxiliaries_keep_the_joint_on_a_weak_likelihood():
+    check(geweke_test(WEAK, moves.GibbsIndicators(refresh=1), n_markers=6, n_frames=2, **RUN))
+
+
+@pytest.mark.slow
+def test_reuse_that_appends_instead_of_replacing_fails(monkeypatch):
+    # mutant: a dying leaf's parameters are added to its parent's auxiliaries instead of
+    # replacing one, so that parent offers n_aux + 1 auxiliaries at weight 1 / n_aux each
+    from bnptree.moves import indicators
+
+    def absorb(self, state, k, parent, lik_k):
+        self.parent = np.append(self.parent, parent)
+        self.params = {f: np.concatenate([v, getattr(state, f)[k][None]])
+                       for f, v in self.params.items()}
+        self.lik = np.concatenate([self.lik, lik_k[:, None]], axis=1)
+        return self.parent.size - 1
+
+    monkeypatch.setattr(indicators._AuxPool, "absorb", absorb)
+    res = geweke_test(WEAK, moves.GibbsIndicators(refresh=1), n_markers=6, n_frames=2, **RUN)
+    assert not res.passed(4.0), res.summary()
+
+
 @pytest.mark.slow
 def test_split_merge_without_the_child_assignment_probability_fails():
     res = geweke_test(GAUSS, moves.SplitMerge(child_probability=False), n_markers=6,
