@@ -76,7 +76,7 @@ class _PairPrior:
     def __init__(self, parents, counts, a, b):
         self.n = [int(v) for v in counts]
         self.N = [int(v) for v in _tree.ancestor_matrix(parents).T @ counts]
-        self.path = {k: _root_path(parents, k) for k in (a, b)}
+        self.path = {k: _tree.path_to_root(parents, k)[:-1].tolist() for k in (a, b)}
         self.a, self.b = a, b
 
     def remove(self, k):
@@ -98,15 +98,6 @@ class _PairPrior:
 
     def log_weights(self):
         return self._log_weight(self.a), self._log_weight(self.b)
-
-
-def _root_path(parents, k):
-    """k and its ancestors, the root excluded."""
-    out = []
-    while k > 0:
-        out.append(int(k))
-        k = parents[k]
-    return out
 
 
 def _nearer_to_first(data, S, i, j, rng):
