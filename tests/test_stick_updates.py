@@ -211,3 +211,14 @@ def test_theta_with_T_integrated_out_is_von_mises():
     got = np.array([log_integral(t) for t in thetas])
     want = a[f] * np.cos(thetas) + b[f] * np.sin(thetas)
     np.testing.assert_allclose(got - got[2], want - want[2], atol=1e-6)
+
+
+def test_node_local_theta_prior_terms_equal_the_full_table(setup):
+    # the parameter scan's node-local twin of theta_prior_terms must give the same row
+    model, state, data, rng = setup
+    a, b = U.theta_prior_terms(model, state.theta, state.parents)
+    for k in range(1, state.parents.size):
+        kids = np.flatnonzero(state.parents == k)
+        ak, bk = U._theta_prior_terms_node(model, state.theta, state.parents, k, kids)
+        np.testing.assert_allclose(ak, a[k], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(bk, b[k], rtol=1e-12, atol=1e-12)

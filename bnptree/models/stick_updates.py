@@ -371,7 +371,7 @@ def T_marginal_canonical(model, state, data, k: int):
     members = np.flatnonzero(state.indicators == k)
     if members.size:
         sx = state.s_x[k]
-        m = M[members].astype(float)  # (n, F)
+        m = M[members]  # (n, F)
         Lam[np.arange(2 * F), np.arange(2 * F)] += sx * np.repeat(m.sum(axis=0), 2)
         cos, sin = np.cos(state.theta[k]), np.sin(state.theta[k])
         R = np.stack([np.stack([cos, -sin], -1), np.stack([sin, cos], -1)], -2)  # (F, 2, 2)
@@ -504,14 +504,12 @@ def param_scan(model, state, data, nodes, markers, rng, target=None):
         res = X[members] - rotate(state.theta[node], ym[:, None, :]) - state.T[node]
         ss_x = np.sum(M[members] * (np.sum(res**2, -1) + np.sum(ysd**2, -1)[:, None]))
         half = 3.0 / np.sqrt(state.s_yh[node])
-        end = model.joint_means(state)[node]
+        shape_T, rate_T = s_T_conditional(model, state, data)
         shapes_rates = {
             "s_x": (h.a_sx + Fi[members].sum(), h.b_sx + 0.5 * ss_x),
             "s_yv": (h.a_syv + 0.5 * members.size,
                      h.b_syv + 0.5 * np.sum(ym[:, 1] ** 2 + ysd[:, 1] ** 2)),
-            # the exact conditional of s_T (:func:`s_T_conditional`) for this node
-            "s_T": (h.a_sT + kids.size * F,
-                    h.b_sT + 0.5 * np.sum((state.T[kids] - end) ** 2)),
+            "s_T": (shape_T[node], rate_T[node]),  # its exact conditional
             "s_yh": (h.a_syh + 0.5 * members.size,
                      h.b_syh + 0.5 * np.sum((ym[:, 0] - half) ** 2 + ysd[:, 0] ** 2)),
         }
