@@ -220,7 +220,9 @@ def _allocate(bvh, n_markers, min_bone, layout):
     one each); 'cmu' or a dict {bone name: count} places the given counts."""
     child = np.flatnonzero(bvh.parents >= 0)
     length = np.linalg.norm(bvh.offsets[child], axis=1)
-    if isinstance(layout, str) and layout == "length":
+    if isinstance(layout, str) and layout not in LAYOUTS:
+        raise ValueError(f"layout must be one of {LAYOUTS} or a dict, got {layout!r}")
+    if layout == "length":
         bones = child[length >= min_bone * length.max()]
         blen = np.linalg.norm(bvh.offsets[bones], axis=1)
         if n_markers < bones.size:
@@ -231,9 +233,7 @@ def _allocate(bvh, n_markers, min_bone, layout):
         while counts.sum() > n_markers:
             counts[np.argmax(np.where(counts > 1, counts, 0))] -= 1
         return bones, _bone_names(bvh, bones), counts
-    if isinstance(layout, str):
-        if layout != "cmu":
-            raise ValueError(f"layout must be one of {LAYOUTS} or a dict, got {layout!r}")
+    if layout == "cmu":
         layout = CMU_LAYOUT
     if not isinstance(layout, dict) or not layout:
         raise ValueError(f"layout must be one of {LAYOUTS} or a non-empty dict, got {layout!r}")
@@ -263,10 +263,9 @@ def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 
     like optical markers; a marker is named ``<bone>-<n>``, a bone by the joint it starts at
     (``Spine1>Neck`` where a joint starts several). Frames ``start`` to ``stop`` (the CMU
     files' frame 0 is a T-pose) are subsampled evenly to ``n_frames`` (None keeps them all);
-    ``view`` projects
-    orthographically ('side' by default, as the paper's walking man). ``labels`` is the bone
-    (1-based, in ``names`` order) each marker sits on. ``scale`` is passed to
-    ``MarkerData.from_raw`` (``"auto"``: the centred cloud gets radius about 1).
+    ``view`` projects orthographically ('side' by default, as the paper's walking man).
+    ``labels`` is the bone (1-based, in ``names`` order) each marker sits on. ``scale`` is
+    passed to ``MarkerData.from_raw`` (``"auto"``: the centred cloud gets radius about 1).
 
     ``layout`` chooses how many markers each bone carries: ``"length"`` (``n_markers`` in
     proportion to bone length), ``"cmu"`` (the CMU optical marker set's counts per body part,
