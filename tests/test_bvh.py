@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from bnptree.data import load, load_bvh, read_bvh
+from bnptree.data.bvh import virtual_markers
 
 SHARED = os.path.join(os.path.dirname(__file__), "..", "..", "shared")
 WALK = os.path.join(SHARED, "data", "cmu", "35_01.bvh")
@@ -49,12 +50,36 @@ def test_walker_markers_like_the_papers_walking_man():
     # side view: the vertical axis is the file's Y, the horizontal the direction of travel
     x = raw.positions[..., 0]
     assert x.mean(axis=0)[-1] - x.mean(axis=0)[0] > 30
-    # markers of one bone move rigidly with it: their distances stay constant in 3-D, so in
-    # the side view the spread along a leg bone stays bounded
     front = load_bvh(WALK, view="front", normalize=False)
     assert not np.allclose(front.positions, raw.positions)
     few = load_bvh(WALK, n_markers=30, n_frames=10, start=5)
     assert few.positions.shape == (30, 10, 2)
+
+
+@pytest.mark.parametrize("layout", ["length", "cmu"])
+def test_virtual_markers_move_rigidly_with_their_bones(layout):
+    # a marker taped to a segment keeps its distances to both ends of the bone and to the
+    # other markers on it, in every frame (the loader once re-derived the markers' frame
+    # from the bone's direction each frame, so they jumped when the bone passed near
+    # vertical)
+    bvh = read_bvh(WALK)
+    frames = np.arange(1, bvh.n_frames)
+    pos = bvh.positions(frames)
+    x, labels, names = virtual_markers(bvh, frames, layout=layout)
+    assert x.shape == (len(names), frames.size, 3) and labels.shape == (len(names),)
+    idx = {n: k for k, n in enumerate(bvh.names)}
+    for b in np.unique(labels):
+        on = np.flatnonzero(labels == b)
+        start, _, end = names[on[0]].rsplit("-", 1)[0].partition(">")
+        a = idx[start]
+        e = idx[end] if end else int(np.flatnonzero(bvh.parents == a)[0])
+        pts = np.concatenate([x[on], pos[None, :, a], pos[None, :, e]])  # (m + 2, F, 3)
+        d = np.linalg.norm(pts[:, None] - pts[None], axis=-1)  # (m + 2, m + 2, F)
+        np.testing.assert_allclose(d, d[..., :1] * np.ones_like(d), atol=1e-8)
+        # and they are near the bone, not on its axis
+        assert np.all(d[:-2, -2, 0] < d[-1, -2, 0] * 1.2)
+    assert not np.allclose(virtual_markers(bvh, frames[:3], seed=1)[0],
+                           virtual_markers(bvh, frames[:3], seed=0)[0])
 
 
 def test_bad_options_and_damaged_files(tmp_path):

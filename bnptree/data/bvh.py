@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BVH", "load_bvh", "read_bvh"]
+__all__ = ["BVH", "load_bvh", "read_bvh", "virtual_markers"]
 
 AXES = {"X": 0, "Y": 1, "Z": 2}
 
@@ -40,6 +40,15 @@ class BVH:
         followed by its rotation channels in the order listed (intrinsic, degrees), so a
         joint's world transform is its parent's times that local transform.
         """
+        return self.transforms(frames)[0]
+
+    def transforms(self, frames=None) -> tuple[np.ndarray, np.ndarray]:
+        """World positions (F, J, 3) and rotations (F, J, 3, 3) of every joint.
+
+        The bone from joint p to its child j is carried by p's rotation: the child sits at
+        ``pos[p] + rot[p] @ offsets[j]``, so anything fixed in p's frame moves rigidly with
+        that bone.
+        """
         motion = self.motion if frames is None else self.motion[np.asarray(frames)]
         F, J = motion.shape[0], len(self.names)
         rot = np.zeros((F, J, 3, 3))
@@ -62,7 +71,7 @@ class BVH:
             else:
                 rot[:, j] = rot[:, p] @ R
                 pos[:, j] = pos[:, p] + np.einsum("fab,fb->fa", rot[:, p], t)
-        return pos
+        return pos, rot
 
 
 def _axis_rotation(axis: int, angle: np.ndarray) -> np.ndarray:
@@ -250,6 +259,40 @@ def _allocate(bvh, n_markers, min_bone, layout):
     return bones[keep], [names[k] for k in keep], np.array(counts)[keep]
 
 
+def virtual_markers(bvh: BVH, frames, n_markers: int = 40, min_bone: float = 0.1,
+                    marker_offset: float = 0.05, seed: int = 0, layout="length"):
+    """3-D virtual optical markers (I, F, 3) on the bones, their bone labels and names.
+
+    A bone (joint p to its child j) carries its markers at fixed points of p's frame: at
+    fractions (n + 1/2) / m along ``offsets[j]``, displaced across it by normal offsets of
+    sd ``marker_offset`` times the mean bone length (drawn once from ``seed``). They move
+    rigidly with the bone, as markers taped to a body segment do. Arguments as
+    :func:`load_bvh`.
+    """
+    pos, rot = bvh.transforms(frames)
+    bones, bone_names, counts = _allocate(bvh, n_markers, min_bone, layout)
+    blen = np.linalg.norm(bvh.offsets[bones], axis=1)
+    rng = np.random.default_rng(seed)
+    sd = marker_offset * blen.mean()
+    raw3, labels, names = [], [], []
+    for b, (j, m) in enumerate(zip(bones, counts, strict=True)):
+        p = bvh.parents[j]
+        off = bvh.offsets[j]
+        u = off / np.linalg.norm(off)
+        # two fixed directions across the bone, in the parent joint's frame
+        ref = np.array([0.0, 1.0, 0.0]) if abs(u[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        v = np.cross(u, ref)
+        v /= np.linalg.norm(v)
+        w = np.cross(u, v)
+        for n in range(m):
+            dv, dw = rng.normal(0.0, sd, 2)
+            local = (n + 0.5) / m * off + dv * v + dw * w
+            raw3.append(pos[:, p] + np.einsum("fab,b->fa", rot[:, p], local))
+            labels.append(b + 1)
+            names.append(f"{bone_names[b]}-{n}")
+    return np.stack(raw3), np.array(labels), names
+
+
 def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 1,
              stop: int | None = None, view="side", up: str = "Y", min_bone: float = 0.1,
              marker_offset: float = 0.05, seed: int = 0, normalize: bool = True,
@@ -285,32 +328,12 @@ def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 
         if n_frames < 2 or n_frames > frames.size:
             raise ValueError(f"n_frames must be between 2 and {frames.size}, got {n_frames}")
         frames = frames[np.round(np.linspace(0, frames.size - 1, n_frames)).astype(int)]
-    pos = bvh.positions(frames)  # (F, J, 3)
-    bones, bone_names, counts = _allocate(bvh, n_markers, min_bone, layout)
-    blen = np.linalg.norm(bvh.offsets[bones], axis=1)
-    rng = np.random.default_rng(seed)
-    sd = marker_offset * blen.mean()
-    raw3, labels, names = [], [], []
-    for b, (j, m) in enumerate(zip(bones, counts, strict=True)):
-        a, e = pos[:, bvh.parents[j]], pos[:, j]
-        axis = e - a
-        u = axis / np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-12)
-        # a frame attached to the bone: u along it, v and w across it
-        ref = np.where(np.abs(u[:, [1]]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
-        v = np.cross(u, ref)
-        v /= np.linalg.norm(v, axis=1, keepdims=True)
-        w = np.cross(u, v)
-        for n in range(m):
-            t = (n + 0.5) / m
-            dv, dw = rng.normal(0.0, sd, 2)
-            raw3.append(a + t * axis + dv * v + dw * w)
-            labels.append(b + 1)
-            names.append(f"{bone_names[b]}-{n}")
-    raw3 = np.stack(raw3)  # (I, F, 3)
+    raw3, labels, names = virtual_markers(bvh, frames, n_markers, min_bone, marker_offset,
+                                          seed, layout)
+    pos = bvh.positions(frames)
     P = _view_axes(view, pos, AXES[up.upper()])
     raw = np.einsum("ab,ifb->ifa", P, raw3)
     rate = 1.0 / bvh.frame_time if bvh.frame_time > 0 else None
-    labels = np.array(labels)
     if normalize:
         return MarkerData.from_raw(raw, names=names, labels=labels, frame_rate=rate,
                                    scale=scale)
