@@ -137,7 +137,7 @@ def test_internal_singletons_never_leave_their_node():
 def test_restricted_scan_weights_equal_the_tree_prior():
     # split-merge's restricted scan keeps the exact weights incrementally; they equal
     # TreePrior.reduced_weights on the same counts after every remove / add
-    from bnptree.moves.splitmerge import _PairPrior
+    from bnptree.moves.splitmerge import _GroupPrior
     from bnptree.prior import TreePrior
 
     rng = np.random.default_rng(4)
@@ -146,20 +146,22 @@ def test_restricted_scan_weights_equal_the_tree_prior():
         K1 = parents.size
         if K1 < 3:
             continue
-        a, b = rng.choice(np.arange(1, K1), size=2, replace=False)
+        # two nodes (split-merge) or three (split-merge with a neighbour)
+        nodes = rng.choice(np.arange(1, K1), size=min(K1 - 1, 2 + rng.integers(2)),
+                           replace=False)
         counts = np.bincount(c, minlength=K1)
-        pair = _PairPrior(parents, counts, a, b)
+        group = _GroupPrior(parents, counts, nodes)
         for _ in range(10):
-            k = (a, b)[rng.integers(2)]
+            k = nodes[rng.integers(nodes.size)]
             if counts[k] < 2:
                 continue
             counts[k] -= 1
-            pair.remove(k)
+            group.remove(k)
             existing, _ = TreePrior(2.0).reduced_weights(parents, counts)
-            np.testing.assert_allclose(pair.log_weights(), existing[[a, b]], rtol=1e-12)
-            k = (a, b)[rng.integers(2)]
+            np.testing.assert_allclose(group.log_weights(), existing[nodes], rtol=1e-12)
+            k = nodes[rng.integers(nodes.size)]
             counts[k] += 1
-            pair.add(k)
+            group.add(k)
 
 
 def test_registered_and_in_the_default_kernel():

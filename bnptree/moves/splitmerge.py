@@ -39,45 +39,55 @@ SIBLING, A_ABOVE_B, B_ABOVE_A = 0, 1, 2
 LOG_TYPE = np.log(1.0 / 3.0)
 
 
-def _scan(model, state, data, a, b, S, anchors, rng, target=None):
-    """One restricted scan: data of S between a and b (when b is not None), then the
-    model's parameter scan of the nodes (parent first) with the latents of S and anchors."""
+def _parent_first(parents, nodes):
+    """``nodes`` ordered so that a node comes after its ancestors (stable by depth)."""
+    depth = [_tree.path_to_root(parents, int(k)).size for k in nodes]
+    return [int(nodes[n]) for n in np.argsort(depth, kind="stable")]
+
+
+def _scan(model, state, data, nodes, S, anchors, rng, target=None):
+    """One restricted scan: the data of S among ``nodes`` (when there are two or more)
+    with the exact tree-prior weights, then the model's parameter scan of the nodes
+    (parents first) with the latents of S and anchors."""
     logq = 0.0
-    if b is not None and S.size:
-        params = node_params(model, state, [a, b])
-        lik = model.log_lik_table(state, data, params, markers=S)  # (|S|, 2)
+    nodes = [int(k) for k in nodes]
+    if len(nodes) > 1 and S.size:
+        params = node_params(model, state, nodes)
+        lik = model.log_lik_table(state, data, params, markers=S)  # (|S|, len(nodes))
         c = np.array(state.indicators)
-        pair = _PairPrior(state.parents, _tree.node_counts(c, state.parents.size), a, b)
+        group = _GroupPrior(state.parents, _tree.node_counts(c, state.parents.size), nodes)
         for n, i in enumerate(S):
-            pair.remove(c[i])
-            w0, w1 = pair.log_weights()
-            w0, w1 = w0 + lik[n, 0], w1 + lik[n, 1]
-            norm = np.logaddexp(w0, w1)  # stable even where one choice has p ~ 0
+            group.remove(c[i])
+            w = [wk + lik[n, m] for m, wk in enumerate(group.log_weights())]
+            norm = np.logaddexp.reduce(w)  # stable even where one choice has p ~ 0
             if target is not None:
-                choice = 0 if target.indicators[i] == a else 1
+                choice = nodes.index(int(target.indicators[i]))
             else:
-                choice = int(rng.random() >= math.exp(w0 - norm))
-            logq += float((w0, w1)[choice] - norm)
-            c[i] = (a, b)[choice]
-            pair.add(c[i])
+                u, choice, cum = rng.random(), 0, math.exp(w[0] - norm)
+                while choice < len(nodes) - 1 and u >= cum:
+                    choice += 1
+                    cum += math.exp(w[choice] - norm)
+            logq += float(w[choice] - norm)
+            c[i] = nodes[choice]
+            group.add(c[i])
         state = state.replace(indicators=c)
-    nodes = [a] if b is None else ([b, a] if state.parents[a] == b else [a, b])
     markers = np.concatenate([S, anchors]).astype(np.int64)
-    state, lq = model.param_scan(state, data, nodes, markers, rng, target)
+    order = _parent_first(state.parents, nodes)
+    state, lq = model.param_scan(state, data, order, markers, rng, target)
     return state, logq + lq
 
 
-class _PairPrior:
-    """The exact tree-prior log weights (:meth:`TreePrior.reduced_weights`) of joining node a
-    or node b, for the restricted scan: ``log(n_k + 1) + sum_j log(N_j / (N_j + 1))`` over k
-    and its non-root ancestors j (N the subtree counts), kept up to date incrementally as one
-    datum at a time leaves and rejoins a or b."""
+class _GroupPrior:
+    """The exact tree-prior log weights (:meth:`TreePrior.reduced_weights`) of joining each
+    of ``nodes``, for the restricted scan: ``log(n_k + 1) + sum_j log(N_j / (N_j + 1))``
+    over k and its non-root ancestors j (N the subtree counts), kept up to date
+    incrementally as one datum at a time leaves and rejoins one of the nodes."""
 
-    def __init__(self, parents, counts, a, b):
+    def __init__(self, parents, counts, nodes):
         self.n = [int(v) for v in counts]
         self.N = [int(v) for v in _tree.ancestor_matrix(parents).T @ counts]
-        self.path = {k: _tree.path_to_root(parents, k)[:-1].tolist() for k in (a, b)}
-        self.a, self.b = a, b
+        self.nodes = [int(k) for k in nodes]
+        self.path = {k: _tree.path_to_root(parents, k)[:-1].tolist() for k in self.nodes}
 
     def remove(self, k):
         self.n[k] -= 1
@@ -97,7 +107,7 @@ class _PairPrior:
                                                for j in self.path[k] if N[j] > 0)
 
     def log_weights(self):
-        return self._log_weight(self.a), self._log_weight(self.b)
+        return tuple(self._log_weight(k) for k in self.nodes)
 
 
 def _nearer_to_first(data, S, i, j, rng):
@@ -118,40 +128,63 @@ def _nearer_to_first(data, S, i, j, rng):
     return np.where(tie, rng.random(S.size) < 0.5, di < dj)
 
 
-def _launch(model, state, data, a, b, S, anchors, rng, n_scans):
-    """Launch states: for a split, the data of S go to the nearer anchor (i or j); then
-    data-driven parameters (``model.fit_nodes``), the model's ``launch_variants`` of them
-    (if it has any), and ``n_scans`` restricted scans from each."""
-    if b is not None and S.size:
+def _nearest_anchor(data, S, anchors, rng):
+    """For each datum of S, the position in ``anchors`` of the anchor it is nearest to
+    (mean squared distance over the entries both observe; ties at random). Depends on the
+    data only. With two anchors this is :func:`_nearer_to_first` (the same draws)."""
+    if len(anchors) == 2:
+        return np.where(_nearer_to_first(data, S, anchors[0], anchors[1], rng), 0, 1)
+    x, m = data.positions, data.mask
+    if x.ndim == 2:
+        d = np.stack([np.sum((x[S] - x[k]) ** 2, axis=1) for k in anchors], 1)
+    else:
+        cols = []
+        for k in anchors:
+            both = m[S] & m[k]
+            sq = np.sum(np.where(both[..., None], (x[S] - x[k]) ** 2, 0.0), axis=(1, 2))
+            cols.append(sq / np.maximum(both.sum(axis=1), 1))
+        d = np.stack(cols, 1)
+    near = np.isclose(d, d.min(axis=1, keepdims=True))
+    # ties broken uniformly: a random key for each tied anchor, the largest wins
+    key = np.where(near, rng.random(d.shape), -1.0)
+    return np.argmax(key, axis=1)
+
+
+def _launch(model, state, data, nodes, S, anchors, owner, rng, n_scans):
+    """Launch states: with two or more ``nodes``, each datum of S goes to the node
+    ``owner[n]`` of its nearest anchor ``anchors[n]``; then data-driven parameters
+    (``model.fit_nodes``), the model's ``launch_variants`` of them (if it has any), and
+    ``n_scans`` restricted scans from each."""
+    if len(nodes) > 1 and S.size:
         c = np.array(state.indicators)
-        c[S] = np.where(_nearer_to_first(data, S, anchors[0], anchors[1], rng), a, b)
+        c[S] = np.asarray(owner)[_nearest_anchor(data, S, anchors, rng)]
         state = state.replace(indicators=c)
-    nodes = [a] if b is None else ([b, a] if state.parents[a] == b else [a, b])
-    state = model.fit_nodes(state, data, nodes)
+    order = _parent_first(state.parents, nodes)
+    state = model.fit_nodes(state, data, order)
     variants = getattr(model, "launch_variants", None)
-    launches = variants(state, data, nodes) if variants is not None else [state]
+    launches = variants(state, data, order) if variants is not None else [state]
     out = []
     for launch in launches:
         for _ in range(n_scans):
-            launch, _ = _scan(model, launch, data, a, b, S, anchors, rng)
+            launch, _ = _scan(model, launch, data, nodes, S, anchors, rng)
         out.append(launch)
     return out
 
 
-def _propose(model, state, data, a, b, S, anchors, rng, n_scans, target=None):
+def _propose(model, state, data, nodes, S, anchors, owner, rng, n_scans, target=None):
     """Launch from ``state`` then one final scan from a launch chosen uniformly:
     ``(proposal, log density)``, the density being the mixture over the launches; with
     ``target``, the mixture density of reaching the target instead."""
-    launches = _launch(model, state, data, a, b, S, anchors, rng, n_scans)
+    launches = _launch(model, state, data, nodes, S, anchors, owner, rng, n_scans)
     logq = np.empty(len(launches))
     if target is None:
         v = int(rng.integers(len(launches)))
-        target, logq[v] = _scan(model, launches[v], data, a, b, S, anchors, rng)
+        target, logq[v] = _scan(model, launches[v], data, nodes, S, anchors, rng)
     else:
         v = -1
     for n, launch in enumerate(launches):
         if n != v:
-            logq[n] = _scan(model, launch, data, a, b, S, anchors, rng, target=target)[1]
+            logq[n] = _scan(model, launch, data, nodes, S, anchors, rng, target=target)[1]
     return target, float(logsumexp(logq) - np.log(len(launches)))
 
 
@@ -276,10 +309,11 @@ class SplitMerge(Move):
         c[j] = b
         s = s.replace(parents=parents, indicators=c)
         anchors = np.array([i, j])
-        proposal, log_fwd = _propose(model, s, data, k, b, S, anchors, rng, self.n_scans)
+        proposal, log_fwd = _propose(model, s, data, [k, b], S, anchors, [k, b], rng,
+                                     self.n_scans)
         # reverse: the merge of a and b back into k, from its own launch
-        _, log_rev = _propose(model, state, data, k, None, S, anchors, rng, self.n_scans,
-                              target=state)
+        _, log_rev = _propose(model, state, data, [k], S, anchors, [k, k], rng,
+                              self.n_scans, target=state)
         if not self.child_probability:
             log_choice = LOG_TYPE
         return proposal, log_rev + self._log_merge - log_fwd - log_choice
@@ -291,9 +325,10 @@ class SplitMerge(Move):
         u, v = int(state.indicators[i]), int(state.indicators[j])
         S = _others(state, i, j, [u, v])
         anchors = np.array([i, j])
-        proposal, log_fwd = _propose(model, state, data, u, v, S, anchors, rng, self.n_scans)
-        _, log_rev = _propose(model, state, data, u, v, S, anchors, rng, self.n_scans,
-                              target=state)
+        proposal, log_fwd = _propose(model, state, data, [u, v], S, anchors, [u, v], rng,
+                                     self.n_scans)
+        _, log_rev = _propose(model, state, data, [u, v], S, anchors, [u, v], rng,
+                              self.n_scans, target=state)
         return proposal, log_rev - log_fwd
 
     # -- merge ----------------------------------------------------------------------------
@@ -316,11 +351,11 @@ class SplitMerge(Move):
         keep[v] = False
         merged = keep_nodes(model, state.replace(parents=parents, indicators=c), keep)
         m = u - int(v < u)
-        proposal, log_fwd = _propose(model, merged, data, m, None, S, anchors, rng,
+        proposal, log_fwd = _propose(model, merged, data, [m], S, anchors, [m, m], rng,
                                      self.n_scans)
         # reverse: the split of m into u (holding i) and v (holding j), from its own launch
-        _, log_rev = _propose(model, state, data, u, v, S, anchors, rng, self.n_scans,
-                              target=state)
+        _, log_rev = _propose(model, state, data, [u, v], S, anchors, [u, v], rng,
+                              self.n_scans, target=state)
         if not self.child_probability:
             log_choice_rev = LOG_TYPE
         return proposal, log_rev + log_choice_rev - log_fwd - self._log_merge

@@ -73,8 +73,8 @@ class SubtreeMove(Move):
         S = np.flatnonzero(state.indicators == r)
         none = np.zeros(0, dtype=np.int64)
         moved = state.replace(parents=_tree.reattach(state.parents, r, q))
-        proposal, log_fwd = _propose(model, moved, data, r, None, S, none, rng, self.n_scans)
-        _, log_rev = _propose(model, state, data, r, None, S, none, rng, self.n_scans,
+        proposal, log_fwd = _propose(model, moved, data, [r], S, none, [], rng, self.n_scans)
+        _, log_rev = _propose(model, state, data, [r], S, none, [], rng, self.n_scans,
                               target=state)
         ratio = (model.log_joint_marginal(proposal, data) - model.log_joint_marginal(state, data)
                  + log_rev - log_fwd)
