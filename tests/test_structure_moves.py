@@ -28,19 +28,22 @@ CASES = {
     "stick-indicators-reuse": (STICK, moves.GibbsIndicators(refresh=2), 5),
     "stick-subtree": (STICK, moves.SubtreeMove(), 5),
     "stick-split-merge": (STICK, moves.SplitMerge(), 5),
+    "stick-split-merge-neighbour": (STICK, moves.NeighbourSplitMerge(), 5),
     "stick-reversal": (STICK, moves.ChainReversal(), 5),
     "stick-default-kernel": (STICK, default_kernel(STICK), 5),
     "gauss-indicators": (GAUSS, moves.GibbsIndicators(), 6),
     "gauss-indicators-reuse": (GAUSS, moves.GibbsIndicators(refresh=1), 6),
     "gauss-subtree": (GAUSS, moves.SubtreeMove(), 6),
     "gauss-split-merge": (GAUSS, moves.SplitMerge(), 6),
+    # three proposals per step, as in the planted mutant's case below
+    "gauss-split-merge-neighbour": (GAUSS, moves.NeighbourSplitMerge(n_proposals=3), 6),
     "gauss-default-kernel": (GAUSS, default_kernel(GAUSS), 6),
 }
 
 
 # the default kernel on the stick model costs ~40 ms per step at this size, so that case runs
 # 10 steps per chain (a Geweke chain is exact at every step; 400 chains keep the power)
-SHORT = {"stick-default-kernel"}
+SHORT = {"stick-default-kernel", "stick-split-merge-neighbour"}
 # seed 3's forward sample has a heavy tail in T^2 that raises |z| ~ 4.4-4.6 on moves that
 # pass on other seeds (the session-2 note); the reuse case runs on seed 5 (seed 7: max |z| 2.84)
 SEEDS = {"stick-indicators-reuse": 5}
@@ -100,17 +103,27 @@ def test_split_merge_without_the_child_assignment_probability_fails():
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
 
 
+@pytest.mark.slow
+def test_neighbour_split_merge_without_the_child_assignment_probability_fails():
+    # three proposals per step: with one, the mutant's bias on K is |z| ~ 3.1-3.2
+    res = geweke_test(GAUSS, moves.NeighbourSplitMerge(n_proposals=3, child_probability=False),
+                      n_markers=6, n_frames=2, **RUN)
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
+
+
 @pytest.mark.parametrize("model", [StickFigureModel(), GaussianTreeModel(growth=3.0)],
                          ids=["stick", "gauss"])
 def test_no_state_with_an_empty_node_in_a_long_random_run(model):
     rng = np.random.default_rng(21)
     kinds = [moves.GibbsIndicators(), moves.SplitMerge(), moves.SubtreeMove(),
+             moves.NeighbourSplitMerge(),
              Sequence(moves.GibbsIndicators(), moves.SplitMerge(), moves.SubtreeMove(),
                       moves.ChainReversal())]
     state, data = model.sample_prior(9, 2, rng)
     seen_k = set()
     for step in range(200):
-        state, _ = kinds[int(rng.integers(4))].step(state, model, data, rng)
+        state, _ = kinds[int(rng.integers(len(kinds)))].step(state, model, data, rng)
         T.validate(state.parents, state.indicators)  # no empty node, no cycle
         assert np.bincount(state.indicators, minlength=state.parents.size)[1:].min() >= 1
         seen_k.add(state.n_nodes)
@@ -165,7 +178,7 @@ def test_restricted_scan_weights_equal_the_tree_prior():
 
 
 def test_registered_and_in_the_default_kernel():
-    for n in ("indicators", "split-merge", "subtree", "reversal"):
+    for n in ("indicators", "split-merge", "split-merge-neighbour", "subtree", "reversal"):
         assert n in moves.names()
     names = [type(m).__name__ for m in default_kernel(StickFigureModel()).moves]
     assert names[:4] == ["GibbsIndicators", "SplitMerge", "SubtreeMove", "ChainReversal"]
@@ -173,6 +186,10 @@ def test_registered_and_in_the_default_kernel():
     names = [type(m).__name__ for m in default_kernel(GAUSS).moves]
     assert names[:3] == ["GibbsIndicators", "SplitMerge", "SubtreeMove"]
     assert "ChainReversal" not in names
+    with pytest.raises(ValueError, match="n_scans"):
+        moves.NeighbourSplitMerge(n_scans=1.5)
+    with pytest.raises(ValueError, match="n_proposals"):
+        moves.NeighbourSplitMerge(n_proposals=0)
     with pytest.raises(ValueError, match="n_aux"):
         moves.GibbsIndicators(n_aux=0)
     with pytest.raises(ValueError, match="weights"):

@@ -8,6 +8,7 @@ from . import (  # noqa: F401  (registers the built-ins)
     rotations,
     slice,
     splitmerge,
+    splitmerge_neighbour,
     subtree,
 )
 from .base import Move, MoveInfo, make, names, register
@@ -26,6 +27,7 @@ from .reversal import ChainReversal
 from .rotations import Rotations
 from .slice import LengthPrecisions, Slice
 from .splitmerge import SplitMerge
+from .splitmerge_neighbour import NeighbourSplitMerge
 from .subtree import SubtreeMove
 
 __all__ = [
@@ -39,6 +41,7 @@ __all__ = [
     "LocalPositions",
     "Move",
     "MoveInfo",
+    "NeighbourSplitMerge",
     "NoisePrecisions",
     "Rotations",
     "Slice",

@@ -1,0 +1,189 @@
+"""Split-merge with a neighbour: a Jain-Neal split or merge that also re-partitions the
+data of one adjacent node (MODEL.md section 6, extended to three nodes).
+
+A split of node k alone must pass through a state in which the new boundary is where the
+old node's data happened to be, even when the better four-node state also moves the
+boundary with a neighbour: on the articulated arm a three-stick chain with shifted
+boundaries ([10][13][9] markers) is such a trap, since splitting its middle stick costs
+the new stick's Occam factor before the neighbour's boundary can move (docs/moves.md).
+This move does both at once.
+
+Pick data i != j uniformly.
+
+- Same node k: choose a neighbour w of k (its parent unless that is the root, or one of
+  its children) uniformly and an anchor l uniformly among w's data. Propose splitting k
+  into k (holding i) and a new node b (holding j), with the split structures and child
+  assignment of :class:`~bnptree.moves.SplitMerge`, while the data of k and w other than
+  i, j, l are re-partitioned among k, b and w by restricted scans.
+- Different nodes u, v that could merge (siblings, or parent and child): choose a
+  neighbour w of the merged node uniformly, l uniformly in w, and propose the merge with
+  the data of u, v and w re-partitioned between the merged node and w.
+
+The two are each other's reverse: both choose w among the neighbours of the merged node in
+the merged tree (the same set), so that choice cancels, and the anchor's probability
+1 / n_w enters with w's count in each state. Launches, scans and densities are those of
+:mod:`bnptree.moves.splitmerge` with three anchors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.base import add_nodes, keep_nodes, node_params
+from .base import Move, MoveInfo, register
+from .splitmerge import B_ABOVE_A, LOG_TYPE, SIBLING, _pair_top, _propose
+
+__all__ = ["NeighbourSplitMerge"]
+
+
+def _neighbours(parents, top, group):
+    """The non-root nodes adjacent to the merged node of ``group`` (whose upper node is
+    ``top``): the parent of ``top`` unless it is the root, and the children of the group
+    outside it, in label order."""
+    group = np.asarray(group)
+    kids = np.flatnonzero(np.isin(parents, group) & ~np.isin(np.arange(parents.size), group))
+    up = [int(parents[top])] if parents[top] > 0 else []
+    return sorted(up + kids.tolist())
+
+
+def _group_data(indicators, nodes, anchors):
+    """The data of ``nodes`` other than the anchors."""
+    other = np.ones(indicators.size, dtype=bool)
+    other[np.asarray(anchors)] = False
+    return np.flatnonzero(np.isin(indicators, nodes) & other)
+
+
+@register("split-merge-neighbour")
+class NeighbourSplitMerge(Move):
+    """Split or merge a node while re-partitioning the data of one neighbour (see the
+    module docstring; an extension of the paper's section 3.1.2 moves).
+
+    Parameters
+    ----------
+    n_scans : int
+        Intermediate restricted scans that build each launch state.
+    n_proposals : int
+        Proposals per step.
+    child_probability : bool
+        ``False`` leaves the child-assignment probability (1/2 per child of the node that
+        splits) out of the acceptance ratio; this is wrong, and exists to show that the
+        Geweke test catches it.
+
+    The info reports ``split-merge-neighbour.split`` and ``.merge`` (proposals and
+    acceptances) and ``.invalid`` for picks that cannot move (different nodes that cannot
+    merge, or no neighbour).
+    """
+
+    name = "split-merge-neighbour"
+
+    def __init__(self, n_scans: int = 3, n_proposals: int = 1,
+                 child_probability: bool = True):
+        if not isinstance(n_scans, int | np.integer) or n_scans < 0:
+            raise ValueError(f"n_scans must be a non-negative integer, got {n_scans!r}")
+        if not isinstance(n_proposals, int | np.integer) or n_proposals < 1:
+            raise ValueError(f"n_proposals must be a positive integer, got {n_proposals!r}")
+        self.n_scans = int(n_scans)
+        self.n_proposals = int(n_proposals)
+        self.child_probability = bool(child_probability)
+
+    def __repr__(self) -> str:
+        return f"NeighbourSplitMerge(n_scans={self.n_scans}, n_proposals={self.n_proposals})"
+
+    def step(self, state, model, data, rng):
+        counts = {"split": [0, 0], "merge": [0, 0], "invalid": [0, 0]}
+        I = state.indicators.size
+        if I < 3:
+            return state, MoveInfo()
+        target = getattr(model, "log_joint_marginal", model.log_joint)
+        lp = None
+        for _ in range(self.n_proposals):
+            i, j = (int(v) for v in rng.choice(I, 2, replace=False))
+            c, p = state.indicators, state.parents
+            u, v = int(c[i]), int(c[j])
+            top = u if u == v else _pair_top(p, u, v)
+            nbrs = [] if top is None else _neighbours(p, top, [u, v])
+            if not nbrs:
+                counts["invalid"][0] += 1
+                continue
+            w = nbrs[int(rng.integers(len(nbrs)))]
+            in_w = np.flatnonzero(c == w)
+            l = int(in_w[rng.integers(in_w.size)])
+            if lp is None:
+                lp = target(state, data)
+            kind = "split" if u == v else "merge"
+            move = self._split if u == v else self._merge
+            new, log_ratio = move(state, model, data, rng, i, j, w, l)
+            counts[kind][0] += 1
+            lp_new = target(new, data)
+            if np.log(rng.random()) < lp_new - lp + log_ratio:
+                moved = np.flatnonzero(np.isin(c, [u, v, w]))
+                state, lp = model.sample_latents(new, data, moved, rng), lp_new
+                counts[kind][1] += 1
+        info = MoveInfo()
+        for k, (n, a) in counts.items():
+            info = info.merge(MoveInfo.single(f"{self.name}.{k}", n, a))
+        return state, info
+
+    @staticmethod
+    def _log_anchor(state, w):
+        """log P(anchor l | w) = -log n_w."""
+        return -float(np.log(np.count_nonzero(state.indicators == w)))
+
+    def _log_children(self, n_kids):
+        """log P(child assignment) = n log 1/2 (zero in the planted mutant)."""
+        return n_kids * np.log(0.5) if self.child_probability else 0.0
+
+    def _split(self, state, model, data, rng, i, j, w, l):
+        k = int(state.indicators[i])
+        K = state.parents.size - 1
+        anchors = np.array([i, j, l])
+        S = _group_data(state.indicators, [k, w], anchors)
+        kids = np.flatnonzero(state.parents == k)
+        kind = int(rng.integers(3))
+        to_b = rng.random(kids.size) < 0.5
+        log_choice = LOG_TYPE + self._log_children(kids.size)
+        rho, b = int(state.parents[k]), K + 1
+        b_parent = rho if kind in (SIBLING, B_ABOVE_A) else k
+        s = add_nodes(model, state, [b_parent], node_params(model, state, [k]))
+        parents = np.array(s.parents)
+        if kind == B_ABOVE_A:
+            parents[k] = b
+        parents[kids[to_b]] = b
+        ind = np.array(s.indicators)
+        ind[j] = b
+        s = s.replace(parents=parents, indicators=ind)
+        proposal, log_fwd = _propose(model, s, data, [k, b, w], S, anchors, [k, b, w], rng,
+                                     self.n_scans)
+        # reverse: merge k and b back, re-partitioning with w, from its own launch
+        _, log_rev = _propose(model, state, data, [k, w], S, anchors, [k, k, w], rng,
+                              self.n_scans, target=state)
+        return proposal, (log_rev + self._log_anchor(proposal, w)
+                          - log_fwd - log_choice - self._log_anchor(state, w))
+
+    def _merge(self, state, model, data, rng, i, j, w, l):
+        u, v = int(state.indicators[i]), int(state.indicators[j])
+        p = state.parents
+        top = _pair_top(p, u, v)
+        anchors = np.array([i, j, l])
+        S = _group_data(state.indicators, [u, v, w], anchors)
+        kids = np.flatnonzero(((p == u) | (p == v)) & (np.arange(p.size) != u)
+                              & (np.arange(p.size) != v))
+        log_choice_rev = LOG_TYPE + self._log_children(kids.size)
+        # merged structure: u takes v's data and children and sits where the top node was
+        parents = np.array(p)
+        parents[kids] = u
+        parents[u] = p[top]
+        c = np.array(state.indicators)
+        c[c == v] = u
+        keep = np.ones(p.size, dtype=bool)
+        keep[v] = False
+        merged = keep_nodes(model, state.replace(parents=parents, indicators=c), keep)
+        m, wm = u - int(v < u), w - int(v < w)
+        proposal, log_fwd = _propose(model, merged, data, [m, wm], S, anchors, [m, m, wm],
+                                     rng, self.n_scans)
+        # reverse: the split of m into u (holding i) and v (holding j) with w, from its own
+        # launch
+        _, log_rev = _propose(model, state, data, [u, v, w], S, anchors, [u, v, w], rng,
+                              self.n_scans, target=state)
+        return proposal, (log_rev + log_choice_rev + self._log_anchor(proposal, wm)
+                          - log_fwd - self._log_anchor(state, w))
