@@ -87,3 +87,43 @@ def test_default_kernel_recovers_the_arm_from_a_single_stick():
     # the tree is the true chain: pivot -> 1 -> 2 -> 3 -> 4 (labels may differ)
     assert canonical_form(best.parents, best.indicators) == canonical_form(
         truth.parents, truth.indicators)
+
+
+def _three_stick_trap(data, rng):
+    """The arm's local mode: a three-stick chain holding [8 + 2][6 + 7][1 + 8] markers of
+    the four true sticks, its parameters settled by 30 parameter sweeps."""
+    from bnptree.kernel import parameter_kernel
+
+    order = np.argsort(data.labels, kind="stable")
+    ind = np.empty(data.labels.size, dtype=np.int64)
+    ind[order[:10]], ind[order[10:23]], ind[order[23:]] = 1, 2, 3
+    state = fit_sticks(StickFigureModel(), data, np.array([-1, 0, 1, 2]), ind)
+    kernel = parameter_kernel(StickFigureModel())
+    for _ in range(30):
+        state, _ = kernel.step(state, StickFigureModel(), data, rng)
+    return state
+
+
+def test_neighbour_split_merge_proposes_the_way_out_of_the_three_stick_trap():
+    # splitting the trap's middle stick helps only if the boundary with its neighbour moves
+    # at the same time: split proposals that re-partition three nodes reach four sticks
+    # with the log joint (y integrated out) about 200 higher; the two-node split of the
+    # same two markers with as many scans gets no better than the trap
+    model = StickFigureModel()
+    data, _ = articulated_arm(seed=0)
+    state = _three_stick_trap(data, np.random.default_rng(1))
+    target = model.log_joint_marginal
+    lp0 = target(state, data)
+    middle = np.flatnonzero(state.indicators == 2)
+    i = int(middle[data.labels[middle] == 2][0])  # on true stick 2
+    j = int(middle[data.labels[middle] == 3][0])  # on true stick 3
+    w = 1  # the middle stick's parent, holding two markers of true stick 2
+    l = int(np.flatnonzero(state.indicators == w)[0])
+    rng = np.random.default_rng(0)
+    three, pair = moves.NeighbourSplitMerge(n_scans=10), moves.SplitMerge(n_scans=10)
+    gain3 = [target(three._split(state, model, data, rng, i, j, w, l)[0], data) - lp0
+             for _ in range(12)]
+    gain2 = [target(pair._split(state, model, data, rng, i, j)[0], data) - lp0
+             for _ in range(12)]
+    assert max(gain3) > 100, (gain3, gain2)
+    assert max(gain2) < max(gain3) - 100, (gain3, gain2)
