@@ -34,14 +34,19 @@ def limb_markers(data):
     return {limb: np.flatnonzero(np.isin(bone, bones)) for limb, bones in LIMBS.items()}
 
 
+def own_stick(indicators, markers) -> bool:
+    """True when one of the sticks holding ``markers`` holds nothing else."""
+    return any(set(np.flatnonzero(indicators == k)) <= set(markers)
+               for k in set(indicators[markers]))
+
+
 def limbs_separate(indicators, limbs) -> bool:
     """True when every limb has a stick of its own (one holding only that limb's markers)
     and no stick holds markers of two different limbs."""
     sets = [set(indicators[m]) for m in limbs.values()]
     if any(sets[a] & sets[b] for a in range(4) for b in range(a + 1, 4)):
         return False
-    return all(any(set(np.flatnonzero(indicators == k)) <= set(m) for k in set(indicators[m]))
-               for m in limbs.values())
+    return all(own_stick(indicators, m) for m in limbs.values())
 
 
 def main(fast: bool = False) -> None:
@@ -54,12 +59,16 @@ def main(fast: bool = False) -> None:
     trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=3,
                            progress=not fast)
     limbs = limb_markers(data)
-    sep = [limbs_separate(trace.state(c, d).indicators, limbs)
-           for c in range(trace.n_chains) for d in range(trace.n_draws)]
+    states = [trace.state(c, d).indicators
+              for c in range(trace.n_chains) for d in range(trace.n_draws)]
+    sep = [limbs_separate(ind, limbs) for ind in states]
     K = np.asarray(trace.posterior["n_sticks"]).ravel()
     print(f"posterior mean number of sticks {K.mean():.2f} (range {K.min()}-{K.max()})")
     print(f"fraction of posterior samples with separate sticks for both legs and both arms: "
           f"{np.mean(sep):.3f}")
+    print("fraction with a stick of its own (holding only that limb's markers): " + ", ".join(
+        f"{limb} {np.mean([own_stick(ind, m) for ind in states]):.3f}"
+        for limb, m in limbs.items()))
     print(summary_text(trace))
 
 

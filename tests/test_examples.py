@@ -52,3 +52,6 @@ def test_walker_limb_check():
     assert not walker.limbs_separate(np.array([1, 1, 2, 2, 5, 4, 4, 5]), limbs)
     # two limbs on one stick
     assert not walker.limbs_separate(np.array([1, 1, 1, 2, 3, 4, 4, 5]), limbs)
+    # per limb: a and b share stick 1 but b also has stick 2 of its own
+    ind = np.array([1, 1, 1, 2, 3, 4, 4, 5])
+    assert [walker.own_stick(ind, m) for m in limbs.values()] == [False, True, True, True]

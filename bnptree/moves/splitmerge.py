@@ -198,11 +198,50 @@ def _pair_top(parents, u, v):
     return None
 
 
-def _others(state, i, j, nodes):
-    """The data of ``nodes`` other than the anchors i and j."""
+def _others(state, anchors, nodes):
+    """The data of ``nodes`` other than the ``anchors``."""
     others = np.ones(state.indicators.size, dtype=bool)
-    others[[i, j]] = False
+    others[np.asarray(anchors)] = False
     return np.flatnonzero(np.isin(state.indicators, nodes) & others)
+
+
+def _split_structure(model, state, k, j, rng):
+    """The tree of a split of node k: k keeps its label (and datum i), a new node b = K + 1
+    takes datum j, as siblings under k's parent or a chain (k above b, or b above k), each
+    of k's children going to k or b with probability 1/2. Returns ``(state, b, n)``, n the
+    number of k's children (the choice has probability 1/3 x 2^-n)."""
+    kids = np.flatnonzero(state.parents == k)
+    kind = int(rng.integers(3))
+    to_b = rng.random(kids.size) < 0.5
+    rho, b = int(state.parents[k]), state.parents.size
+    b_parent = rho if kind in (SIBLING, B_ABOVE_A) else k
+    s = add_nodes(model, state, [b_parent], node_params(model, state, [k]))
+    parents = np.array(s.parents)
+    if kind == B_ABOVE_A:
+        parents[k] = b
+    parents[kids[to_b]] = b
+    c = np.array(s.indicators)
+    c[j] = b
+    return s.replace(parents=parents, indicators=c), b, kids.size
+
+
+def _merge_structure(model, state, u, v):
+    """The tree of a merge of nodes u and v (siblings, or parent and child): u takes v's
+    data and children and sits where the upper one was; v's label is dropped (the labels
+    above it shift down by one). Returns ``(state, n)``, n the number of the merged node's
+    children (which the reverse split assigns with probability 2^-n)."""
+    p = state.parents
+    top = _pair_top(p, u, v)
+    nodes = np.arange(p.size)
+    kids = np.flatnonzero(((p == u) | (p == v)) & (nodes != u) & (nodes != v))
+    parents = np.array(p)
+    parents[kids] = u
+    parents[u] = p[top]
+    c = np.array(state.indicators)
+    c[c == v] = u
+    keep = np.ones(p.size, dtype=bool)
+    keep[v] = False
+    return keep_nodes(model, state.replace(parents=parents, indicators=c), keep), kids.size
 
 
 @register("split-merge")
@@ -290,25 +329,10 @@ class SplitMerge(Move):
     # -- split ----------------------------------------------------------------------------
     def _split(self, state, model, data, rng, i, j):
         k = int(state.indicators[i])
-        K = state.parents.size - 1
-        S = _others(state, i, j, [k])
-        kids = np.flatnonzero(state.parents == k)
-        kind = int(rng.integers(3))
-        to_b = rng.random(kids.size) < 0.5
-        log_choice = LOG_TYPE + kids.size * np.log(0.5)
-        # the split structure: a keeps label k, b is new (K + 1)
-        rho = int(state.parents[k])
-        b = K + 1
-        b_parent = rho if kind in (SIBLING, B_ABOVE_A) else k
-        s = add_nodes(model, state, [b_parent], node_params(model, state, [k]))
-        parents = np.array(s.parents)
-        if kind == B_ABOVE_A:
-            parents[k] = b
-        parents[kids[to_b]] = b
-        c = np.array(s.indicators)
-        c[j] = b
-        s = s.replace(parents=parents, indicators=c)
         anchors = np.array([i, j])
+        S = _others(state, anchors, [k])
+        s, b, n_kids = _split_structure(model, state, k, j, rng)
+        log_choice = LOG_TYPE + n_kids * np.log(0.5)
         proposal, log_fwd = _propose(model, s, data, [k, b], S, anchors, [k, b], rng,
                                      self.n_scans)
         # reverse: the merge of a and b back into k, from its own launch
@@ -323,8 +347,8 @@ class SplitMerge(Move):
         """Re-partition the data of c_i and c_j between them, tree unchanged: a launch and
         final scan from the data, reversed by the same move from its own launch."""
         u, v = int(state.indicators[i]), int(state.indicators[j])
-        S = _others(state, i, j, [u, v])
         anchors = np.array([i, j])
+        S = _others(state, anchors, [u, v])
         proposal, log_fwd = _propose(model, state, data, [u, v], S, anchors, [u, v], rng,
                                      self.n_scans)
         _, log_rev = _propose(model, state, data, [u, v], S, anchors, [u, v], rng,
@@ -334,22 +358,10 @@ class SplitMerge(Move):
     # -- merge ----------------------------------------------------------------------------
     def _merge(self, state, model, data, rng, i, j):
         u, v = int(state.indicators[i]), int(state.indicators[j])
-        p = state.parents
-        top = _pair_top(p, u, v)
-        S = _others(state, i, j, [u, v])
         anchors = np.array([i, j])
-        kids_merged = np.flatnonzero(((p == u) | (p == v)) & (np.arange(p.size) != u)
-                                     & (np.arange(p.size) != v))
-        log_choice_rev = LOG_TYPE + kids_merged.size * np.log(0.5)
-        # merged structure: u takes v's data and children and sits where the top node was
-        parents = np.array(p)
-        parents[kids_merged] = u
-        parents[u] = p[top]
-        c = np.array(state.indicators)
-        c[c == v] = u
-        keep = np.ones(p.size, dtype=bool)
-        keep[v] = False
-        merged = keep_nodes(model, state.replace(parents=parents, indicators=c), keep)
+        S = _others(state, anchors, [u, v])
+        merged, n_kids = _merge_structure(model, state, u, v)
+        log_choice_rev = LOG_TYPE + n_kids * np.log(0.5)
         m = u - int(v < u)
         proposal, log_fwd = _propose(model, merged, data, [m], S, anchors, [m, m], rng,
                                      self.n_scans)

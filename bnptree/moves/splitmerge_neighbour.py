@@ -29,9 +29,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..models.base import add_nodes, keep_nodes, node_params
 from .base import Move, MoveInfo, register
-from .splitmerge import B_ABOVE_A, LOG_TYPE, SIBLING, _pair_top, _propose
+from .splitmerge import (
+    LOG_TYPE,
+    _merge_structure,
+    _others,
+    _pair_top,
+    _propose,
+    _split_structure,
+)
 
 __all__ = ["NeighbourSplitMerge"]
 
@@ -44,13 +50,6 @@ def _neighbours(parents, top, group):
     kids = np.flatnonzero(np.isin(parents, group) & ~np.isin(np.arange(parents.size), group))
     up = [int(parents[top])] if parents[top] > 0 else []
     return sorted(up + kids.tolist())
-
-
-def _group_data(indicators, nodes, anchors):
-    """The data of ``nodes`` other than the anchors."""
-    other = np.ones(indicators.size, dtype=bool)
-    other[np.asarray(anchors)] = False
-    return np.flatnonzero(np.isin(indicators, nodes) & other)
 
 
 @register("split-merge-neighbour")
@@ -135,23 +134,10 @@ class NeighbourSplitMerge(Move):
 
     def _split(self, state, model, data, rng, i, j, w, l):
         k = int(state.indicators[i])
-        K = state.parents.size - 1
         anchors = np.array([i, j, l])
-        S = _group_data(state.indicators, [k, w], anchors)
-        kids = np.flatnonzero(state.parents == k)
-        kind = int(rng.integers(3))
-        to_b = rng.random(kids.size) < 0.5
-        log_choice = LOG_TYPE + self._log_children(kids.size)
-        rho, b = int(state.parents[k]), K + 1
-        b_parent = rho if kind in (SIBLING, B_ABOVE_A) else k
-        s = add_nodes(model, state, [b_parent], node_params(model, state, [k]))
-        parents = np.array(s.parents)
-        if kind == B_ABOVE_A:
-            parents[k] = b
-        parents[kids[to_b]] = b
-        ind = np.array(s.indicators)
-        ind[j] = b
-        s = s.replace(parents=parents, indicators=ind)
+        S = _others(state, anchors, [k, w])
+        s, b, n_kids = _split_structure(model, state, k, j, rng)
+        log_choice = LOG_TYPE + self._log_children(n_kids)
         proposal, log_fwd = _propose(model, s, data, [k, b, w], S, anchors, [k, b, w], rng,
                                      self.n_scans)
         # reverse: merge k and b back, re-partitioning with w, from its own launch
@@ -162,22 +148,10 @@ class NeighbourSplitMerge(Move):
 
     def _merge(self, state, model, data, rng, i, j, w, l):
         u, v = int(state.indicators[i]), int(state.indicators[j])
-        p = state.parents
-        top = _pair_top(p, u, v)
         anchors = np.array([i, j, l])
-        S = _group_data(state.indicators, [u, v, w], anchors)
-        kids = np.flatnonzero(((p == u) | (p == v)) & (np.arange(p.size) != u)
-                              & (np.arange(p.size) != v))
-        log_choice_rev = LOG_TYPE + self._log_children(kids.size)
-        # merged structure: u takes v's data and children and sits where the top node was
-        parents = np.array(p)
-        parents[kids] = u
-        parents[u] = p[top]
-        c = np.array(state.indicators)
-        c[c == v] = u
-        keep = np.ones(p.size, dtype=bool)
-        keep[v] = False
-        merged = keep_nodes(model, state.replace(parents=parents, indicators=c), keep)
+        S = _others(state, anchors, [u, v, w])
+        merged, n_kids = _merge_structure(model, state, u, v)
+        log_choice_rev = LOG_TYPE + self._log_children(n_kids)
         m, wm = u - int(v < u), w - int(v < w)
         proposal, log_fwd = _propose(model, merged, data, [m, wm], S, anchors, [m, m, wm],
                                      rng, self.n_scans)
