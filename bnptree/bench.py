@@ -77,6 +77,11 @@ def per_move_table(label, model, data, state, repeat, rng):
 
     for move in kernel.moves:
         print(f"  {label:24s} {move.name:16s} {1e3 * time_call(call(move), repeat):10.2f}")
+    # opt-in moves, not part of the full sweep below
+    for n_scans in (3, 10):
+        move = bnptree.moves.NeighbourSplitMerge(n_scans=n_scans)
+        print(f"  {label:24s} {'neighbour s=' + str(n_scans):16s} "
+              f"{1e3 * time_call(call(move), repeat):10.2f}   (opt-in)")
     ms = 1e3 * time_call(call(kernel), repeat)
     print(f"  {label:24s} {'full sweep':16s} {ms:10.2f}   (K = {state.n_nodes})")
     return ms

@@ -22,7 +22,7 @@ def test_benchmark_quick_mode_runs():
     r = subprocess.run([sys.executable, bench, "--quick"], capture_output=True, text=True,
                        timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "full sweep" in r.stdout and "cores:" in r.stdout
+    assert "full sweep" in r.stdout and "cores:" in r.stdout and "neighbour s=10" in r.stdout
     for section in ("per move", "against I x F", "fitted exponent", "single-node start",
                     "ESS/s", "peak resident memory"):
         assert section in r.stdout, section
