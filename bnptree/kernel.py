@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .moves.base import Move, MoveInfo, make
+from .utils import check_int
 
 __all__ = ["Mixture", "Repeat", "Sequence", "as_move", "default_kernel", "parameter_kernel"]
 
@@ -94,10 +95,8 @@ class Repeat(Move):
     name = "repeat"
 
     def __init__(self, move, n: int):
-        if not isinstance(n, int | np.integer) or n < 1:
-            raise ValueError(f"Repeat needs a positive integer count, got {n!r}")
+        self.n = check_int("Repeat count", n)
         self.move = as_move(move)
-        self.n = int(n)
 
     def step(self, state, model, data, rng):
         info = MoveInfo()

@@ -25,6 +25,7 @@ from .trace import (
     segment_path,
     write_run,
 )
+from .utils import check_int
 
 __all__ = ["resume", "sample"]
 
@@ -92,12 +93,6 @@ def _run_chain(job: _ChainJob):
     return ChainRecord.concat(parts) if parts else None
 
 
-def _check_positive(name, value, minimum=1):
-    if not isinstance(value, int | np.integer) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 def _run(jobs, executor, cores):
     if executor is not None:
         if not isinstance(executor, cf.Executor):
@@ -157,12 +152,12 @@ def sample(model, data, kernel=None, draws: int = 1000, tune: int = 200, chains:
     >>> trace.posterior["n_sticks"].shape
     (2, 20)
     """
-    draws = _check_positive("draws", draws)
-    tune = _check_positive("tune", tune, 0)
-    chains = _check_positive("chains", chains)
-    every = _check_positive("checkpoint_every", checkpoint_every)
+    draws = check_int("draws", draws)
+    tune = check_int("tune", tune, 0)
+    chains = check_int("chains", chains)
+    every = check_int("checkpoint_every", checkpoint_every)
     if cores is not None:
-        cores = _check_positive("cores", cores)
+        cores = check_int("cores", cores)
     if not hasattr(data, "n_markers") or not hasattr(data, "positions"):
         raise ValueError(f"data must be MarkerData (or the model's data type), got "
                          f"{type(data)!r}")
@@ -199,7 +194,7 @@ def resume(path: str, draws: int, progress: bool = True, executor=None,
     """
     import importlib
 
-    draws = _check_positive("draws", draws)
+    draws = check_int("draws", draws)
     run = read_run(path)
     st = run["settings"]
     module, name = run["state_class"]

@@ -5,7 +5,19 @@ from __future__ import annotations
 import contextlib
 import sys
 
-__all__ = ["progress_bar"]
+import numpy as np
+
+__all__ = ["check_int", "progress_bar"]
+
+
+def check_int(name: str, value, minimum: int = 1) -> int:
+    """``value`` as an int, or a ValueError naming ``name`` unless it is an integer >=
+    ``minimum``."""
+    if not isinstance(value, int | np.integer) or value < minimum:
+        what = {0: "a non-negative integer", 1: "a positive integer"}.get(
+            minimum, f"an integer >= {minimum}")
+        raise ValueError(f"{name} must be {what}, got {value!r}")
+    return int(value)
 
 
 class _NullBar:

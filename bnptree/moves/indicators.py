@@ -29,6 +29,7 @@ import numpy as np
 from .. import tree as _tree
 from ..models.base import add_nodes, keep_nodes
 from ..prior import TreePrior
+from ..utils import check_int
 from .base import Move, MoveInfo, register
 
 __all__ = ["GibbsIndicators"]
@@ -63,13 +64,11 @@ class GibbsIndicators(Move):
     name = "indicators"
 
     def __init__(self, n_aux: int = 2, weights: str = "exact", refresh: int | None = 32):
-        if not isinstance(n_aux, int | np.integer) or n_aux < 1:
-            raise ValueError(f"n_aux must be a positive integer, got {n_aux!r}")
+        self.n_aux = check_int("n_aux", n_aux)
         if weights not in WEIGHTS:
             raise ValueError(f"weights must be one of {WEIGHTS}, got {weights!r}")
         if refresh is not None and (not isinstance(refresh, int | np.integer) or refresh < 1):
             raise ValueError(f"refresh must be a positive integer or None, got {refresh!r}")
-        self.n_aux = int(n_aux)
         self.weights = weights
         self.refresh = None if refresh is None else int(refresh)
 

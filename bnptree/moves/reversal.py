@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import tree as _tree
+from ..utils import check_int
 from .base import Move, MoveInfo, register
 
 __all__ = ["ChainReversal"]
@@ -58,9 +59,7 @@ class ChainReversal(Move):
     name = "reversal"
 
     def __init__(self, n_proposals: int = 1):
-        if not isinstance(n_proposals, int | np.integer) or n_proposals < 1:
-            raise ValueError(f"n_proposals must be a positive integer, got {n_proposals!r}")
-        self.n_proposals = int(n_proposals)
+        self.n_proposals = check_int("n_proposals", n_proposals)
 
     def __repr__(self) -> str:
         return f"ChainReversal(n_proposals={self.n_proposals})"

@@ -31,6 +31,7 @@ from scipy.special import logsumexp
 
 from .. import tree as _tree
 from ..models.base import add_nodes, keep_nodes, node_params
+from ..utils import check_int
 from .base import Move, MoveInfo, register
 
 __all__ = ["SplitMerge"]
@@ -272,12 +273,8 @@ class SplitMerge(Move):
 
     def __init__(self, n_scans: int = 3, n_proposals: int = 1,
                  child_probability: bool = True, shift_probability: float = 0.5):
-        if not isinstance(n_scans, int | np.integer) or n_scans < 0:
-            raise ValueError(f"n_scans must be a non-negative integer, got {n_scans!r}")
-        if not isinstance(n_proposals, int | np.integer) or n_proposals < 1:
-            raise ValueError(f"n_proposals must be a positive integer, got {n_proposals!r}")
-        self.n_scans = int(n_scans)
-        self.n_proposals = int(n_proposals)
+        self.n_scans = check_int("n_scans", n_scans, 0)
+        self.n_proposals = check_int("n_proposals", n_proposals)
         self.child_probability = bool(child_probability)
         if not 0.0 <= shift_probability < 1.0:
             raise ValueError(f"shift_probability must be in [0, 1), got {shift_probability!r}")

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..utils import check_int
 from .base import Move, MoveInfo, register
 from .splitmerge import (
     LOG_TYPE,
@@ -77,12 +78,8 @@ class NeighbourSplitMerge(Move):
 
     def __init__(self, n_scans: int = 3, n_proposals: int = 1,
                  child_probability: bool = True):
-        if not isinstance(n_scans, int | np.integer) or n_scans < 0:
-            raise ValueError(f"n_scans must be a non-negative integer, got {n_scans!r}")
-        if not isinstance(n_proposals, int | np.integer) or n_proposals < 1:
-            raise ValueError(f"n_proposals must be a positive integer, got {n_proposals!r}")
-        self.n_scans = int(n_scans)
-        self.n_proposals = int(n_proposals)
+        self.n_scans = check_int("n_scans", n_scans, 0)
+        self.n_proposals = check_int("n_proposals", n_proposals)
         self.child_probability = bool(child_probability)
 
     def __repr__(self) -> str:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import tree as _tree
+from ..utils import check_int
 from .base import Move, MoveInfo, register
 
 __all__ = ["SubtreeMove"]
@@ -52,18 +53,14 @@ class SubtreeMove(Move):
 
     def __init__(self, n_proposals: int = 1, flip_probability: float = 0.5,
                  refit_probability: float = 0.5, n_scans: int = 3):
-        if not isinstance(n_proposals, int | np.integer) or n_proposals < 1:
-            raise ValueError(f"n_proposals must be a positive integer, got {n_proposals!r}")
+        self.n_proposals = check_int("n_proposals", n_proposals)
         for name, v in (("flip_probability", flip_probability),
                         ("refit_probability", refit_probability)):
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {v!r}")
-        if not isinstance(n_scans, int | np.integer) or n_scans < 0:
-            raise ValueError(f"n_scans must be a non-negative integer, got {n_scans!r}")
-        self.n_proposals = int(n_proposals)
+        self.n_scans = check_int("n_scans", n_scans, 0)
         self.flip_probability = float(flip_probability)
         self.refit_probability = float(refit_probability)
-        self.n_scans = int(n_scans)
 
     def _refit(self, state, model, data, rng, r, q):
         """Re-attach r under q with its parameters re-proposed from a data launch; returns
