@@ -111,40 +111,32 @@ class _GroupPrior:
         return tuple(self._log_weight(k) for k in self.nodes)
 
 
-def _nearer_to_first(data, S, i, j, rng):
-    """For each datum of S, whether it is nearer to datum i than to j (mean squared distance
-    over the entries both observe; ties at random). Depends on the data only."""
+def _sq_distance(data, S, k):
+    """Mean squared distance of each datum of S to datum k over the entries both observe
+    (plain squared distance for (I, D) data). Depends on the data only."""
     x, m = data.positions, data.mask
     if x.ndim == 2:
-        di = np.sum((x[S] - x[i]) ** 2, axis=1)
-        dj = np.sum((x[S] - x[j]) ** 2, axis=1)
-    else:
-        def dist(k):
-            both = m[S] & m[k]
-            sq = np.sum(np.where(both[..., None], (x[S] - x[k]) ** 2, 0.0), axis=(1, 2))
-            return sq / np.maximum(both.sum(axis=1), 1)
+        return np.sum((x[S] - x[k]) ** 2, axis=1)
+    both = m[S] & m[k]
+    sq = np.sum(np.where(both[..., None], (x[S] - x[k]) ** 2, 0.0), axis=(1, 2))
+    return sq / np.maximum(both.sum(axis=1), 1)
 
-        di, dj = dist(i), dist(j)
+
+def _nearer_to_first(data, S, i, j, rng):
+    """For each datum of S, whether it is nearer to datum i than to j (:func:`_sq_distance`;
+    ties at random). Depends on the data only."""
+    di, dj = _sq_distance(data, S, i), _sq_distance(data, S, j)
     tie = np.isclose(di, dj)
     return np.where(tie, rng.random(S.size) < 0.5, di < dj)
 
 
 def _nearest_anchor(data, S, anchors, rng):
     """For each datum of S, the position in ``anchors`` of the anchor it is nearest to
-    (mean squared distance over the entries both observe; ties at random). Depends on the
-    data only. With two anchors this is :func:`_nearer_to_first` (the same draws)."""
+    (:func:`_sq_distance`; ties at random). Depends on the data only. With two anchors this
+    is :func:`_nearer_to_first` (the same draws)."""
     if len(anchors) == 2:
         return np.where(_nearer_to_first(data, S, anchors[0], anchors[1], rng), 0, 1)
-    x, m = data.positions, data.mask
-    if x.ndim == 2:
-        d = np.stack([np.sum((x[S] - x[k]) ** 2, axis=1) for k in anchors], 1)
-    else:
-        cols = []
-        for k in anchors:
-            both = m[S] & m[k]
-            sq = np.sum(np.where(both[..., None], (x[S] - x[k]) ** 2, 0.0), axis=(1, 2))
-            cols.append(sq / np.maximum(both.sum(axis=1), 1))
-        d = np.stack(cols, 1)
+    d = np.stack([_sq_distance(data, S, k) for k in anchors], 1)
     near = np.isclose(d, d.min(axis=1, keepdims=True))
     # ties broken uniformly: a random key for each tied anchor, the largest wins
     key = np.where(near, rng.random(d.shape), -1.0)
@@ -226,6 +218,13 @@ def _split_structure(model, state, k, j, rng):
     return s.replace(parents=parents, indicators=c), b, kids.size
 
 
+def _group_children(parents, group):
+    """The children of the nodes in ``group`` that are not themselves in it, in label
+    order."""
+    inside = np.isin(np.arange(parents.size), group)
+    return np.flatnonzero(np.isin(parents, group) & ~inside)
+
+
 def _merge_structure(model, state, u, v):
     """The tree of a merge of nodes u and v (siblings, or parent and child): u takes v's
     data and children and sits where the upper one was; v's label is dropped (the labels
@@ -233,8 +232,7 @@ def _merge_structure(model, state, u, v):
     children (which the reverse split assigns with probability 2^-n)."""
     p = state.parents
     top = _pair_top(p, u, v)
-    nodes = np.arange(p.size)
-    kids = np.flatnonzero(((p == u) | (p == v)) & (nodes != u) & (nodes != v))
+    kids = _group_children(p, [u, v])
     parents = np.array(p)
     parents[kids] = u
     parents[u] = p[top]

@@ -33,6 +33,7 @@ from ..utils import check_int
 from .base import Move, MoveInfo, register
 from .splitmerge import (
     LOG_TYPE,
+    _group_children,
     _merge_structure,
     _others,
     _pair_top,
@@ -47,10 +48,8 @@ def _neighbours(parents, top, group):
     """The non-root nodes adjacent to the merged node of ``group`` (whose upper node is
     ``top``): the parent of ``top`` unless it is the root, and the children of the group
     outside it, in label order."""
-    group = np.asarray(group)
-    kids = np.flatnonzero(np.isin(parents, group) & ~np.isin(np.arange(parents.size), group))
     up = [int(parents[top])] if parents[top] > 0 else []
-    return sorted(up + kids.tolist())
+    return sorted(up + _group_children(parents, group).tolist())
 
 
 @register("split-merge-neighbour")
