@@ -124,7 +124,7 @@ def summary_text(trace) -> str:
 def _rhat_text(r: float) -> str:
     """R-hat to 3 decimals; '>1000' when chains sit at different constant values (R-hat is
     then huge or infinite), 'nan' when undefined (every draw equal)."""
-    if not np.isfinite(r) and not np.isinf(r):
+    if np.isnan(r):
         return "   nan"
     return " >1000" if r > 1000 else f"{r:6.3f}"
 

@@ -270,6 +270,11 @@ def virtual_markers(bvh: BVH, frames, n_markers: int = 40, min_bone: float = 0.1
     :func:`load_bvh`.
     """
     pos, rot = bvh.transforms(frames)
+    return _place_markers(bvh, pos, rot, n_markers, min_bone, marker_offset, seed, layout)
+
+
+def _place_markers(bvh, pos, rot, n_markers, min_bone, marker_offset, seed, layout):
+    """:func:`virtual_markers` given the joints' world positions and rotations."""
     bones, bone_names, counts = _allocate(bvh, n_markers, min_bone, layout)
     blen = np.linalg.norm(bvh.offsets[bones], axis=1)
     rng = np.random.default_rng(seed)
@@ -328,9 +333,9 @@ def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 
         if n_frames < 2 or n_frames > frames.size:
             raise ValueError(f"n_frames must be between 2 and {frames.size}, got {n_frames}")
         frames = frames[np.round(np.linspace(0, frames.size - 1, n_frames)).astype(int)]
-    raw3, labels, names = virtual_markers(bvh, frames, n_markers, min_bone, marker_offset,
-                                          seed, layout)
-    pos = bvh.positions(frames)
+    pos, rot = bvh.transforms(frames)
+    raw3, labels, names = _place_markers(bvh, pos, rot, n_markers, min_bone, marker_offset,
+                                         seed, layout)
     P = _view_axes(view, pos, AXES[up.upper()])
     raw = np.einsum("ab,ifb->ifa", P, raw3)
     rate = 1.0 / bvh.frame_time if bvh.frame_time > 0 else None
