@@ -85,6 +85,13 @@ def test_mixture_frequencies_match_weights(problem):
     assert info.counts["a"][0] + info.counts["b"][0] == n
 
 
+def test_move_info_of_named_parts():
+    # a move reporting several parts (split-merge: split, merge, ...) under its own name
+    info = MoveInfo.of("sm", {"split": (3, 1), "merge": (2, 0)})
+    assert dict(info.counts) == {"sm.split": (3, 1), "sm.merge": (2, 0)}
+    assert info.merge(MoveInfo.of("sm", {"split": (1, 1)})).counts["sm.split"] == (4, 2)
+
+
 def test_bad_combinator_arguments():
     with pytest.raises(ValueError, match="not a move"):
         Sequence(42)

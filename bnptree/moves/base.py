@@ -25,6 +25,12 @@ class MoveInfo:
     def single(cls, name: str, proposed: int, accepted: int) -> MoveInfo:
         return cls(MappingProxyType({name: (int(proposed), int(accepted))}))
 
+    @classmethod
+    def of(cls, prefix: str, counts: Mapping[str, tuple[int, int]]) -> MoveInfo:
+        """Counts ``{part: (proposed, accepted)}`` reported as ``prefix.part``."""
+        return cls(MappingProxyType({f"{prefix}.{k}": (int(p), int(a))
+                                     for k, (p, a) in counts.items()}))
+
     def merge(self, other: MoveInfo) -> MoveInfo:
         """Counts of both, summed where the names agree."""
         out = dict(self.counts)

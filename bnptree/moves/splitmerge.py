@@ -316,10 +316,7 @@ class SplitMerge(Move):
                                                [state.indicators[i], state.indicators[j]]))
                 state, lp = model.sample_latents(new, data, moved, rng), lp_new
                 counts[kind][1] += 1
-        info = MoveInfo()
-        for k, (p, a) in counts.items():
-            info = info.merge(MoveInfo.single(f"{self.name}.{k}", p, a))
-        return state, info
+        return state, MoveInfo.of(self.name, counts)
 
     # -- split ----------------------------------------------------------------------------
     def _split(self, state, model, data, rng, i, j):

@@ -114,10 +114,7 @@ class NeighbourSplitMerge(Move):
                 moved = np.flatnonzero(np.isin(c, [u, v, w]))
                 state, lp = model.sample_latents(new, data, moved, rng), lp_new
                 counts[kind][1] += 1
-        info = MoveInfo()
-        for k, (n, a) in counts.items():
-            info = info.merge(MoveInfo.single(f"{self.name}.{k}", n, a))
-        return state, info
+        return state, MoveInfo.of(self.name, counts)
 
     @staticmethod
     def _log_anchor(state, w):
