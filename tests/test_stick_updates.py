@@ -222,3 +222,22 @@ def test_node_local_theta_prior_terms_equal_the_full_table(setup):
         ak, bk = U._theta_prior_terms_node(model, state.theta, state.parents, k, kids)
         np.testing.assert_allclose(ak, a[k], rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(bk, b[k], rtol=1e-12, atol=1e-12)
+
+
+def test_s_yh_laplace_sits_at_the_mode_of_the_length_conditional(setup):
+    # the split-merge scan's length proposal: its centre is where d/du of
+    # s_yh_log_conditional vanishes and its sd is 1/sqrt(-d2/du2), from any start
+    model, state, data, rng = setup
+    for k in range(1, 6):
+        logf = U.s_yh_log_conditional(model, state, data, k)
+        y1 = state.y[state.indicators == k, 0]
+        terms = U._s_yh_terms(state, k, y1.sum(), np.dot(y1, y1))
+        mode, sd = U.s_yh_laplace(model, terms, np.log(state.s_yh[k]))
+        e = 1e-4
+        grad = (logf(mode + e) - logf(mode - e)) / (2 * e)
+        curv = (logf(mode + e) - 2 * logf(mode) + logf(mode - e)) / e**2
+        assert abs(grad) < 1e-3 * abs(curv) ** 0.5, (k, grad, curv)
+        assert sd == pytest.approx(1 / np.sqrt(-curv), rel=1e-3)
+        for u0 in (mode - 2.0, mode + 2.0):
+            assert U.s_yh_laplace(model, terms, u0)[0] == pytest.approx(mode, abs=1e-6)
+

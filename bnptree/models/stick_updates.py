@@ -10,6 +10,8 @@ theta_rho,f+1 and theta_c,f-1, which still have the other depth parity).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import tree as _tree
@@ -265,6 +267,19 @@ def s_yh_set(state, k, u):
     return state.replace(s_yh=s)
 
 
+def _s_yh_terms(state, k, sy, syy):
+    """What u = log s_yh,k's conditional depends on besides the hyperparameters:
+    ``(n, sy, syy, A, B, s_kT)`` with n the node's marker count, sy and syy the sums of
+    y_i1 and y_i1^2 over them, A = sum_c sum_f (T_cf - T_kf) . e_kf over its children c
+    (e the stick's direction) and B = (number of children) x F."""
+    n = float(np.count_nonzero(state.indicators == k))
+    kids = np.flatnonzero(state.parents == k)
+    e = np.stack([np.cos(state.theta[k]), np.sin(state.theta[k])], axis=-1)
+    A = float(np.sum((state.T[kids] - state.T[k]) * e)) if kids.size else 0.0
+    B = float(kids.size * state.theta.shape[1])
+    return n, float(sy), float(syy), A, B, float(state.s_T[k])
+
+
 def s_yh_log_conditional(model, state, data, k):
     """log p(u = log s_yh,k | rest) up to a constant (MODEL.md section 4), as a function of u.
 
@@ -272,15 +287,8 @@ def s_yh_log_conditional(model, state, data, k):
     + sum_c sum_f log N(T_cf | R_kf [6 e^{-u/2}, 0] + T_kf, I / s_kT)``.
     """
     h = model.hyper
-    members = state.indicators == k
-    n = float(members.sum())
-    y1 = state.y[members, 0]
-    sy, syy = float(y1.sum()), float(np.dot(y1, y1))
-    kids = np.flatnonzero(state.parents == k)
-    e = np.stack([np.cos(state.theta[k]), np.sin(state.theta[k])], axis=-1)
-    A = float(np.sum((state.T[kids] - state.T[k]) * e)) if kids.size else 0.0
-    B = float(kids.size * state.theta.shape[1])
-    sT = float(state.s_T[k])
+    y1 = state.y[state.indicators == k, 0]
+    n, sy, syy, A, B, sT = _s_yh_terms(state, k, y1.sum(), np.dot(y1, y1))
 
     def logf(u):
         eu = np.exp(u)
@@ -290,6 +298,40 @@ def s_yh_log_conditional(model, state, data, k):
                      + sT * (l * A - 0.5 * l * l * B))
 
     return logf
+
+
+def s_yh_laplace(model, terms, u0: float, max_iter: int = 50):
+    """The Laplace approximation ``(mode, sd)`` of u = log s_yh's conditional
+    (:func:`s_yh_log_conditional`) from its :func:`_s_yh_terms`, found by Newton's method
+    from u0.
+
+    Written out, ``log p(u) = c u - C e^u + 3 sy e^{u/2} + 6 s_T A e^{-u/2} - 18 s_T B e^{-u}``
+    (+ const) with c = a_syh + n/2 and C = b_syh + syy/2: the length l = 6 e^{-u/2} enters
+    both the markers' mean position along the stick and the children's joints. Where the
+    curvature is not negative, Newton steps are replaced by half-unit steps uphill. The
+    split-merge scan proposes u from this Gaussian (MODEL.md section 6): unlike a Gamma in
+    s_yh with the current length held fixed, it moves the length to where the markers and
+    the children's joints put it.
+    """
+    h = model.hyper
+    n, sy, syy, A, B, sT = terms
+    c, C = h.a_syh + 0.5 * n, h.b_syh + 0.5 * syy
+
+    def derivatives(u):
+        eu, eh, emh, em = math.exp(u), math.exp(0.5 * u), math.exp(-0.5 * u), math.exp(-u)
+        grad = c - C * eu + 1.5 * sy * eh - 3.0 * sT * A * emh + 18.0 * sT * B * em
+        curv = -C * eu + 0.75 * sy * eh + 1.5 * sT * A * emh - 18.0 * sT * B * em
+        return grad, curv
+
+    u = float(u0)
+    for _ in range(max_iter):
+        grad, curv = derivatives(u)
+        step = math.copysign(0.5, grad) if curv >= 0 else max(-1.0, min(1.0, -grad / curv))
+        u += step
+        if abs(step) < 1e-9:
+            break
+    curv = derivatives(u)[1]
+    return u, (1.0 / math.sqrt(-curv) if curv < 0 else 1.0)
 
 
 def update_growth(model, state, data, rng):
@@ -461,9 +503,11 @@ def param_scan(model, state, data, nodes, markers, rng, target=None):
 
     For each node in the given order: theta from eq. (19) with T integrated out
     (:func:`theta_T_marginal_terms`, every y_i at its conditional mean; odd, then even
-    frames); T from its y-marginal Gaussian (:func:`T_marginal_conditional`); s_x, s_yv and
-    s_yh from Gamma proposals with the expected sufficient statistics under y's conditional;
-    s_T from its exact Gamma conditional. These are proposals with known densities (the
+    frames); T from its y-marginal Gaussian (:func:`T_marginal_conditional`); s_x and s_yv
+    from Gamma proposals with the expected sufficient statistics under y's conditional;
+    log s_yh from the Laplace approximation of its conditional with those statistics
+    (:func:`s_yh_laplace`); then s_T from its exact Gamma conditional, given the length just
+    drawn. These are proposals with known densities (the
     split-merge acceptance ratio corrects them). With ``target``, nothing is drawn: the scan
     moves to the target's values and returns their density. ``markers`` is unused (y is
     integrated out); the split-merge move redraws the latents after an accepted proposal.
@@ -503,22 +547,31 @@ def param_scan(model, state, data, nodes, markers, rng, target=None):
         ym, ysd = _y_conditional_node(X, M, Fi, state, node, members)
         res = X[members] - rotate(state.theta[node], ym[:, None, :]) - state.T[node]
         ss_x = np.sum(M[members] * (np.sum(res**2, -1) + np.sum(ysd**2, -1)[:, None]))
-        half = 3.0 / np.sqrt(state.s_yh[node])
-        shape_T, rate_T = s_T_conditional(model, state, data)
         shapes_rates = {
             "s_x": (h.a_sx + Fi[members].sum(), h.b_sx + 0.5 * ss_x),
             "s_yv": (h.a_syv + 0.5 * members.size,
                      h.b_syv + 0.5 * np.sum(ym[:, 1] ** 2 + ysd[:, 1] ** 2)),
-            "s_T": (shape_T[node], rate_T[node]),  # its exact conditional
-            "s_yh": (h.a_syh + 0.5 * members.size,
-                     h.b_syh + 0.5 * np.sum((ym[:, 0] - half) ** 2 + ysd[:, 0] ** 2)),
         }
-        for field in ("s_x", "s_yv", "s_T", "s_yh"):
+        for field in ("s_x", "s_yv"):
             shape, rate = shapes_rates[field]
             v = (getattr(target, field)[node] if target is not None
                  else rng.gamma(shape, 1.0 / rate))
             logq += float(gamma_logpdf(v, shape, rate))
             getattr(state, field)[node] = v
+        # s_yh (the length): Laplace in log s_yh with the expected y statistics
+        terms = _s_yh_terms(state, node, ym[:, 0].sum(),
+                            np.sum(ym[:, 0] ** 2 + ysd[:, 0] ** 2))
+        mode, sd = s_yh_laplace(model, terms, math.log(state.s_yh[node]))
+        u = (math.log(target.s_yh[node]) if target is not None
+             else mode + sd * rng.standard_normal())
+        logq += -0.5 * ((u - mode) / sd) ** 2 - math.log(sd) - 0.5 * math.log(2 * math.pi) - u
+        state.s_yh[node] = math.exp(u)
+        # s_T from its exact conditional, given the length just drawn
+        shape_T, rate_T = s_T_conditional(model, state, data)
+        v = target.s_T[node] if target is not None else rng.gamma(shape_T[node],
+                                                                  1.0 / rate_T[node])
+        logq += float(gamma_logpdf(v, shape_T[node], rate_T[node]))
+        state.s_T[node] = v
     return state, logq
 
 
