@@ -241,3 +241,36 @@ def test_s_yh_laplace_sits_at_the_mode_of_the_length_conditional(setup):
         for u0 in (mode - 2.0, mode + 2.0):
             assert U.s_yh_laplace(model, terms, u0)[0] == pytest.approx(mode, abs=1e-6)
 
+
+def test_align_rotations_undoes_a_common_turn():
+    # turning a stick's angles by +d and its markers' local positions by -d leaves the data
+    # term unchanged; the launch refinement finds most of the turn back from the priors
+    # (the angles it sets are per-frame von Mises means with T integrated out, which
+    # scatter about the truth by ~0.07 here)
+    from bnptree.data import articulated_arm
+    from bnptree.models.stick_init import align_rotations
+    from bnptree.models.stickfigure import rotate
+
+    model = StickFigureModel()
+    data, truth = articulated_arm(seed=0)
+    k = 2
+    members = truth.indicators == k
+    others = np.arange(truth.parents.size) != k
+    for d in (0.25, -0.25):
+        theta, y = np.array(truth.theta), np.array(truth.y)
+        theta[k] += d
+        c, s = np.cos(d), np.sin(d)
+        y[members] = y[members] @ np.array([[c, -s], [s, c]])  # rows turned by -d
+        turned = truth.replace(theta=theta, y=y)
+        np.testing.assert_allclose(rotate(turned.theta[k], turned.y[members][:, None, :]),
+                                   rotate(truth.theta[k], truth.y[members][:, None, :]),
+                                   atol=1e-12)
+        before = turned.copy()
+        out = align_rotations(model, turned, data, [k])
+        for f, v in before.arrays().items():
+            np.testing.assert_array_equal(getattr(turned, f), v, err_msg=f)
+        back = np.angle(np.exp(1j * (out.theta[k] - truth.theta[k])))
+        assert abs(back.mean()) < 0.08, (d, back.mean())
+        np.testing.assert_array_equal(out.theta[others], truth.theta[others])
+        again = align_rotations(model, turned, data, [k])
+        np.testing.assert_array_equal(again.theta, out.theta)

@@ -132,6 +132,63 @@ def fit_nodes(model, state, data, nodes) -> StickState:
     return state.replace(**changes)
 
 
+def align_rotations(model, state, data, nodes, half_width: float = 0.5,
+                    n_grid: int = 41) -> StickState:
+    """Turn each of ``nodes`` (parents first) to its best common rotation: a launch
+    refinement for split-merge (MODEL.md section 6).
+
+    A stick's angles and its markers' local positions y have a near-symmetry: turning every
+    y_i by -d and every theta_kf by +d leaves the data term unchanged, and only the priors
+    (y about the stick's axis, theta about the parent's angle) pin d. The restricted scans
+    move along it only slowly (theta given y, then y given theta), so a launch can be off
+    by a tenth of a radian or more, which costs tens of nats in the reverse density. For
+    each node this takes y at its conditional mean, and over d on a grid of ``n_grid``
+    points in [-half_width, half_width] scores the y prior of R(-d) y plus, for each frame,
+    the log normaliser of theta's von Mises with T integrated out (the scan's theta
+    proposal, :func:`~bnptree.models.stick_updates.theta_T_marginal_terms`); it sets theta
+    to that von Mises' mean at the best d, y turned with it. Deterministic: it depends on
+    nothing but the launch state and the data.
+    """
+    from ..distributions import log_i0
+    from .stick_updates import (
+        _theta_prior_terms_node,
+        _y_conditional_node,
+        theta_T_marginal_terms,
+    )
+
+    state = state.replace(theta=np.array(state.theta), y=np.array(state.y))
+    X, M, Fi = model.observations(state, data)
+    d = np.linspace(-half_width, half_width, n_grid)
+    cos, sin = np.cos(d)[:, None], np.sin(d)[:, None]
+    for k in nodes:
+        k = int(k)
+        members = np.flatnonzero(state.indicators == k)
+        if members.size == 0:
+            continue
+        y0 = _y_conditional_node(X, M, Fi, state, k, members)[0]
+        # theta's (a, b) are affine in y: their values at y, at y turned by -pi/2 and at 0
+        # give them at every R(-d) y = cos d y + sin d (y2, -y1)
+        ab = []
+        for y in (y0, np.stack([y0[:, 1], -y0[:, 0]], 1), np.zeros_like(y0)):
+            state.y[members] = y
+            ab.append(theta_T_marginal_terms(model, state, data, k))
+        kids = np.flatnonzero(state.parents == k)
+        a1, b1 = _theta_prior_terms_node(model, state.theta, state.parents, k, kids)
+        (ay, by), (ap, bp), (a0, b0) = ab
+        a = a0 + a1 + cos * (ay - a0) + sin * (ap - a0)  # (n_grid, F)
+        b = b0 + b1 + cos * (by - b0) + sin * (bp - b0)
+        y1 = cos * y0[:, 0] + sin * y0[:, 1]  # (n_grid, n)
+        y2 = cos * y0[:, 1] - sin * y0[:, 0]
+        half = 3.0 / np.sqrt(state.s_yh[k])
+        score = (np.sum(log_i0(np.hypot(a, b)), axis=1)
+                 - 0.5 * state.s_yh[k] * np.sum((y1 - half) ** 2, axis=1)
+                 - 0.5 * state.s_yv[k] * np.sum(y2**2, axis=1))
+        g = int(np.argmax(score))
+        state.theta[k] = np.arctan2(b[g], a[g])
+        state.y[members] = np.stack([y1[g], y2[g]], 1)
+    return state
+
+
 def _fill_frames(mean: np.ndarray) -> np.ndarray:
     """Fill frames with no observed member from the nearest frame that has one."""
     ok = ~np.isnan(mean[:, 0])

@@ -390,6 +390,13 @@ class StickFigureModel:
 
         return fit_nodes(self, state, data, nodes)
 
+    def refine_launch(self, state, data, nodes):
+        """Each launch scan starts from the sticks turned to their best common rotation
+        (``stick_init.align_rotations``): deterministic, so it may shape a launch."""
+        from .stick_init import align_rotations
+
+        return align_rotations(self, state, data, nodes)
+
     def launch_variants(self, state, data, nodes) -> list:
         """Alternative launch states for split-merge: the rigid fit as given, and, when one
         of ``nodes`` hangs from the root, the same sticks turned end for end (theta + pi,

@@ -147,7 +147,9 @@ def _launch(model, state, data, nodes, S, anchors, owner, rng, n_scans):
     """Launch states: with two or more ``nodes``, each datum of S goes to the node
     ``owner[n]`` of its nearest anchor ``anchors[n]``; then data-driven parameters
     (``model.fit_nodes``), the model's ``launch_variants`` of them (if it has any), and
-    ``n_scans`` restricted scans from each."""
+    ``n_scans`` restricted scans from each, every scan after the first preceded by the
+    model's deterministic ``refine_launch`` (if it has one; refining the rigid fit before
+    the first scan, whose precisions are still the prior means, measured worse)."""
     if len(nodes) > 1 and S.size:
         c = np.array(state.indicators)
         c[S] = np.asarray(owner)[_nearest_anchor(data, S, anchors, rng)]
@@ -156,9 +158,12 @@ def _launch(model, state, data, nodes, S, anchors, owner, rng, n_scans):
     state = model.fit_nodes(state, data, order)
     variants = getattr(model, "launch_variants", None)
     launches = variants(state, data, order) if variants is not None else [state]
+    refine = getattr(model, "refine_launch", None)
     out = []
     for launch in launches:
-        for _ in range(n_scans):
+        for n in range(n_scans):
+            if refine is not None and n > 0:
+                launch = refine(launch, data, order)
             launch, _ = _scan(model, launch, data, nodes, S, anchors, rng)
         out.append(launch)
     return out
