@@ -434,7 +434,7 @@ def T_marginal_canonical(model, state, data, k: int):
     return h, Lam
 
 
-def theta_T_marginal_terms(model, state, data, k: int):
+def theta_T_marginal_terms(model, state, data, k: int, ys=None):
     """The (a, b) of the von Mises in theta_kf with T_kf integrated out, y held fixed.
 
     Given y, every factor that involves T_kf (the node's data, its own prior around the
@@ -443,7 +443,8 @@ def theta_T_marginal_terms(model, state, data, k: int):
     von Mises likelihood per frame. With T and theta strongly correlated (a stick turns
     about its joint), this is the proposal that keeps split-merge's reverse densities
     reasonable (MODEL.md section 6). Returns two (F,) arrays; the prior's neighbour terms
-    (:func:`theta_prior_terms`) are added by the caller.
+    (:func:`theta_prior_terms`) are added by the caller. ``ys`` (..., n_k, 2) evaluates them
+    for other local positions of k's markers than ``state.y`` (a batch: (..., F) arrays).
     """
     X, M, _ = model.observations(state, data)
     p = state.parents
@@ -456,11 +457,11 @@ def theta_T_marginal_terms(model, state, data, k: int):
     sx, sT = state.s_x[k], state.s_T[k]
     m = M[members].astype(float)  # (n, F)
     xs = X[members] * m[..., None]
-    ys = state.y[members]  # (n, 2)
+    ys = state.y[members] if ys is None else np.asarray(ys, dtype=float)  # (..., n, 2)
     n_f = m.sum(axis=0)
     P = sx * n_f + state.s_T[rho] + kids.size * sT  # (F,)
     A0 = sx * xs.sum(axis=0) + state.s_T[rho] * end_rho + sT * state.T[kids].sum(axis=0)
-    B = sx * np.einsum("nf,nd->fd", m, ys) + kids.size * sT * Lk  # (F, 2), local frame
+    B = sx * np.einsum("nf,...nd->...fd", m, ys) + kids.size * sT * Lk  # (..., F, 2), local
 
     def dot(u, v):
         return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1]
@@ -469,10 +470,9 @@ def theta_T_marginal_terms(model, state, data, k: int):
         return u[..., 1] * v[..., 0] - u[..., 0] * v[..., 1]
 
     Tc = state.T[kids]  # (h, F, 2)
-    a = (sx * dot(xs, ys[:, None, :]).sum(axis=0) + sT * dot(Tc, Lk).sum(axis=0)
-         - dot(A0, B) / P)
-    b = (sx * cross(xs, ys[:, None, :]).sum(axis=0) + sT * cross(Tc, Lk).sum(axis=0)
-         - cross(A0, B) / P)
+    yb = ys[..., :, None, :]  # (..., n, 1, 2) against xs (n, F, 2)
+    a = (sx * dot(xs, yb).sum(axis=-2) + sT * dot(Tc, Lk).sum(axis=0) - dot(A0, B) / P)
+    b = (sx * cross(xs, yb).sum(axis=-2) + sT * cross(Tc, Lk).sum(axis=0) - cross(A0, B) / P)
     return a, b
 
 
