@@ -5,7 +5,7 @@ MODEL.md for the model and its corrections to the paper.
 """
 
 from . import moves
-from .kernel import Mixture, Repeat, Sequence, default_kernel
+from .kernel import Mixture, Repeat, Sequence, Sometimes, default_kernel
 from .markers import MarkerData
 from .models import StickFigureModel, StickHyperparameters, StickState
 from .prior import TreePrior
@@ -20,6 +20,7 @@ __all__ = [
     "Repeat",
     "Sequence",
     "Trace",
+    "Sometimes",
     "default_kernel",
     "load_trace",
     "resume",

@@ -76,12 +76,19 @@ def per_move_table(label, model, data, state, repeat, rng):
         return lambda: move.step(state, model, data, rng)
 
     for move in kernel.moves:
-        print(f"  {label:24s} {move.name:16s} {1e3 * time_call(call(move), repeat):10.2f}")
-    # opt-in moves, not part of the full sweep below
+        name, note = move.name, ""
+        if isinstance(move, bnptree.Sometimes):  # timed per call of the move it runs
+            note = f"   (per call; runs on {move.probability:.0%} of the sweeps)"
+            move = move.move
+            name = move.name.replace("split-merge-", "") + (
+                f" s={move.n_scans}" if hasattr(move, "n_scans") else "")
+        ms = 1e3 * time_call(call(move), repeat)
+        print(f"  {label:24s} {name:16s} {ms:10.2f}{note}")
+    # the neighbour split-merge with other launch lengths, not part of the full sweep below
     for n_scans in (3, 10):
         move = bnptree.moves.NeighbourSplitMerge(n_scans=n_scans)
         print(f"  {label:24s} {'neighbour s=' + str(n_scans):16s} "
-              f"{1e3 * time_call(call(move), repeat):10.2f}   (opt-in)")
+              f"{1e3 * time_call(call(move), repeat):10.2f}   (per call, not in the kernel)")
     ms = 1e3 * time_call(call(kernel), repeat)
     print(f"  {label:24s} {'full sweep':16s} {ms:10.2f}   (K = {state.n_nodes})")
     return ms

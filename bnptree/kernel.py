@@ -1,4 +1,4 @@
-"""Kernel combinators: Sequence, Mixture, Repeat, and the paper's default schedule.
+"""Kernel combinators: Sequence, Mixture, Repeat, Sometimes, and the default schedule.
 
 A combinator is itself a move (``step(state, model, data, rng) -> (state, MoveInfo)``), so
 combinators nest (a closed algebra, like optax's ``chain``). The ``MoveInfo`` of a combinator
@@ -12,7 +12,8 @@ import numpy as np
 from .moves.base import Move, MoveInfo, make
 from .utils import check_int
 
-__all__ = ["Mixture", "Repeat", "Sequence", "as_move", "default_kernel", "parameter_kernel"]
+__all__ = ["Mixture", "Repeat", "Sequence", "Sometimes", "as_move", "default_kernel",
+           "parameter_kernel"]
 
 
 def as_move(move):
@@ -109,6 +110,32 @@ class Repeat(Move):
         return f"Repeat({self.move!r}, {self.n})"
 
 
+class Sometimes(Move):
+    """Run a move with probability ``probability`` per step, else leave the state as it is.
+
+    A mixture of the move and the identity, so it leaves whatever the move leaves invariant
+    invariant; it spends an expensive move's time on a fraction of the sweeps.
+    """
+
+    name = "sometimes"
+
+    def __init__(self, move, probability: float):
+        p = float(probability)
+        if not 0.0 < p <= 1.0:
+            raise ValueError(f"Sometimes probability must be in (0, 1], got {probability!r}")
+        self.move = as_move(move)
+        self.probability = p
+
+    def step(self, state, model, data, rng):
+        if rng.random() >= self.probability:
+            return state, MoveInfo()
+        state, info = self.move.step(state, model, data, rng)
+        return state, info if info is not None else MoveInfo()
+
+    def __repr__(self) -> str:
+        return f"Sometimes({self.move!r}, {self.probability:.3g})"
+
+
 PARAMETER_MOVES = ("y", "translations", "rotations", "s_x", "s_yv", "s_T", "s_yh", "growth")
 
 
@@ -126,11 +153,17 @@ def parameter_kernel(model) -> Sequence:
 
 
 def default_kernel(model) -> Sequence:
-    """The paper's schedule (section 3.2.4): node indicators (Gibbs), split-merge and
-    sub-tree moves, then every parameter move (:func:`parameter_kernel`). For models that
-    can turn a node end for end (``flip_node``), a chain reversal follows the sub-tree
-    move (:class:`bnptree.moves.ChainReversal`)."""
-    structure = ["indicators", "split-merge", "subtree"]
+    """The paper's schedule (section 3.2.4) and one addition: node indicators (Gibbs),
+    split-merge, on a quarter of the sweeps a split-merge that also re-partitions a
+    neighbouring node (:class:`bnptree.moves.NeighbourSplitMerge` with 5 launch scans; it
+    takes chains out of local modes with shifted boundaries, docs/moves.md), sub-tree moves,
+    then every parameter move (:func:`parameter_kernel`). For models that can turn a node
+    end for end (``flip_node``), a chain reversal follows the sub-tree move
+    (:class:`bnptree.moves.ChainReversal`)."""
+    from .moves import NeighbourSplitMerge
+
+    neighbour = Sometimes(NeighbourSplitMerge(n_scans=5), 0.25)
+    structure = ["indicators", "split-merge", neighbour, "subtree"]
     if hasattr(model, "flip_node"):
         structure.append("reversal")
     return Sequence(*structure, *parameter_kernel(model).moves)

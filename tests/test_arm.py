@@ -121,9 +121,16 @@ def test_neighbour_split_merge_proposes_the_way_out_of_the_three_stick_trap():
     l = int(np.flatnonzero(state.indicators == w)[0])
     rng = np.random.default_rng(0)
     three, pair = moves.NeighbourSplitMerge(n_scans=10), moves.SplitMerge(n_scans=10)
-    gain3 = [target(three._split(state, model, data, rng, i, j, w, l)[0], data) - lp0
-             for _ in range(12)]
+    gain3, log_acc = [], []
+    for _ in range(20):
+        proposal, log_ratio = three._split(state, model, data, rng, i, j, w, l)
+        gain3.append(target(proposal, data) - lp0)
+        log_acc.append(gain3[-1] + log_ratio)
     gain2 = [target(pair._split(state, model, data, rng, i, j)[0], data) - lp0
              for _ in range(12)]
     assert max(gain3) > 100, (gain3, gain2)
     assert max(gain2) < max(gain3) - 100, (gain3, gain2)
+    # and they are accepted: with the launch refinement (sticks turned to their best common
+    # rotation) and the length's Laplace proposal, 3 of these 20 have log acceptance > 0
+    # (on the code before them, none of these 20; 1 of 40 in a longer run)
+    assert max(log_acc) > 0, log_acc

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import bnptree
-from bnptree import Mixture, Repeat, Sequence, StickFigureModel, moves
+from bnptree import Mixture, Repeat, Sequence, Sometimes, StickFigureModel, moves
 from bnptree.moves.base import Move, MoveInfo
 
 
@@ -83,6 +83,25 @@ def test_mixture_frequencies_match_weights(problem):
     fa = info.counts["a"][0] / n
     assert abs(fa - 0.25) < 4 * np.sqrt(0.25 * 0.75 / n)
     assert info.counts["a"][0] + info.counts["b"][0] == n
+
+
+def test_sometimes_runs_its_move_with_its_probability(problem):
+    model, state, data = problem
+    k = Sometimes(Counter("a"), 0.25)
+    rng = np.random.default_rng(4)
+    n = 8000
+    info = MoveInfo()
+    for _ in range(n):
+        st, i = k.step(state, model, data, rng)
+        assert st is state
+        info = info.merge(i)
+    assert abs(info.counts["a"][0] / n - 0.25) < 4 * np.sqrt(0.25 * 0.75 / n)
+    _, i = Sometimes("s_x", 1.0).step(state, model, data, rng)
+    assert i.counts["s_x"][0] > 0
+    assert repr(Sometimes(Counter(), 0.5)).startswith("Sometimes(")
+    for p in (0.0, -0.1, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="probability"):
+            Sometimes(Counter(), p)
 
 
 def test_move_info_of_named_parts():

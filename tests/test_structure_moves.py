@@ -180,11 +180,17 @@ def test_restricted_scan_weights_equal_the_tree_prior():
 def test_registered_and_in_the_default_kernel():
     for n in ("indicators", "split-merge", "split-merge-neighbour", "subtree", "reversal"):
         assert n in moves.names()
-    names = [type(m).__name__ for m in default_kernel(StickFigureModel()).moves]
-    assert names[:4] == ["GibbsIndicators", "SplitMerge", "SubtreeMove", "ChainReversal"]
+    kernel = default_kernel(StickFigureModel())
+    names = [type(m).__name__ for m in kernel.moves]
+    assert names[:5] == ["GibbsIndicators", "SplitMerge", "Sometimes", "SubtreeMove",
+                         "ChainReversal"]
+    # the split-merge with a neighbour runs on a quarter of the sweeps, with 5 launch scans
+    sometimes = kernel.moves[2]
+    assert isinstance(sometimes.move, moves.NeighbourSplitMerge)
+    assert (sometimes.probability, sometimes.move.n_scans) == (0.25, 5)
     # the Gaussian tree cannot flip a node, so its default kernel has no reversal
     names = [type(m).__name__ for m in default_kernel(GAUSS).moves]
-    assert names[:3] == ["GibbsIndicators", "SplitMerge", "SubtreeMove"]
+    assert names[:4] == ["GibbsIndicators", "SplitMerge", "Sometimes", "SubtreeMove"]
     assert "ChainReversal" not in names
     with pytest.raises(ValueError, match="n_scans"):
         moves.NeighbourSplitMerge(n_scans=1.5)
