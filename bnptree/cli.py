@@ -97,9 +97,12 @@ def summary_text(trace) -> str:
         lines.append(f"adjusted Rand index of the MAP segmentation against the labels: "
                      f"{adjusted_rand_index(labels, best.indicators):.3f}")
     lines += ["", "acceptance rates:"]
-    for n, r in trace.acceptance_rates().items():
-        if np.isfinite(r) and not n.endswith("merge_invalid"):
-            lines.append(f"  {n:24s} {r:6.3f}")
+    # picks that could not be proposed (".merge_invalid", ".invalid") are never accepted
+    rates = {n: r for n, r in trace.acceptance_rates().items()
+             if np.isfinite(r) and not n.endswith("invalid")}
+    width = max([24, *map(len, rates)])
+    for n, r in rates.items():
+        lines.append(f"  {n:{width}s} {r:6.3f}")
     if trace.n_chains > 1 and trace.n_draws >= 4:
         idata = trace.to_arviz()
         major = int(az.__version__.split(".")[0])

@@ -55,6 +55,10 @@ def test_demo_fast_writes_trace_summary_and_figures(tmp_path):
         assert (out / f).exists(), f
     text = (out / "summary.txt").read_text()
     assert "posterior of the number of sticks" in text and "R-hat" in text
+    # one acceptance rate per move part, in one column, without the never-accepted picks
+    block = text.split("acceptance rates:\n")[1].split("\n\n")[0].splitlines()
+    assert "split-merge-neighbour.split" in text and "invalid" not in text
+    assert len({len(line) for line in block}) == 1, block
     import bnptree
 
     trace = bnptree.load_trace(str(out / "trace"))
