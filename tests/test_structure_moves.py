@@ -104,6 +104,27 @@ def test_split_merge_without_the_child_assignment_probability_fails():
 
 
 @pytest.mark.slow
+def test_split_merge_with_the_length_proposal_jacobian_left_out_fails(monkeypatch):
+    # mutant: the scan reports the density of u = log s_yh (its Laplace proposal) as if it
+    # were the density of s_yh, leaving out the Jacobian 1 / s_yh; a shorter run than the
+    # cases above suffices (|z| 8.5 on root_children; 38.7 with their full run on the
+    # default hyperparameters)
+    from bnptree.models import stick_updates
+
+    scan = stick_updates.param_scan
+
+    def mutant(model, state, data, nodes, markers, rng, target=None):
+        out, lq = scan(model, state, data, nodes, markers, rng, target)
+        return out, lq + float(np.sum(np.log(out.s_yh[np.asarray(nodes, dtype=int)])))
+
+    monkeypatch.setattr(stick_updates, "param_scan", mutant)
+    res = geweke_test(STICK, moves.SplitMerge(), n_markers=5, n_frames=2,
+                      **dict(RUN, n_forward=2000, n_chains=200, n_steps=5))
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
+
+
+@pytest.mark.slow
 def test_neighbour_split_merge_without_the_child_assignment_probability_fails():
     # three proposals per step: with one, the mutant's bias on K is |z| ~ 3.1-3.2
     res = geweke_test(GAUSS, moves.NeighbourSplitMerge(n_proposals=3, child_probability=False),
