@@ -145,9 +145,10 @@ def align_rotations(model, state, data, nodes, half_width: float = 0.5,
     each node this takes y at its conditional mean, and over d on a grid of ``n_grid``
     points in [-half_width, half_width] scores the y prior of R(-d) y plus, for each frame,
     the log normaliser of theta's von Mises with T integrated out (the scan's theta
-    proposal, :func:`~bnptree.models.stick_updates.theta_T_marginal_terms`, evaluated for
-    the whole grid at once); it sets theta to that von Mises' mean at the best d, y turned
-    with it. Deterministic: it depends on nothing but the launch state and the data.
+    proposal, :func:`~bnptree.models.stick_updates.theta_T_marginal_terms`, affine in y, so
+    three evaluations give the whole grid); it sets theta to that von Mises' mean at the
+    best d, y turned with it. Deterministic: it depends on nothing but the launch state and
+    the data.
     """
     from ..distributions import log_i0
     from .stick_updates import (
@@ -168,10 +169,14 @@ def align_rotations(model, state, data, nodes, half_width: float = 0.5,
         y0 = _y_conditional_node(X, M, Fi, state, k, members)[0]
         y1 = cos * y0[:, 0] + sin * y0[:, 1]  # R(-d) y for every d: (n_grid, n)
         y2 = cos * y0[:, 1] - sin * y0[:, 0]
-        a0, b0 = theta_T_marginal_terms(model, state, data, k, ys=np.stack([y1, y2], -1))
+        # theta's (a, b) are affine in y, and R(-d) y = cos d y + sin d (y2, -y1): their
+        # values at y, at (y2, -y1) and at 0 give them on the whole grid in O(n F)
+        basis = np.stack([y0, np.stack([y0[:, 1], -y0[:, 0]], 1), np.zeros_like(y0)])
+        (ay, ap, a0), (by, bp, b0) = theta_T_marginal_terms(model, state, data, k, ys=basis)
         kids = np.flatnonzero(state.parents == k)
         a1, b1 = _theta_prior_terms_node(model, state.theta, state.parents, k, kids)
-        a, b = a0 + a1, b0 + b1  # (n_grid, F)
+        a = a0 + a1 + cos * (ay - a0) + sin * (ap - a0)  # (n_grid, F)
+        b = b0 + b1 + cos * (by - b0) + sin * (bp - b0)
         half = 3.0 / np.sqrt(state.s_yh[k])
         score = (np.sum(log_i0(np.hypot(a, b)), axis=1)
                  - 0.5 * state.s_yh[k] * np.sum((y1 - half) ** 2, axis=1)
