@@ -97,9 +97,7 @@ def summary_text(trace) -> str:
         lines.append(f"adjusted Rand index of the MAP segmentation against the labels: "
                      f"{adjusted_rand_index(labels, best.indicators):.3f}")
     lines += ["", "acceptance rates:"]
-    # picks that could not be proposed (".merge_invalid", ".invalid") are never accepted
-    rates = {n: r for n, r in trace.acceptance_rates().items()
-             if np.isfinite(r) and not n.endswith("invalid")}
+    rates = {n: r for n, r in trace.acceptance_rates(invalid=False).items() if np.isfinite(r)}
     width = max([24, *map(len, rates)])
     for n, r in rates.items():
         lines.append(f"  {n:{width}s} {r:6.3f}")

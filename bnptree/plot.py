@@ -247,7 +247,7 @@ def plot_diagnostics(trace):
     axes[0].legend(fontsize=7)
     axes[1].set_title("log joint")
     axes[1].set_xlabel("draw")
-    rates = {k: v for k, v in trace.acceptance_rates().items() if np.isfinite(v)}
+    rates = {k: v for k, v in trace.acceptance_rates(invalid=False).items() if np.isfinite(v)}
     axes[2].barh(list(rates), list(rates.values()), color="0.4")
     axes[2].set_xlim(0, 1)
     axes[2].set_title("acceptance rate")

@@ -291,13 +291,20 @@ class Trace:
             self._compute()
         return self._summary[1]
 
-    def acceptance_rates(self) -> dict:
-        """Overall acceptance rate of every move (post-warm-up draws, all chains)."""
+    def acceptance_rates(self, invalid: bool = True) -> dict:
+        """Overall acceptance rate of every move (post-warm-up draws, all chains).
+
+        ``invalid=False`` leaves out the counts of picks a move could not propose
+        (split-merge's ``.merge_invalid``, the neighbour split-merge's ``.invalid``), whose
+        rate is 0 by construction.
+        """
         out = {}
         st = self.sample_stats
         for k in st:
             if k.startswith("proposed_"):
                 n = k[len("proposed_"):]
+                if not invalid and n.endswith("invalid"):
+                    continue
                 prop = st[k].sum()
                 acc = np.nansum(st[f"accept_{n}"] * st[k])
                 out[n] = float(acc / prop) if prop else float("nan")

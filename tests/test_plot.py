@@ -32,6 +32,13 @@ def test_diagnostics_figure():
     fig = plot.plot_diagnostics(trace)
     assert len(fig.axes) == 3
     assert len(fig.axes[0].lines) == 2  # one line per chain
+    # one bar per move that proposes; picks a move cannot propose are left out
+    trace = _short_trace()
+    labels = [t.get_text() for t in plot.plot_diagnostics(trace).axes[2].get_yticklabels()]
+    assert "split-merge.split" in labels and "rotations" in labels
+    assert not [n for n in labels if n.endswith("invalid")], labels
+    assert "split-merge.merge_invalid" in trace.acceptance_rates()
+    assert "split-merge.merge_invalid" not in trace.acceptance_rates(invalid=False)
 
 
 def _short_trace(missing="marginalize", data=None):
