@@ -160,9 +160,7 @@ def default_kernel(model) -> Sequence:
     then every parameter move (:func:`parameter_kernel`). For models that can turn a node
     end for end (``flip_node``), a chain reversal follows the sub-tree move
     (:class:`bnptree.moves.ChainReversal`)."""
-    from .moves import NeighbourSplitMerge
-
-    neighbour = Sometimes(NeighbourSplitMerge(n_scans=5), 0.25)
+    neighbour = Sometimes(make("split-merge-neighbour", n_scans=5), 0.25)
     structure = ["indicators", "split-merge", neighbour, "subtree"]
     if hasattr(model, "flip_node"):
         structure.append("reversal")

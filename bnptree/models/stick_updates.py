@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from .. import tree as _tree
-from ..distributions import log_i0, vonmises_sample
+from ..distributions import log_i0, normal_logpdf, vonmises_sample
 from ..prior import TreePrior
 from .stickfigure import rotate, stick_lengths, y_conditional
 
@@ -564,7 +564,7 @@ def param_scan(model, state, data, nodes, markers, rng, target=None):
         mode, sd = s_yh_laplace(model, terms, math.log(state.s_yh[node]))
         u = (math.log(target.s_yh[node]) if target is not None
              else mode + sd * rng.standard_normal())
-        logq += -0.5 * ((u - mode) / sd) ** 2 - math.log(sd) - 0.5 * math.log(2 * math.pi) - u
+        logq += float(normal_logpdf(u, mode, sd**-2)) - u  # density of s_yh = e^u
         state.s_yh[node] = math.exp(u)
         # s_T from its exact conditional, given the length just drawn
         shape_T, rate_T = s_T_conditional(model, state, data)
