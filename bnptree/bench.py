@@ -58,10 +58,10 @@ def chain_tree(I, K):
 def warmed_state(model, data, tree, rng, sweeps):
     """A state on ``data`` after a few parameter sweeps from a rigid fit of ``tree``."""
     import bnptree
-    from bnptree.models.stick_init import fit_sticks
+    from bnptree.models.stick2d.fits import fit_sticks
 
     state = fit_sticks(model, data, *tree)
-    kernel = bnptree.kernel.parameter_kernel(model)
+    kernel = bnptree.parameter_kernel(model)
     for _ in range(sweeps):
         state, _ = kernel.step(state, model, data, rng)
     return state
@@ -106,7 +106,7 @@ def sweep_ms(model, I, F, K, repeat, rng, budget):
 def time_to_structure(model, data, truth, seed, max_sweeps, max_seconds):
     """Seconds (and sweeps) until the true tree and segmentation are first reached."""
     import bnptree
-    from bnptree.tree import canonical_form
+    from bnptree.core.tree import canonical_form
 
     target = canonical_form(truth.parents, truth.indicators)
     rng = np.random.default_rng(seed)

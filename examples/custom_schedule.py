@@ -22,8 +22,8 @@ class JitterGrowth(moves.Move):
         self.scale = scale
 
     def step(self, state, model, data, rng):
-        from bnptree.distributions import gamma_logpdf
-        from bnptree.prior import TreePrior
+        from bnptree.core.distributions import gamma_logpdf
+        from bnptree.core.prior import TreePrior
 
         a, b = model.hyper.growth_prior
         new = state.growth * np.exp(self.scale * rng.standard_normal())

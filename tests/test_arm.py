@@ -6,7 +6,7 @@ import pytest
 
 from bnptree import MarkerData, StickFigureModel, StickState, moves
 from bnptree.data import articulated_arm
-from bnptree.models.stick_init import fit_sticks
+from bnptree.models.stick2d.fits import fit_sticks
 
 PARAMETER_SWEEP = [moves.LocalPositions(), moves.Translations(), moves.Rotations(),
                    moves.NoisePrecisions(), moves.VerticalPrecisions(),
@@ -74,8 +74,8 @@ def test_parameter_moves_recover_lengths_and_angles_with_the_tree_fixed():
 def test_default_kernel_recovers_the_arm_from_a_single_stick():
     """Issue 5's recovery test: 4 chains from the single-node start, default kernel."""
     from bnptree import sample
+    from bnptree.core.tree import canonical_form
     from bnptree.diagnostics import adjusted_rand_index
-    from bnptree.tree import canonical_form
 
     data, truth = articulated_arm(seed=0)
     trace = sample(StickFigureModel(), data, draws=150, tune=300, chains=4, seed=0,
@@ -92,7 +92,7 @@ def test_default_kernel_recovers_the_arm_from_a_single_stick():
 def _three_stick_trap(data, rng):
     """The arm's local mode: a three-stick chain holding [8 + 2][6 + 7][1 + 8] markers of
     the four true sticks, its parameters settled by 30 parameter sweeps."""
-    from bnptree.kernel import parameter_kernel
+    from bnptree import parameter_kernel
 
     order = np.argsort(data.labels, kind="stable")
     ind = np.empty(data.labels.size, dtype=np.int64)

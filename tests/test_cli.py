@@ -104,7 +104,7 @@ def test_fit_summary_and_plot_end_to_end(arm_file, tmp_path):
 @pytest.mark.parametrize("args, words", [
     (("fit", "no-such-file.npz"), "no such file"),
     (("fit", "README.md"), "format"),
-    (("fit", "README.md", "--format", "bvh2"), "unknown format"),
+    (("fit", "README.md", "--format", "bvh2"), "invalid choice"),
     (("fit", "README.md", "--option", "novalue"), "KEY=VALUE"),
     (("fit", "README.md", "--occlude", "-1"), "positive"),
     (("summary", "no-such-dir"), "no such trace"),
@@ -120,7 +120,7 @@ def test_user_errors_print_one_line_and_exit_non_zero(args, words):
 
 
 def test_rhat_text_for_stuck_chains():
-    from bnptree.cli import _rhat_text
+    from bnptree.cli.summary import _rhat_text
 
     assert _rhat_text(1.0123) == " 1.012"
     assert _rhat_text(6.5e15) == " >1000" and _rhat_text(float("inf")) == " >1000"

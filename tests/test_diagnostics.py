@@ -3,10 +3,9 @@
 import numpy as np
 import pytest
 
-from bnptree import StickFigureModel, moves
+from bnptree import StickFigureModel, moves, parameter_kernel
 from bnptree.diagnostics import batch_means_se, emcee_crosscheck
-from bnptree.kernel import parameter_kernel
-from bnptree.models import stick_updates as U
+from bnptree.models.stick2d import conditionals as C
 
 # root + one stick, precise observations: a unimodal posterior that emcee samples well
 MODEL = StickFigureModel(a_sx=1000.0, b_sx=1.0)
@@ -17,7 +16,7 @@ class DoubledShapeNoise(moves.NoisePrecisions):
     """Mutant: counts each 2-D observation twice in the shape of s_x's Gamma."""
 
     def step(self, state, model, data, rng):
-        shape, rate = U.s_x_conditional(model, state, data)
+        shape, rate = C.s_x_conditional(model, state, data)
         s = np.array(state.s_x)
         s[1:] = rng.gamma(2 * shape[1:] - model.hyper.a_sx, 1 / rate[1:])
         return state.replace(s_x=s), moves.MoveInfo.single("s_x", 1, 1)

@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 from scipy import integrate, special, stats
 
-from bnptree.diagnostics import batch_means_se
-from bnptree.distributions import (
+from bnptree.core.distributions import (
     gamma_logpdf,
     log_i0,
     mean_resultant_length,
@@ -14,6 +13,7 @@ from bnptree.distributions import (
     vonmises_product,
     vonmises_sample,
 )
+from bnptree.diagnostics import batch_means_se
 
 
 @pytest.mark.parametrize("kappa", [0.0, 1e-8, 1.0, 1e3, 1e6])

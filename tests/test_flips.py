@@ -6,8 +6,8 @@ import numpy as np
 
 from bnptree import StickFigureModel, moves
 from bnptree.data import articulated_arm
-from bnptree.models.stickfigure import rotate
-from bnptree.moves.reversal import reverse_chain, reverse_path
+from bnptree.engine.moves.reversal import reverse_chain, reverse_path
+from bnptree.models.stick2d import rotate
 
 MODEL = StickFigureModel()
 

@@ -7,10 +7,11 @@ wrong variance) must fail the same test, which shows the test has power.
 
 import numpy as np
 import pytest
+from mutants import UncorrectedRotations
 
 from bnptree import StickFigureModel, moves
 from bnptree.diagnostics import geweke_test
-from bnptree.models.stickfigure import rotate
+from bnptree.models.stick2d import rotate
 
 TREE = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 3, 3]))  # a chain and a fork
 MASK = np.ones((5, 3), dtype=bool)
@@ -60,7 +61,7 @@ def test_parameter_move_leaves_the_joint_invariant(name):
 
 @pytest.mark.slow
 def test_rotation_without_the_I0_correction_fails():
-    res = geweke_test(COUPLED, moves.Rotations(correction=False), seed=2, tree=TREE, **RUN)
+    res = geweke_test(COUPLED, UncorrectedRotations(), seed=2, tree=TREE, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith(("mean_cos", "cos_"))
 

@@ -5,7 +5,7 @@ import pytest
 
 import bnptree
 from bnptree import Mixture, Repeat, Sequence, Sometimes, StickFigureModel, moves
-from bnptree.moves.base import Move, MoveInfo
+from bnptree.engine.move import Move, MoveInfo
 
 
 class Counter(Move):
@@ -29,12 +29,14 @@ def test_registry_names_and_make():
     for n in ["y", "translations", "rotations", "s_x", "s_yv", "s_T", "s_yh", "growth",
               "impute", "conjugate", "slice"]:
         assert n in names
-    assert isinstance(moves.make("rotations", correction=False), moves.Rotations)
+    assert isinstance(moves.make("rotations"), moves.Rotations)
+    assert moves.make("split-merge", n_scans=2).n_scans == 2
+    assert moves.make("subtree").name == "subtree"  # the registry name, given once
     assert moves.make("conjugate", block="T").block == "T"
     with pytest.raises(ValueError, match="registered moves: .*rotations"):
         moves.make("no-such-move")
-    with pytest.raises(ValueError, match="takes: correction"):
-        moves.make("rotations", speed=3)
+    with pytest.raises(ValueError, match="takes: n_scans, n_proposals, shift_probability"):
+        moves.make("split-merge", speed=3)
 
 
 def test_user_move_registers_and_runs_everywhere(problem):

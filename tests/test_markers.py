@@ -35,7 +35,7 @@ def test_metadata_is_kept():
 
 @pytest.mark.parametrize("positions, message", [
     (np.zeros((3, 4)), "shape"),
-    (np.zeros((3, 4, 3)), "shape"),
+    (np.zeros((3, 4, 4)), "shape"),
     (np.zeros((0, 4, 2)), "no markers"),
     (np.zeros((3, 1, 2)), "at least 2 frames"),
 ])
@@ -51,7 +51,7 @@ def test_bad_values_name_the_marker_and_frame():
         MarkerData(x)
     x = np.zeros((4, 5, 2))
     x[1, 4, 0] = np.nan
-    with pytest.raises(ValueError, match="marker 1, frame 4: only one coordinate"):
+    with pytest.raises(ValueError, match="marker 1, frame 4: only some coordinates"):
         MarkerData(x)
     x = np.zeros((4, 5, 2))
     x[3] = np.nan
@@ -75,3 +75,16 @@ def test_bad_metadata_raises():
         MarkerData(x, scale=0)
     with pytest.raises(ValueError, match="scale"):
         MarkerData.from_raw(x, scale="big")
+
+
+def test_three_dimensional_data_are_kept_and_the_2d_model_rejects_them():
+    from bnptree import StickFigureModel
+
+    raw = np.random.default_rng(0).normal(size=(4, 5, 3)) * 10
+    data = MarkerData.from_raw(raw)
+    assert data.n_dims == 3 and data.coordinate_dim == "xyz"
+    assert data.offset.shape == (5, 3)
+    np.testing.assert_allclose(data.to_original(data.positions), raw)
+    assert MarkerData(np.zeros((3, 2, 2))).coordinate_dim == "xy"
+    with pytest.raises(ValueError, match="2-D stick-figure model needs 2-D marker data"):
+        StickFigureModel().init_state(data, np.random.default_rng(0))

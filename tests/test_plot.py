@@ -27,7 +27,7 @@ def test_diagnostics_figure():
 
     data, _ = articulated_arm()
     model = bnptree.StickFigureModel()
-    trace = bnptree.sample(model, data, kernel=bnptree.kernel.parameter_kernel(model),
+    trace = bnptree.sample(model, data, kernel=bnptree.parameter_kernel(model),
                            draws=5, tune=0, chains=2, seed=0, progress=False)
     fig = plot.plot_diagnostics(trace)
     assert len(fig.axes) == 3

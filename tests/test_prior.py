@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 from scipy import integrate, stats
 
 from bnptree import TreePrior
+from bnptree.core.prior import growth_log_posterior
+from bnptree.core.tree import canonical_form, validate
 from bnptree.diagnostics import batch_means_se
-from bnptree.prior import growth_log_posterior
-from bnptree.tree import canonical_form, validate
 
 
 def enumerate_sequential(n: int, lam: Fraction) -> dict:
@@ -261,7 +261,7 @@ def test_bad_arguments_raise():
 
 def test_reduced_weights_fast_path_equals_the_path_factor_definition():
     # the vectorised (ancestor-matrix) weights against the definition of MODEL.md section 1
-    from bnptree import tree as T
+    from bnptree.core import tree as T
 
     rng = np.random.default_rng(5)
     prior = TreePrior(1.7)

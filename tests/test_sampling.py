@@ -12,9 +12,8 @@ import numpy as np
 import pytest
 
 import bnptree
-from bnptree import StickFigureModel
+from bnptree import StickFigureModel, parameter_kernel
 from bnptree.data import articulated_arm
-from bnptree.kernel import parameter_kernel
 
 
 @pytest.fixture(scope="module")
@@ -160,7 +159,7 @@ def test_arviz_export_groups_dims_and_dtypes(small, tmp_path):
     assert len(summ) >= 1
     # round trip through disk
     path = trace.to_netcdf(str(tmp_path / "trace.nc"))
-    back = bnptree.trace.read_netcdf(path)
+    back = bnptree.sampling.read_netcdf(path)
     bpost = back.posterior if major < 1 else back["posterior"]
     np.testing.assert_array_equal(bpost["n_sticks"].values, post["n_sticks"].values)
     np.testing.assert_allclose(bpost["node_T"].values, post["node_T"].values, equal_nan=True)

@@ -6,9 +6,10 @@ import pytest
 from scipy import stats
 
 from bnptree import StickFigureModel
-from bnptree.distributions import gamma_logpdf
-from bnptree.models import stick_updates as U
-from bnptree.models.stickfigure import y_conditional
+from bnptree.core.distributions import gamma_logpdf
+from bnptree.models.stick2d import conditionals as C
+from bnptree.models.stick2d import scan as S
+from bnptree.models.stick2d.likelihood import y_conditional
 
 
 @pytest.fixture(params=[0, 1, 2])
@@ -38,9 +39,9 @@ def check(model, state, data, field, index, values, cond_logpdf):
 
 def test_gamma_conditionals(setup):
     model, state, data, rng = setup
-    for field, cond, nodes in [("s_x", U.s_x_conditional, range(1, 6)),
-                               ("s_yv", U.s_yv_conditional, range(1, 6)),
-                               ("s_T", U.s_T_conditional, range(0, 6))]:
+    for field, cond, nodes in [("s_x", C.s_x_conditional, range(1, 6)),
+                               ("s_yv", C.s_yv_conditional, range(1, 6)),
+                               ("s_T", C.s_T_conditional, range(0, 6))]:
         shape, rate = cond(model, state, data)
         for k in nodes:
             check(model, state, data, field, k, [50.0, 120.0, 400.0],
@@ -50,7 +51,7 @@ def test_gamma_conditionals(setup):
 def test_translation_conditional(setup):
     model, state, data, rng = setup
     for nodes in ([1, 4], [2, 3, 5]):
-        mean, prec = U.T_conditional(model, state, data, nodes)
+        mean, prec = C.T_conditional(model, state, data, nodes)
         for j, k in enumerate(nodes):
             for f in range(4):
                 vals = [state.T[k, f] + rng.normal(size=2) * 0.3 for _ in range(3)]
@@ -73,15 +74,15 @@ def test_local_position_conditional(setup):
 
 def test_rotation_conditional_is_eq19_times_the_correction(setup):
     model, state, data, rng = setup
-    a0, b0 = U.theta_proposal_terms(model, state, data)
-    a1, b1 = U.theta_prior_terms(model, state.theta, state.parents)
+    a0, b0 = C.theta_proposal_terms(model, state, data)
+    a1, b1 = C.theta_prior_terms(model, state.theta, state.parents)
     a, b = a0 + a1, b0 + b1
     for k in range(1, 6):
         for f in range(4):
             def cond(v, k=k, f=f):
                 th = np.array(state.theta)
                 th[k, f] = v
-                return a[k, f] * np.cos(v) + b[k, f] * np.sin(v) + U.theta_correction(
+                return a[k, f] * np.cos(v) + b[k, f] * np.sin(v) + C.theta_correction(
                     model, th, state.parents)[k, f]
             check(model, state, data, "theta", (k, f), rng.uniform(-np.pi, np.pi, 3), cond)
 
@@ -89,8 +90,8 @@ def test_rotation_conditional_is_eq19_times_the_correction(setup):
 def test_rotation_conditional_without_correction_disagrees(setup):
     # the paper's eq. (19) alone is not the full conditional (its I0 terms are missing)
     model, state, data, rng = setup
-    a0, b0 = U.theta_proposal_terms(model, state, data)
-    a1, b1 = U.theta_prior_terms(model, state.theta, state.parents)
+    a0, b0 = C.theta_proposal_terms(model, state, data)
+    a1, b1 = C.theta_prior_terms(model, state.theta, state.parents)
     k, f = 1, 1  # node 1 has children and a next frame
     vals = np.array([-2.0, 0.5, 2.5])
     lj = []
@@ -105,7 +106,7 @@ def test_rotation_conditional_without_correction_disagrees(setup):
 def test_length_precision_conditional(setup):
     model, state, data, rng = setup
     for k in range(1, 6):
-        logf = U.s_yh_log_conditional(model, state, data, k)
+        logf = C.s_yh_log_conditional(model, state, data, k)
         us = np.log([60.0, 100.0, 150.0])
         lj = []
         for u in us:
@@ -131,7 +132,7 @@ def test_y_marginal_translation_conditional(setup):
     # log_joint_marginal(T_k = v) + 1/2 (v - mean)' Lam (v - mean) is constant in v
     model, state, data, rng = setup
     for k in range(1, 6):
-        mean, Lam = U.T_marginal_conditional(model, state, data, k)
+        mean, Lam = S.T_marginal_conditional(model, state, data, k)
         vals = []
         for _ in range(3):
             v = state.T[k] + rng.normal(size=state.T[k].shape) * 0.1
@@ -147,15 +148,15 @@ def test_T_draw_and_density_from_the_canonical_form(setup):
     # density is the multivariate normal with mean Lam^-1 h and covariance Lam^-1
     model, state, data, rng = setup
     for k in range(1, 6):
-        h, Lam = U.T_marginal_canonical(model, state, data, k)
-        mean, Lam2 = U.T_marginal_conditional(model, state, data, k)
+        h, Lam = S.T_marginal_canonical(model, state, data, k)
+        mean, Lam2 = S.T_marginal_conditional(model, state, data, k)
         np.testing.assert_allclose(Lam @ mean.ravel(), h, rtol=1e-9, atol=1e-9)
-        v, lq = U._mvn_draw_logpdf(h, Lam, rng)
+        v, lq = S._mvn_draw_logpdf(h, Lam, rng)
         ref = stats.multivariate_normal(mean.ravel(), np.linalg.inv(Lam)).logpdf(v.ravel())
         assert lq == pytest.approx(ref, abs=1e-7)
-        _, lq2 = U._mvn_draw_logpdf(h, Lam, rng, value=v)
+        _, lq2 = S._mvn_draw_logpdf(h, Lam, rng, value=v)
         assert lq2 == pytest.approx(lq, abs=1e-9)
-    draws = np.array([U._mvn_draw_logpdf(h, Lam, rng)[0].ravel() for _ in range(4000)])
+    draws = np.array([S._mvn_draw_logpdf(h, Lam, rng)[0].ravel() for _ in range(4000)])
     z = (draws.mean(axis=0) - mean.ravel()) / np.sqrt(np.diag(np.linalg.inv(Lam)) / 4000)
     assert np.abs(z).max() < 4.5
 
@@ -181,8 +182,8 @@ def test_theta_with_T_integrated_out_is_von_mises():
     from scipy.special import logsumexp
 
     from bnptree.data import articulated_arm
-    from bnptree.models.stick_updates import theta_T_marginal_terms
-    from bnptree.models.stickfigure import rotate, stick_lengths
+    from bnptree.models.stick2d import rotate, stick_lengths
+    from bnptree.models.stick2d.scan import theta_T_marginal_terms
 
     data, truth = articulated_arm(seed=0)
     model = StickFigureModel()
@@ -216,10 +217,10 @@ def test_theta_with_T_integrated_out_is_von_mises():
 def test_node_local_theta_prior_terms_equal_the_full_table(setup):
     # the parameter scan's node-local twin of theta_prior_terms must give the same row
     model, state, data, rng = setup
-    a, b = U.theta_prior_terms(model, state.theta, state.parents)
+    a, b = C.theta_prior_terms(model, state.theta, state.parents)
     for k in range(1, state.parents.size):
         kids = np.flatnonzero(state.parents == k)
-        ak, bk = U._theta_prior_terms_node(model, state.theta, state.parents, k, kids)
+        ak, bk = S.theta_prior_terms_node(model, state.theta, state.parents, k, kids)
         np.testing.assert_allclose(ak, a[k], rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(bk, b[k], rtol=1e-12, atol=1e-12)
 
@@ -229,17 +230,17 @@ def test_s_yh_laplace_sits_at_the_mode_of_the_length_conditional(setup):
     # s_yh_log_conditional vanishes and its sd is 1/sqrt(-d2/du2), from any start
     model, state, data, rng = setup
     for k in range(1, 6):
-        logf = U.s_yh_log_conditional(model, state, data, k)
+        logf = C.s_yh_log_conditional(model, state, data, k)
         y1 = state.y[state.indicators == k, 0]
-        terms = U._s_yh_terms(state, k, y1.sum(), np.dot(y1, y1))
-        mode, sd = U.s_yh_laplace(model, terms, np.log(state.s_yh[k]))
+        terms = C.s_yh_terms(state, k, y1.sum(), np.dot(y1, y1))
+        mode, sd = C.s_yh_laplace(model, terms, np.log(state.s_yh[k]))
         e = 1e-4
         grad = (logf(mode + e) - logf(mode - e)) / (2 * e)
         curv = (logf(mode + e) - 2 * logf(mode) + logf(mode - e)) / e**2
         assert abs(grad) < 1e-3 * abs(curv) ** 0.5, (k, grad, curv)
         assert sd == pytest.approx(1 / np.sqrt(-curv), rel=1e-3)
         for u0 in (mode - 2.0, mode + 2.0):
-            assert U.s_yh_laplace(model, terms, u0)[0] == pytest.approx(mode, abs=1e-6)
+            assert C.s_yh_laplace(model, terms, u0)[0] == pytest.approx(mode, abs=1e-6)
 
 
 def test_align_rotations_undoes_a_common_turn():
@@ -248,8 +249,8 @@ def test_align_rotations_undoes_a_common_turn():
     # (the angles it sets are per-frame von Mises means with T integrated out, which
     # scatter about the truth by ~0.07 here)
     from bnptree.data import articulated_arm
-    from bnptree.models.stick_init import align_rotations
-    from bnptree.models.stickfigure import rotate
+    from bnptree.models.stick2d import rotate
+    from bnptree.models.stick2d.fits import align_rotations
 
     model = StickFigureModel()
     data, truth = articulated_arm(seed=0)

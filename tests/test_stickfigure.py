@@ -5,8 +5,9 @@ import pytest
 from scipy import integrate, stats
 
 from bnptree import MarkerData, StickFigureModel, StickHyperparameters, StickState
-from bnptree.models.base import Model, add_nodes, node_params, remove_node
-from bnptree.models.stickfigure import rotate, stick_lengths
+from bnptree.engine.nodes import add_nodes, node_params, remove_node
+from bnptree.engine.protocols import TreeModel as Model
+from bnptree.models.stick2d import rotate, stick_lengths
 
 
 def dense_log_lik(x, mask, s_x, s_yh, s_yv, T, theta):
@@ -44,7 +45,7 @@ def test_woodbury_likelihood_equals_dense_gaussian(missing):
 
 def test_woodbury_is_the_y_integral_of_the_joint():
     # log p(x | phi) = log p(y, x | phi) - log p(y | x, phi) for any y
-    from bnptree.models.stickfigure import y_conditional
+    from bnptree.models.stick2d.likelihood import y_conditional
 
     rng = np.random.default_rng(8)
     model = StickFigureModel()

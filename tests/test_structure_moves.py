@@ -3,9 +3,10 @@ mutants, and invariants checked after every move of a long randomised run."""
 
 import numpy as np
 import pytest
+from mutants import NeighbourNoChildAssignment, PaperWeights, SplitMergeNoChildAssignment
 
 from bnptree import Sequence, StickFigureModel, default_kernel, moves
-from bnptree import tree as T
+from bnptree.core import tree as T
 from bnptree.diagnostics import geweke_test
 from bnptree.models import GaussianTreeModel
 
@@ -61,7 +62,7 @@ def test_structure_move_leaves_the_joint_invariant(name):
 @pytest.mark.slow
 @pytest.mark.parametrize("model, n", [(STICK, 5), (GAUSS, 6)])
 def test_gibbs_with_the_papers_weights_fails(model, n):
-    res = geweke_test(model, moves.GibbsIndicators(weights="paper"), n_markers=n,
+    res = geweke_test(model, PaperWeights(), n_markers=n,
                       n_frames=2, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
@@ -81,7 +82,7 @@ def test_reused_auxiliaries_keep_the_joint_on_a_weak_likelihood():
 def test_reuse_that_appends_instead_of_replacing_fails(monkeypatch):
     # mutant: a dying leaf's parameters are added to its parent's auxiliaries instead of
     # replacing one, so that parent offers n_aux + 1 auxiliaries at weight 1 / n_aux each
-    from bnptree.moves import indicators
+    from bnptree.engine.moves import indicators
 
     def absorb(self, state, k, parent, lik_k):
         self.parent = np.append(self.parent, parent)
@@ -97,28 +98,25 @@ def test_reuse_that_appends_instead_of_replacing_fails(monkeypatch):
 
 @pytest.mark.slow
 def test_split_merge_without_the_child_assignment_probability_fails():
-    res = geweke_test(GAUSS, moves.SplitMerge(child_probability=False), n_markers=6,
+    res = geweke_test(GAUSS, SplitMergeNoChildAssignment(), n_markers=6,
                       n_frames=2, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
 
 
 @pytest.mark.slow
-def test_split_merge_with_the_length_proposal_jacobian_left_out_fails(monkeypatch):
+def test_split_merge_with_the_length_proposal_jacobian_left_out_fails():
     # mutant: the scan reports the density of u = log s_yh (its Laplace proposal) as if it
     # were the density of s_yh, leaving out the Jacobian 1 / s_yh; a shorter run than the
     # cases above suffices (|z| 8.5 on root_children; 38.7 with their full run on the
     # default hyperparameters)
-    from bnptree.models import stick_updates
+    class LengthWithoutJacobian(StickFigureModel):
+        def param_scan(self, state, data, nodes, markers, rng, target=None):
+            out, lq = super().param_scan(state, data, nodes, markers, rng, target)
+            return out, lq + float(np.sum(np.log(out.s_yh[np.asarray(nodes, dtype=int)])))
 
-    scan = stick_updates.param_scan
-
-    def mutant(model, state, data, nodes, markers, rng, target=None):
-        out, lq = scan(model, state, data, nodes, markers, rng, target)
-        return out, lq + float(np.sum(np.log(out.s_yh[np.asarray(nodes, dtype=int)])))
-
-    monkeypatch.setattr(stick_updates, "param_scan", mutant)
-    res = geweke_test(STICK, moves.SplitMerge(), n_markers=5, n_frames=2,
+    res = geweke_test(LengthWithoutJacobian(STICK.hyper), moves.SplitMerge(), n_markers=5,
+                      n_frames=2,
                       **dict(RUN, n_forward=2000, n_chains=200, n_steps=5))
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
@@ -127,7 +125,7 @@ def test_split_merge_with_the_length_proposal_jacobian_left_out_fails(monkeypatc
 @pytest.mark.slow
 def test_neighbour_split_merge_without_the_child_assignment_probability_fails():
     # three proposals per step: with one, the mutant's bias on K is |z| ~ 3.1-3.2
-    res = geweke_test(GAUSS, moves.NeighbourSplitMerge(n_proposals=3, child_probability=False),
+    res = geweke_test(GAUSS, NeighbourNoChildAssignment(n_proposals=3),
                       n_markers=6, n_frames=2, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
@@ -171,8 +169,8 @@ def test_internal_singletons_never_leave_their_node():
 def test_restricted_scan_weights_equal_the_tree_prior():
     # split-merge's restricted scan keeps the exact weights incrementally; they equal
     # TreePrior.reduced_weights on the same counts after every remove / add
-    from bnptree.moves.splitmerge import _GroupPrior
-    from bnptree.prior import TreePrior
+    from bnptree.core.prior import TreePrior
+    from bnptree.engine.restricted import GroupPrior as _GroupPrior
 
     rng = np.random.default_rng(4)
     for _ in range(30):
@@ -219,8 +217,8 @@ def test_registered_and_in_the_default_kernel():
         moves.NeighbourSplitMerge(n_proposals=0)
     with pytest.raises(ValueError, match="n_aux"):
         moves.GibbsIndicators(n_aux=0)
-    with pytest.raises(ValueError, match="weights"):
-        moves.GibbsIndicators(weights="approximate")
+    with pytest.raises(ValueError, match="does not take option.*weights"):
+        moves.make("indicators", weights="paper")
     with pytest.raises(ValueError, match="refresh"):
         moves.GibbsIndicators(refresh=0)
     with pytest.raises(ValueError, match="n_scans"):

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bnptree import TreePrior
-from bnptree import tree as T
+from bnptree.core import tree as T
 
 
 def brute_subtree_sizes(parents, counts):

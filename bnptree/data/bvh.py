@@ -7,6 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.markers import MarkerData
+from .registry import reader
+
 __all__ = ["BVH", "load_bvh", "read_bvh", "virtual_markers"]
 
 AXES = {"X": 0, "Y": 1, "Z": 2}
@@ -298,6 +301,7 @@ def _place_markers(bvh, pos, rot, n_markers, min_bone, marker_offset, seed, layo
     return np.stack(raw3), np.array(labels), names
 
 
+@reader("bvh", (".bvh",), "BVH motion capture, with virtual markers on the bones")
 def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 1,
              stop: int | None = None, view="side", up: str = "Y", min_bone: float = 0.1,
              marker_offset: float = 0.05, seed: int = 0, normalize: bool = True,
@@ -320,8 +324,6 @@ def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 
     :data:`CMU_LAYOUT`: 40 markers, 7 on each arm; ``n_markers`` and ``min_bone`` are then
     not used) or a dict {bone name: count}.
     """
-    from ..markers import MarkerData
-
     bvh = read_bvh(path)
     if up.upper() not in AXES:
         raise ValueError(f"up must be X, Y or Z, got {up!r}")

@@ -7,6 +7,9 @@ import warnings
 
 import numpy as np
 
+from ..core.markers import MarkerData
+from .registry import reader
+
 __all__ = ["PLANES", "load_c3d", "write_c3d"]
 
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zy": (2, 1), "zx": (2, 0)}
@@ -46,13 +49,12 @@ def read_c3d_points(path):
     return xyz, names, rate
 
 
+@reader("c3d", (".c3d",), "C3D optical motion capture (needs the c3d extra)")
 def load_c3d(path, plane: str = "xz", drop_empty: bool = True, normalize: bool = True):
     """A C3D file as :class:`~bnptree.MarkerData`: marker labels kept as ``names``, gaps as
     NaN, projected orthographically onto ``plane`` (two of x, y, z; default ``"xz"``: x
     across, z up, the usual laboratory frame). Markers never observed are dropped (with
     ``drop_empty``) or are an error."""
-    from ..markers import MarkerData
-
     if plane not in PLANES:
         raise ValueError(f"plane must be one of {', '.join(PLANES)}, got {plane!r}")
     xyz, names, rate = read_c3d_points(path)

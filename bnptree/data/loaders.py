@@ -1,29 +1,30 @@
-"""Readers that turn files into :class:`~bnptree.MarkerData` (in model units).
+"""Readers of tables and arrays: Hopkins 155 ``.mat`` tracks, CSV and NPZ files.
 
-``load(path, format=None, **options)`` picks the reader from the extension. Every reader
-brings the data to model units with ``MarkerData.from_raw`` (per-frame centring and a
-recorded scale, MODEL.md section 8) unless ``normalize=False``.
+Every reader brings the data to model units with ``MarkerData.from_raw`` (per-frame
+centring and a recorded scale, docs/model.md section 8) unless ``normalize=False``.
 """
 
 from __future__ import annotations
 
 import csv
-import os
 
 import numpy as np
 
-from ..markers import MarkerData
+from ..core.markers import MarkerData
+from .registry import reader
 
-__all__ = ["FORMATS", "load", "load_bvh", "load_c3d", "load_csv", "load_hopkins", "load_npz"]
+__all__ = ["finish", "load_csv", "load_hopkins", "load_npz"]
 
-
-
-def _finish(raw, normalize, names=None, labels=None, frame_rate=None):
+def finish(raw, normalize, names=None, labels=None, frame_rate=None, scale="auto"):
+    """MarkerData in model units (``normalize``: centred per frame and rescaled by
+    ``scale``) or as given."""
     if normalize:
-        return MarkerData.from_raw(raw, names=names, labels=labels, frame_rate=frame_rate)
+        return MarkerData.from_raw(raw, names=names, labels=labels, frame_rate=frame_rate,
+                                   scale=scale)
     return MarkerData(raw, names=names, labels=labels, frame_rate=frame_rate)
 
 
+@reader("hopkins", (".mat",), "Hopkins 155 feature tracks (*_truth.mat)")
 def load_hopkins(path, coordinates: str = "pixel", flip_y: bool = True,
                  normalize: bool = True) -> MarkerData:
     """A Hopkins 155 ``*_truth.mat`` file (Tron & Vidal 2007): feature tracks from video.
@@ -59,9 +60,10 @@ def load_hopkins(path, coordinates: str = "pixel", flip_y: bool = True,
     labels = np.asarray(mat["s"]).ravel().astype(np.int64)
     if labels.size != raw.shape[0]:
         raise ValueError(f"{path}: {labels.size} labels for {raw.shape[0]} tracks")
-    return _finish(raw, normalize, labels=labels)
+    return finish(raw, normalize, labels=labels)
 
 
+@reader("csv", (".csv",), "a table with columns marker, frame, x, y")
 def load_csv(path, normalize: bool = True, frame_rate=None) -> MarkerData:
     """A CSV file with a header and columns ``marker, frame, x, y`` (extra columns ignored).
 
@@ -104,9 +106,10 @@ def load_csv(path, normalize: bool = True, frame_rate=None) -> MarkerData:
             raise ValueError(f"{path}: marker {names[i]!r}, frame {f} appears twice")
         seen[i, f] = True
         raw[i, f] = v
-    return _finish(raw, normalize, names=names, frame_rate=frame_rate)
+    return finish(raw, normalize, names=names, frame_rate=frame_rate)
 
 
+@reader("npz", (".npz",), "a NumPy archive with positions (I, F, 2)")
 def load_npz(path, normalize: bool = True) -> MarkerData:
     """An ``.npz`` file with ``positions`` (I, F, 2) (or a single array), and optionally
     ``labels`` (I,), ``names`` (I,) and ``frame_rate``."""
@@ -127,44 +130,5 @@ def load_npz(path, normalize: bool = True) -> MarkerData:
         labels = z["labels"] if "labels" in keys else None
         names = [str(n) for n in z["names"]] if "names" in keys else None
         rate = float(z["frame_rate"]) if "frame_rate" in keys else None
-    return _finish(np.asarray(raw, dtype=float), normalize, names=names, labels=labels,
+    return finish(np.asarray(raw, dtype=float), normalize, names=names, labels=labels,
                    frame_rate=rate)
-
-
-def load_bvh(path, **options) -> MarkerData:
-    """A BVH motion-capture file with virtual markers (see :func:`bnptree.data.bvh.load_bvh`)."""
-    from .bvh import load_bvh as _load
-
-    return _load(path, **options)
-
-
-def load_c3d(path, **options) -> MarkerData:
-    """A C3D file (optional extra ``bnptree[c3d]``; see :func:`bnptree.data.c3d_io.load_c3d`)."""
-    from .c3d_io import load_c3d as _load
-
-    return _load(path, **options)
-
-
-FORMATS = {"bvh": load_bvh, "c3d": load_c3d, "hopkins": load_hopkins, "csv": load_csv,
-           "npz": load_npz}
-EXTENSIONS = {".bvh": "bvh", ".c3d": "c3d", ".mat": "hopkins", ".csv": "csv", ".npz": "npz"}
-
-
-def load(path, format: str | None = None, **options) -> MarkerData:
-    """Read a file into MarkerData, choosing the reader from ``format`` or the extension.
-
-    Formats: ``bvh``, ``c3d`` (optional extra), ``hopkins`` (.mat), ``csv``, ``npz``. Raises
-    FileNotFoundError for a missing file and ValueError for an unknown format or a malformed
-    file.
-    """
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"no such file: {path}")
-    ext = os.path.splitext(str(path))[1].lower()
-    if format is None:
-        if ext not in EXTENSIONS:
-            raise ValueError(f"cannot tell the format of {path!r} from its extension; pass "
-                             f"format= one of {', '.join(FORMATS)}")
-        format = EXTENSIONS[ext]
-    if format not in FORMATS:
-        raise ValueError(f"unknown format {format!r}; supported: {', '.join(FORMATS)}")
-    return FORMATS[format](path, **options)

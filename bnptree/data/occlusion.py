@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..markers import MarkerData
+from ..core.markers import MarkerData
 
 __all__ = ["bar_edges", "bar_mask", "occlude"]
 

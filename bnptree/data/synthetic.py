@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import ndtri
 
-from ..markers import MarkerData
-from ..models.stickfigure import StickState, rotate
+from ..core.markers import MarkerData
+from ..models.stick2d import StickState, rotate
 
 __all__ = ["articulated_arm"]
 

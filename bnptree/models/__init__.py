@@ -1,17 +1,18 @@
-"""Models on the tree prior."""
+"""Models on the tree prior, one package each; they reach the engine only through its
+protocols (:mod:`bnptree.engine.protocols`)."""
 
-from .base import Block, Model
 from .gaussian import GaussianHyperparameters, GaussianTreeModel, GaussianTreeState, PointData
-from .stickfigure import StickFigureModel, StickHyperparameters, StickState
+from .registry import MARKER_MODELS, make_model
+from .stick2d import StickFigureModel, StickHyperparameters, StickState
 
 __all__ = [
-    "Block",
     "GaussianHyperparameters",
     "GaussianTreeModel",
     "GaussianTreeState",
-    "Model",
+    "MARKER_MODELS",
     "PointData",
     "StickFigureModel",
     "StickHyperparameters",
     "StickState",
+    "make_model",
 ]

@@ -1,0 +1,130 @@
+"""The subcommands: each takes the parsed arguments and returns an exit status."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import numpy as np
+
+from .outputs import UserError, open_trace, write_figures, write_outputs
+from .summary import summary_text
+
+
+def cmd_prior(args) -> int:
+    from ..core.prior import TreePrior
+    from ..core.tree import tree_depth
+    from ..sampling.progress import progress_bar
+
+    prior = TreePrior(args.growth)
+    rng = np.random.default_rng(args.seed)
+    K = np.empty(args.draws, dtype=np.int64)
+    depth = np.empty(args.draws, dtype=np.int64)
+    with progress_bar(args.draws, "prior draws", enabled=args.progress) as bar:
+        for d in range(args.draws):
+            parents, _ = prior.sample(args.markers, rng)
+            K[d] = parents.size - 1
+            depth[d] = tree_depth(parents)
+            bar.update(1)
+    expected = float(np.sum(args.growth / (args.growth + np.arange(args.markers))))
+    out = sys.stdout
+    print(
+        f"tree prior: I = {args.markers} data, lambda = {args.growth:g}, "
+        f"{args.draws} draws, seed {args.seed}",
+        file=out,
+    )
+    print(f"number of nodes K: mean {K.mean():.3f} (exact E[K] = {expected:.3f}), "
+          f"sd {K.std():.3f}", file=out)
+    _print_histogram("K", K, out)
+    print(f"tree depth: mean {depth.mean():.3f}, sd {depth.std():.3f}", file=out)
+    _print_histogram("depth", depth, out)
+    return 0
+
+
+def _run(model, data, args, out: str, truth=None) -> int:
+    """Sample with the default kernel into ``out`` (checkpointed) and write the outputs."""
+    import time
+
+    from ..sampling import sample
+
+    if os.path.exists(os.path.join(out, "trace", "run.pkl")):
+        raise UserError(f"{out} already holds a run; choose another --out")
+    os.makedirs(out, exist_ok=True)
+    t0 = time.perf_counter()
+    trace = sample(model, data, kernel=model.default_kernel(), draws=args.draws, tune=args.tune,
+                   chains=args.chains, seed=args.seed, progress=args.progress,
+                   checkpoint=os.path.join(out, "trace"))
+    text = write_outputs(trace, data, out, time.perf_counter() - t0, truth)
+    print(text)
+    print(f"wrote {out}/trace (checkpoint store), {out}/trace.nc (ArviZ), {out}/summary.txt "
+          f"and {out}/figures/")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from ..data import articulated_arm
+    from ..models import StickFigureModel
+
+    data, truth = articulated_arm(seed=args.seed)
+    if args.fast:
+        args.draws, args.tune, args.chains = 30, 10, 2
+    print(f"bnptree demo: the articulated arm (I = {data.n_markers}, F = {data.n_frames}), "
+          f"{args.chains} chains x ({args.tune} + {args.draws}) sweeps of the default kernel")
+    return _run(StickFigureModel(), data, args, args.out, truth)
+
+
+def cmd_fit(args) -> int:
+    from ..data import load, occlude
+    from ..models import make_model
+
+    options = {}
+    for item in args.option or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise UserError(f"--option expects KEY=VALUE, got {item!r}")
+        options[key] = _parse_value(value)
+    data = load(args.data, format=args.format, **options)
+    if args.occlude is not None:
+        data = occlude(data, width=args.occlude)
+    print(f"bnptree fit: {args.data} ({data!r}), {args.chains} chains x "
+          f"({args.tune} + {args.draws}) sweeps, missing data: {args.missing}")
+    return _run(make_model(args.model, missing=args.missing), data, args, args.out)
+
+
+def _parse_value(text: str):
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return {"true": True, "false": False}.get(text.lower(), text)
+
+
+def cmd_bench(args) -> int:
+    from ..bench import main as bench
+
+    bench(quick=args.quick)
+    return 0
+
+
+def cmd_summary(args) -> int:
+    print(summary_text(open_trace(args.trace)), end="")
+    return 0
+
+
+def cmd_plot(args) -> int:
+
+    trace = open_trace(args.trace)
+    out = args.out or os.path.join(args.trace, "figures")
+    for path in write_figures(trace, out, args.kind):
+        print(f"wrote {path}")
+    return 0
+
+
+def _print_histogram(name: str, values: np.ndarray, out) -> None:
+    vals, counts = np.unique(values, return_counts=True)
+    width = 40
+    top = counts.max()
+    for v, c in zip(vals, counts, strict=True):
+        bar = "#" * max(1, int(round(width * c / top)))
+        print(f"  {name} = {v:3d}: {c / values.size:7.4f} {bar}", file=out)

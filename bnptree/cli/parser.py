@@ -1,0 +1,143 @@
+"""The argument parser of the ``bnptree`` command."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from ..data.registry import formats
+from ..models.registry import MARKER_MODELS
+from . import commands
+from .outputs import PLOT_KINDS
+
+__all__ = ["build_parser"]
+
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return v
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (v > 0 and np.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
+
+
+def _add_run_options(p, out: str, draws: int) -> None:
+    """The sampling options that demo and fit share."""
+    p.add_argument("--out", default=out, help="output directory")
+    p.add_argument("--draws", type=_positive_int, default=draws, help="kept draws per chain")
+    p.add_argument("--tune", type=int, default=300, help="warm-up draws per chain")
+    p.add_argument("--chains", type=_positive_int, default=4, help="number of chains")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--no-progress", dest="progress", action="store_false",
+                   help="do not show progress bars")
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (no usage block) and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="bnptree",
+        description="Stick-figure models learned from motion data with a nonparametric "
+        "Bayesian prior over trees.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    p = sub.add_parser(
+        "prior",
+        help="draw trees from the prior and summarise them",
+        description="Draw trees from the tree prior (paper section 2.2) and print the "
+        "distribution of the number of nodes and of the tree depth.",
+    )
+    p.add_argument("--markers", "-I", type=_positive_int, default=32, help="number of data I")
+    p.add_argument("--growth", "-l", type=_positive_float, default=1.0, help="lambda")
+    p.add_argument("--draws", "-n", type=_positive_int, default=10000, help="number of trees")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--no-progress", dest="progress", action="store_false",
+                   help="do not show a progress bar")
+    p.set_defaults(func=commands.cmd_prior)
+
+    d = sub.add_parser(
+        "demo",
+        help="fit the built-in articulated arm and write its trace, summary and figures",
+        description="Fit the paper's articulated arm (I = 32, F = 33) with the default kernel "
+        "and write the trace (checkpoint store and ArviZ netCDF), a text summary and figures.",
+    )
+    _add_run_options(d, out="bnptree-demo", draws=200)
+    d.add_argument("--fast", action="store_true", help="a few draws only (a smoke test)")
+    d.set_defaults(func=commands.cmd_demo)
+
+    listing = "; ".join(f"{n} ({', '.join(f.extensions)}): {f.summary}"
+                        for n, f in formats().items())
+    f = sub.add_parser(
+        "fit",
+        help="fit a stick figure to a recording (any supported format)",
+        description="Fit a stick-figure model to DATA with the default kernel and write the "
+        f"trace, a text summary and figures to --out. Formats: {listing}.",
+    )
+    f.add_argument("data", help="the recording to fit")
+    f.add_argument("--format", default=None, choices=list(formats()),
+                   help="reader (default: from the extension)")
+    f.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="an option for the reader, e.g. --option normalize=false (repeatable; "
+                   "each format's options are its reader's keyword arguments, docs/data.md)")
+    _add_run_options(f, out="bnptree-fit", draws=300)
+    f.add_argument("--model", choices=list(MARKER_MODELS), default="stick2d",
+                   help="the model to fit (docs/models.md)")
+    f.add_argument("--missing", choices=("marginalize", "impute"), default="marginalize",
+                   help="how unobserved markers are handled (docs/model.md section 3)")
+    f.add_argument("--occlude", type=_positive_float, default=None, metavar="WIDTH",
+                   help="hide the markers behind the paper's moving bar, WIDTH a fraction "
+                   "of the data's horizontal extent")
+    f.set_defaults(func=commands.cmd_fit)
+
+    s = sub.add_parser(
+        "summary",
+        help="summarise a trace: sticks, MAP tree, acceptance, R-hat and ESS",
+        description="Print the posterior of the number of sticks, the maximum a posteriori "
+        "tree with marker counts and stick lengths, acceptance rates, and R-hat and ESS "
+        "from ArviZ.",
+    )
+    s.add_argument("trace", help="the --out directory of fit/demo, or its trace/ folder")
+    s.set_defaults(func=commands.cmd_summary)
+
+    pl = sub.add_parser(
+        "plot",
+        help="draw the figures of a trace",
+        description="Draw the figures of a trace as PNG files.",
+    )
+    pl.add_argument("trace", help="the --out directory of fit/demo, or its trace/ folder")
+    pl.add_argument("--kind", choices=PLOT_KINDS, default="all", help="which figures")
+    pl.add_argument("--out", default=None, help="directory for the files "
+                    "(default: TRACE/figures)")
+    pl.set_defaults(func=commands.cmd_plot)
+
+    b = sub.add_parser(
+        "bench",
+        help="time the moves and sweeps (one table)",
+        description="Time every move of the default kernel and full sweeps on the arm, at "
+        "giraffe size and over a scaling series; time to the arm's true structure; ESS per "
+        "second; peak memory. Under 10 minutes on a 2-core machine; --quick under a minute.",
+    )
+    b.add_argument("--quick", action="store_true", help="a small version of every section")
+    b.set_defaults(func=commands.cmd_bench)
+    return parser

@@ -1,0 +1,76 @@
+"""The text summary of a trace (``bnptree summary`` and the files of ``fit`` and ``demo``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["summary_text"]
+
+
+
+def summary_text(trace) -> str:
+    """The text summary of a trace: sticks, the MAP tree, acceptance rates, R-hat and ESS."""
+    import warnings
+
+    import arviz as az
+
+    from ..core.tree import children
+    from ..diagnostics import adjusted_rand_index
+
+    K = trace.posterior["n_sticks"]
+    lines = [f"{trace.n_chains} chains x {trace.n_draws} draws ({type(trace.model).__name__})",
+             "", "posterior of the number of sticks:"]
+    vals, counts = np.unique(K, return_counts=True)
+    for v, c in zip(vals, counts, strict=True):
+        lines.append(f"  K = {v:2d}: {c / K.size:6.3f}")
+    best = trace.map_state()
+    best_lp = float(np.nanmax(trace.sample_stats["lp"]))
+    lines += ["", f"maximum a posteriori tree (log joint {best_lp:.1f}):"]
+    ch = children(best.parents)
+    counts_k = np.bincount(best.indicators, minlength=best.parents.size)
+    about = trace.model.describe_nodes(best, trace.data)
+
+    def walk(k, depth):
+        for c in ch[k]:
+            extra = f", {about[c]}" if about[c] else ""
+            lines.append(f"  {'  ' * depth}- stick {c}: {counts_k[c]} markers{extra}")
+            walk(c, depth + 1)
+
+    lines.append("  root")
+    walk(0, 1)
+    labels = trace.data.labels
+    if labels is not None:
+        lines.append(f"adjusted Rand index of the MAP segmentation against the labels: "
+                     f"{adjusted_rand_index(labels, best.indicators):.3f}")
+    lines += ["", "acceptance rates:"]
+    rates = {n: r for n, r in trace.acceptance_rates(invalid=False).items() if np.isfinite(r)}
+    width = max([24, *map(len, rates)])
+    for n, r in rates.items():
+        lines.append(f"  {n:{width}s} {r:6.3f}")
+    if trace.n_chains > 1 and trace.n_draws >= 4:
+        idata = trace.to_arviz()
+        major = int(az.__version__.split(".")[0])
+        post = idata["posterior"].to_dataset() if major >= 1 else idata.posterior
+        st = idata["sample_stats"].to_dataset() if major >= 1 else idata.sample_stats
+        import xarray as xr
+
+        ds = xr.merge([st[["lp"]], post[["n_sticks"]].astype(float)])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rhat, ess = az.rhat(ds), az.ess(ds)
+        lines += ["", "convergence (ArviZ):"]
+        for v in ("lp", "n_sticks"):
+            lines.append(f"  {v:10s} R-hat {_rhat_text(float(rhat[v]))}   "
+                         f"ESS {float(ess[v]):8.1f}")
+        if any(float(rhat[v]) > 1.1 for v in ("lp", "n_sticks")):
+            lines.append("  (R-hat above 1.1: the chains disagree; run longer or look at "
+                         "'bnptree plot TRACE --kind diagnostics')")
+    return "\n".join(lines) + "\n"
+
+
+def _rhat_text(r: float) -> str:
+    """R-hat to 3 decimals; '>1000' when chains sit at different constant values (R-hat is
+    then huge or infinite), 'nan' when undefined (every draw equal)."""
+    if np.isnan(r):
+        return "   nan"
+    return " >1000" if r > 1000 else f"{r:6.3f}"

@@ -1,0 +1,21 @@
+"""Checks of correctness that users can run on their own models and moves, and scores.
+
+- :func:`batch_means_se`: Monte Carlo standard error of a chain's mean (batch means);
+- :func:`geweke_test`: the joint-distribution test of a move (docs/model.md section 9);
+- :func:`emcee_crosscheck`: a move schedule against emcee on a fixed tree;
+- :func:`adjusted_rand_index`, :func:`purity`: a segmentation against labels.
+"""
+
+from .crosscheck import CrossCheckResult, emcee_crosscheck
+from .geweke import GewekeResult, batch_means_se, geweke_test
+from .scores import adjusted_rand_index, purity
+
+__all__ = [
+    "CrossCheckResult",
+    "GewekeResult",
+    "adjusted_rand_index",
+    "batch_means_se",
+    "emcee_crosscheck",
+    "geweke_test",
+    "purity",
+]

@@ -1,0 +1,156 @@
+"""The Geweke (2004) joint-distribution test of a move, and batch-means standard errors
+(docs/model.md section 9)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+__all__ = ["GewekeResult", "batch_means_se", "geweke_test"]
+
+
+def batch_means_se(x, n_batches: int = 50) -> np.ndarray:
+    """Standard error of the mean of a correlated chain by non-overlapping batch means.
+
+    ``x`` has draws along axis 0 (further axes are separate statistics). The chain is cut into
+    ``n_batches`` equal batches (the remainder at the start is dropped); the standard error is
+    the standard deviation of the batch means over ``sqrt(n_batches)``.
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.shape[0]
+    if n < 2 * n_batches:
+        raise ValueError(f"need at least {2 * n_batches} draws for {n_batches} batches, got {n}")
+    size = n // n_batches
+    xb = x[n - size * n_batches :].reshape((n_batches, size) + x.shape[1:]).mean(axis=1)
+    return xb.std(axis=0, ddof=1) / np.sqrt(n_batches)
+
+
+@dataclasses.dataclass
+class GewekeResult:
+    """The outcome of :func:`geweke_test`: one z-score per scalar statistic.
+
+    ``z = (chain mean - forward mean) / sqrt(se_chain^2 + se_forward^2)``; a correct move gives
+    z-scores that are standard normal, so ``max |z|`` beyond about 4 flags an error.
+    """
+
+    names: list[str]
+    forward_mean: np.ndarray
+    forward_se: np.ndarray
+    chain_mean: np.ndarray
+    chain_se: np.ndarray
+    z: np.ndarray
+    n_forward: int
+    n_chains: int
+    n_steps: int
+
+    @property
+    def max_abs_z(self) -> float:
+        return float(np.max(np.abs(self.z))) if self.z.size else 0.0
+
+    def passed(self, threshold: float = 4.0) -> bool:
+        return self.max_abs_z <= threshold
+
+    def worst(self, n: int = 5) -> list[tuple[str, float]]:
+        order = np.argsort(-np.abs(self.z))[:n]
+        return [(self.names[j], float(self.z[j])) for j in order]
+
+    def summary(self) -> str:
+        worst = ", ".join(f"{k}: {v:+.2f}" for k, v in self.worst())
+        return (f"Geweke test: {len(self.names)} statistics, max |z| = {self.max_abs_z:.2f} "
+                f"({self.n_forward} forward draws, {self.n_chains} chains x {self.n_steps} "
+                f"steps); largest: {worst}")
+
+
+def _flatten(stats: dict) -> tuple[list[str], np.ndarray]:
+    names, vals = [], []
+    for k in sorted(stats):
+        v = np.asarray(stats[k], dtype=float).ravel()
+        if v.size == 1:
+            names.append(k)
+        else:
+            names.extend(f"{k}[{j}]" for j in range(v.size))
+        vals.append(v)
+    return names, np.concatenate(vals) if vals else np.zeros(0)
+
+
+def geweke_test(model, move, n_markers: int = 5, n_frames: int = 3, n_forward: int = 4000,
+                n_chains: int = 400, n_steps: int = 20, seed: int = 0, tree=None, mask=None,
+                redraw_latents: bool = True, statistics=None,
+                second_moments: bool = True) -> GewekeResult:
+    """Geweke (2004) joint-distribution test of ``move`` for ``model`` (MODEL.md section 9).
+
+    Forward draws of (state, data) from ``model.sample_prior`` are compared with states of
+    ``n_chains`` chains, each started from an independent prior draw and alternating
+    ``move.step`` with ``model.sample_data`` (which redraws the data, and the datum latents
+    when ``redraw_latents``). If the move leaves the joint invariant, every state of every
+    chain is an exact draw from the joint, so the chain averages (over the second half of
+    each chain; chains independent) estimate the same expectations as the forward draws. This
+    holds even for a move that changes only one block (it need not be ergodic).
+
+    Parameters
+    ----------
+    model, move
+        Anything implementing the Model protocol, and a move (``step`` method).
+    n_markers, n_frames
+        Problem size (small: the test is about exactness, not scale).
+    tree : (parents, indicators), optional
+        Hold the tree fixed (the joint is then conditional on it).
+    mask : (I, F) bool, optional
+        Observed entries (for testing missing-data handling).
+    redraw_latents : bool
+        Whether the data step also redraws datum latents (set False to test a latent move).
+    statistics : callable, optional
+        ``statistics(state, data) -> dict`` (default: ``model.statistics``).
+    second_moments : bool
+        Also compare the squares of the statistics (catches errors in variances).
+
+    Returns
+    -------
+    GewekeResult
+
+    Examples
+    --------
+    >>> from bnptree import StickFigureModel, moves
+    >>> res = geweke_test(StickFigureModel(), moves.NoisePrecisions(), n_forward=200,
+    ...                   n_chains=20, n_steps=4)
+    >>> res.z.shape == (len(res.names),)
+    True
+    """
+    base_fn = model.statistics if statistics is None else statistics
+
+    def stat_fn(state, data):
+        st = base_fn(state, data)
+        if second_moments:
+            st = {**st, **{f"{k}^2": np.asarray(v, dtype=float) ** 2 for k, v in st.items()}}
+        return st
+
+    if n_forward < 2 or n_chains < 2 or n_steps < 1:
+        raise ValueError("need n_forward >= 2, n_chains >= 2 and n_steps >= 1")
+    ss = np.random.SeedSequence(seed)
+    fwd_rng, chain_rng = (np.random.default_rng(s) for s in ss.spawn(2))
+    names, first = _flatten(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng,
+                                                          tree=tree, mask=mask)))
+    fwd = np.empty((n_forward, first.size))
+    fwd[0] = first
+    for t in range(1, n_forward):
+        fwd[t] = _flatten(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng, tree=tree,
+                                                       mask=mask)))[1]
+    keep = range(n_steps // 2, n_steps)
+    chain_means = np.empty((n_chains, first.size))
+    for ch in range(n_chains):
+        state, data = model.sample_prior(n_markers, n_frames, chain_rng, tree=tree, mask=mask)
+        acc = np.zeros(first.size)
+        for t in range(n_steps):
+            state, _ = move.step(state, model, data, chain_rng)
+            state, data = model.sample_data(state, chain_rng, data=data,
+                                            latents=redraw_latents)
+            if t in keep:
+                acc += _flatten(stat_fn(state, data))[1]
+        chain_means[ch] = acc / len(keep)
+    fm, fse = fwd.mean(0), fwd.std(0, ddof=1) / np.sqrt(n_forward)
+    cm, cse = chain_means.mean(0), chain_means.std(0, ddof=1) / np.sqrt(n_chains)
+    se = np.sqrt(fse**2 + cse**2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(se > 0, (cm - fm) / se, np.where(np.isclose(cm, fm), 0.0, np.inf))
+    return GewekeResult(names, fm, fse, cm, cse, z, n_forward, n_chains, n_steps)

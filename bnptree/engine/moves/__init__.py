@@ -1,0 +1,24 @@
+"""The generic moves: they work on any model through the protocols of
+:mod:`bnptree.engine.protocols` (one small class a module)."""
+
+from .conjugate import Conjugate, NamedBlock
+from .growth import Growth
+from .indicators import GibbsIndicators
+from .reversal import ChainReversal
+from .slice import Slice
+from .splitmerge import SplitMerge, SplitMergeBase
+from .splitmerge_neighbour import NeighbourSplitMerge
+from .subtree import SubtreeMove
+
+__all__ = [
+    "ChainReversal",
+    "Conjugate",
+    "GibbsIndicators",
+    "Growth",
+    "NamedBlock",
+    "NeighbourSplitMerge",
+    "Slice",
+    "SplitMerge",
+    "SplitMergeBase",
+    "SubtreeMove",
+]

@@ -1,0 +1,218 @@
+"""Gibbs sampling of node indicators: Neal (2000) Algorithm 8 on the tree (docs/model.md section 5),
+optionally with the auxiliaries reused across data (Favaro & Teh 2013, "ReUse").
+
+For each datum i: remove it (an internal singleton stays put; a leaf singleton's node dies
+and its parameters replace a uniformly chosen auxiliary child of its parent); every potential
+parent p (the root and every live node) has ``n_aux`` auxiliary children, draws from
+G(. | phi_p), each with prior weight ``lambda / (K + 1) * A(p) / n_aux``; existing nodes have
+the exact weights ``(n_k + 1) N_k / (N_k + 1) A(rho_k)`` (docs/model.md section 1). The datum's
+node is drawn with those weights times its likelihood with the datum latents integrated out.
+Datum latents are redrawn for every datum that moved.
+
+The auxiliaries are part of an extended state in which they are independent draws from G
+given the nodes. Drawing them all afresh is a Gibbs step of that state: ``refresh`` times per
+sweep (before every datum when I <= refresh: Algorithm 8). In between they are kept from
+datum to datum, which leaves the extended joint invariant provided an auxiliary whose
+parameters become a new node's is replaced by a fresh draw, a new node gets fresh auxiliary
+children, and a dead node's auxiliary children are dropped. So a sweep draws at most
+``refresh (K + 1) n_aux`` node parameter sets, not ``I (K + 1) n_aux``.
+
+Node parameters do not change during a sweep, so every refresh under the sweep's starting
+nodes is drawn in one batch, and the likelihood table of the existing nodes is computed once;
+dead nodes keep their slot until the end of the sweep, so labels stay fixed while it runs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...core import tree as _tree
+from ...core.checks import check_int
+from ...core.prior import TreePrior
+from ..move import Move, MoveInfo
+from ..nodes import add_nodes, keep_nodes
+from ..registry import register
+
+__all__ = ["GibbsIndicators"]
+
+@register("indicators")
+class GibbsIndicators(Move):
+    """One Gibbs sweep over all node indicators (Algorithm 8 on the tree).
+
+    Parameters
+    ----------
+    n_aux : int
+        Auxiliary children per potential parent (Neal's m).
+    refresh : int or None
+        How many times per sweep the auxiliaries are drawn afresh, evenly over the data in
+        visiting order (at most once per datum); between refreshes they are reused. ``None``:
+        before every datum (Neal's Algorithm 8 exactly); ``1``: once per sweep (Favaro &
+        Teh's ReUse). Fresh auxiliaries create new nodes more readily; reused ones cost less
+        when I is large. The default, 32, is Algorithm 8 up to I = 32 and bounds the number
+        of auxiliary draws per sweep above that.
+
+    The info counts, under ``indicators``, one proposal per datum and an acceptance for each
+    datum that changed node.
+    """
+
+    def __init__(self, n_aux: int = 2, refresh: int | None = 32):
+        self.n_aux = check_int("n_aux", n_aux)
+        if refresh is not None and (not isinstance(refresh, int | np.integer) or refresh < 1):
+            raise ValueError(f"refresh must be a positive integer or None, got {refresh!r}")
+        self.refresh = None if refresh is None else int(refresh)
+
+    def __repr__(self) -> str:
+        return f"GibbsIndicators(n_aux={self.n_aux}, refresh={self.refresh!r})"
+
+    def log_prior_weights(self, parents, counts, alive, growth):
+        """Log prior weights (existing (K+1,), new leaf per parent (K+1,)) on the live tree:
+        the exact weights of docs/model.md section 1."""
+        return TreePrior(growth).reduced_weights(parents, counts, alive)
+
+    def step(self, state, model, data, rng):
+        m = self.n_aux
+        I = state.indicators.size
+        K0 = state.parents.size - 1
+        c = np.array(state.indicators)
+        parents = np.array(state.parents)
+        counts = _tree.node_counts(c, K0 + 1)
+        alive = np.ones(K0 + 1, dtype=bool)
+        start = np.array(c)
+        # likelihood of every datum under every existing node, in one batch
+        lik = np.full((I, K0 + 1), -np.inf)
+        if K0:
+            lik[:, 1:] = model.log_lik_table(state, data)
+        order = rng.permutation(I)
+        n_blocks = I if self.refresh is None else min(self.refresh, I)
+        blocks = np.array_split(order, n_blocks)
+        # every block's auxiliaries under the sweep's starting nodes, drawn in one batch
+        # (node parameters do not change in a sweep); nodes born later get theirs on demand
+        pre_parent = np.tile(np.repeat(np.arange(K0 + 1), m), n_blocks)
+        pre = model.sample_base(state, pre_parent, rng)
+        width = (K0 + 1) * m
+        log_m = np.log(m)
+        pre_lik = None
+        if n_blocks == I:  # a pool per datum: every datum against its own, in one batch
+            paired = {f: v.reshape((I, width) + v.shape[1:]) for f, v in pre.items()}
+            pre_lik = model.log_lik_table(state, data, paired, markers=order, paired=True)
+        for b, block in enumerate(blocks):
+            drawn = {f: v[b * width:(b + 1) * width] for f, v in pre.items()}
+            pool = _AuxPool(model, state, data, rng, m, block, pre_parent[:width], drawn,
+                            None if pre_lik is None else pre_lik[b:b + 1])
+            if alive.size > K0 + 1 or not alive.all():
+                pool.drop_parents(np.flatnonzero(~alive))
+                pool.extend(state, np.flatnonzero(alive[K0 + 1:]) + K0 + 1)
+            for i in block:
+                state, parents, counts, alive, lik = self._datum(
+                    i, model, state, c, parents, counts, alive, lik, pool, log_m)
+        moved = np.flatnonzero(c != start)
+        state = state.replace(indicators=c)
+        if not alive.all():
+            state = keep_nodes(model, state, alive)
+        if moved.size:  # y redrawn for every datum that changed node
+            state = model.sample_latents(state, data, moved, rng)
+        return state, MoveInfo.single(self.name, I, moved.size)
+
+    def _datum(self, i, model, state, c, parents, counts, alive, lik, pool, log_m):
+        """The update of datum i's node (``c`` in place); returns the changed sweep arrays."""
+        k = c[i]
+        counts[k] -= 1
+        if counts[k] == 0 and np.any(parents[alive] == k):
+            counts[k] += 1  # internal singleton: stays put (docs/model.md section 1)
+            return state, parents, counts, alive, lik
+        dead = None
+        if counts[k] == 0:
+            # leaf singleton: its node dies, its parameters take the place of one of its
+            # parent's auxiliaries (chosen uniformly), and its own auxiliaries go
+            alive[k] = False
+            pool.drop_parents([k])
+            dead = (pool.absorb(state, k, parents[k], lik[pool.markers, k]), k)
+        existing, new = self.log_prior_weights(parents, counts, alive, state.growth)
+        logits = np.concatenate([existing + lik[i], new[pool.parent] - log_m
+                                 + pool.lik[pool.row[i]]])
+        choice = _draw(logits, pool.rng)
+        K_now = parents.size - 1
+        if choice <= K_now:
+            c[i] = choice
+        else:
+            j = choice - K_now - 1
+            if dead is not None and j == dead[0]:
+                alive[dead[1]] = True  # back into its own node
+                c[i] = dead[1]
+            else:
+                chosen = {f: v[j][None] for f, v in pool.params.items()}
+                state = add_nodes(model, state, [int(pool.parent[j])], chosen)
+                parents = np.append(parents, pool.parent[j])
+                counts = np.append(counts, 0)
+                alive = np.append(alive, True)
+                lik = np.concatenate([lik, model.log_lik_table(state, pool.data, chosen)],
+                                     axis=1)
+                c[i] = parents.size - 1
+            # the chosen auxiliary is now a node's: its slot gets a fresh draw, and the
+            # node gets auxiliary children of its own
+            pool.refresh(state, j)
+            pool.extend(state, [c[i]])
+        counts[c[i]] += 1
+        return state, parents, counts, alive, lik
+
+
+def _draw(logits, rng) -> int:
+    """An index with probabilities proportional to exp(logits) (one uniform, as
+    ``Generator.choice`` with ``p`` draws it)."""
+    cdf = np.cumsum(np.exp(logits - logits.max()))
+    return int(np.searchsorted(cdf / cdf[-1], rng.random(), side="right"))
+
+
+class _AuxPool:
+    """The auxiliary children of every potential parent while one block of data is visited
+    (Favaro & Teh 2013, "ReUse"): ``m`` draws from G(. | phi_p) per live node p, with the log
+    likelihood of each datum of the block under each. A slot is redrawn only when its
+    parameters become a node's; a dying leaf's parameters replace a uniformly chosen
+    auxiliary of its parent; a dead node's auxiliaries are dropped."""
+
+    def __init__(self, model, state, data, rng, m, markers, parent, params, lik=None):
+        self.model, self.data, self.rng, self.m = model, data, rng, m
+        self.markers = np.asarray(markers)
+        self.row = {int(i): r for r, i in enumerate(self.markers)}
+        self.parent = np.asarray(parent, dtype=np.int64)
+        self.params = dict(params)  # the caller's arrays, changed in place (used once)
+        self.lik = self._lik(state, self.params) if lik is None else np.array(lik)
+
+    def _lik(self, state, params):
+        return self.model.log_lik_table(state, self.data, params, markers=self.markers)
+
+    def extend(self, state, under):
+        """Fresh auxiliaries for the nodes ``under``."""
+        under = np.asarray(under, dtype=np.int64)
+        if not under.size:
+            return
+        par = np.repeat(under, self.m)
+        params = self.model.sample_base(state, par, self.rng)
+        self.parent = np.concatenate([self.parent, par])
+        self.params = {f: np.concatenate([self.params[f], params[f]]) for f in params}
+        self.lik = np.concatenate([self.lik, self._lik(state, params)], axis=1)
+
+    def refresh(self, state, j):
+        """A fresh draw in slot j."""
+        params = self.model.sample_base(state, self.parent[j:j + 1], self.rng)
+        self._set(j, params, self._lik(state, params)[:, 0])
+
+    def _set(self, j, params, lik):
+        for f in self.params:
+            self.params[f][j] = params[f][0]
+        self.lik[:, j] = lik
+
+    def absorb(self, state, k, parent, lik_k) -> int:
+        """Node k's parameters into a uniformly chosen slot under ``parent``; the slot."""
+        slots = np.flatnonzero(self.parent == parent)
+        j = int(slots[self.rng.integers(slots.size)])
+        self._set(j, {f: getattr(state, f)[k][None] for f in self.params}, lik_k)
+        return j
+
+    def drop_parents(self, nodes):
+        """Drop the auxiliaries of ``nodes`` (dead: no longer potential parents)."""
+        keep = ~np.isin(self.parent, nodes)
+        if not keep.all():
+            self.parent = self.parent[keep]
+            self.params = {f: v[keep] for f, v in self.params.items()}
+            self.lik = self.lik[:, keep]

@@ -1,0 +1,90 @@
+"""Chain reversal: turn a path of sticks that hangs from the root upside down.
+
+A stick figure grown from the wrong end (the root's child at the free end of a limb, the
+limb's real base at the bottom of the chain) is a poor local mode that single re-attachments
+cannot leave: every stick of the path would have to flip and re-attach at once. This move
+does exactly that, deterministically, so it needs no proposal density.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...core import tree as _tree
+from ...core.checks import check_int
+from ..move import Move, MoveInfo, metropolis_accept
+from ..protocols import Flippable
+from ..registry import register
+
+__all__ = ["ChainReversal"]
+
+
+def reverse_path(parents, path) -> np.ndarray:
+    """Parents with ``path`` (a root child first, then descendants, each the parent of the
+    next) hung from the root in reverse order; subtrees off the path keep their parents."""
+    p = np.array(parents)
+    path = [int(v) for v in path]
+    p[path[-1]] = p[path[0]]
+    for upper, lower in zip(path[:-1], path[1:], strict=True):
+        p[upper] = lower
+    return p
+
+
+def reverse_chain(model, state, path):
+    """The state with ``path`` re-hung in reverse (:func:`reverse_path`) and every stick on
+    it turned end for end (``model.flip_node``): the move's deterministic map."""
+    out = state.replace(parents=reverse_path(state.parents, path))
+    for u in path:
+        out = model.flip_node(out, int(u))
+    return out
+
+
+@register("reversal")
+class ChainReversal(Move):
+    """Metropolis-Hastings reversal of a root-anchored path (docs/model.md section 7,
+    extended).
+
+    Choose a root child r uniformly and a node v uniformly from r's subtree (v = r is a
+    pure flip of r); the path r -> ... -> v is re-hung from the root in reverse order
+    (v under the root, each node under its old child) and every stick on it is turned end
+    for end with the model's ``flip_node`` (:class:`~bnptree.engine.protocols.Flippable`).
+    Off-path subtrees keep their parents. The map is an involution with unit Jacobian and
+    the reverse move makes the same choices with the same probabilities (v is a root child
+    afterwards, and its subtree holds the same nodes), so the acceptance ratio is the joint
+    ratio alone. Models that are not Flippable are left unchanged.
+
+    Parameters
+    ----------
+    n_proposals : int
+        Proposals per step.
+    """
+
+    def __init__(self, n_proposals: int = 1):
+        self.n_proposals = check_int("n_proposals", n_proposals)
+
+    def __repr__(self) -> str:
+        return f"ChainReversal(n_proposals={self.n_proposals})"
+
+    def step(self, state, model, data, rng):
+        if not isinstance(model, Flippable):
+            return state, MoveInfo.single(self.name, 0, 0)
+        n_prop = n_acc = 0
+        lp = None
+        for _ in range(self.n_proposals):
+            p = state.parents
+            roots = np.flatnonzero(p == 0)
+            if roots.size == 0:
+                break
+            r = int(rng.choice(roots))
+            v = int(rng.choice(np.flatnonzero(_tree.in_subtree(p, r))))
+            path = _tree.path_to_root(p, v)  # v, ..., r (the root excluded or not)
+            path = [int(u) for u in path if u != 0][::-1]
+            proposal = reverse_chain(model, state, path)
+            if lp is None:
+                lp = model.log_joint(state, data)
+            lp_new = model.log_joint(proposal, data)
+            n_prop += 1
+            if metropolis_accept(lp_new - lp, rng):
+                state, lp = proposal, lp_new
+                n_acc += 1
+        return state, MoveInfo.single(self.name, n_prop, n_acc)

@@ -1,0 +1,164 @@
+"""Split-merge moves: Jain & Neal (2007) non-conjugate split-merge on the tree (docs/model.md
+section 6).
+
+Pick data i != j. If they share node k, propose splitting k into a (holding i, keeping k's
+label) and b (holding j): siblings under k's parent, or a chain (a above b, or b above a),
+each of k's child subtrees going to a or b with probability 1/2. If they are in different
+nodes that are siblings or parent and child, propose merging them into one node that takes
+both nodes' children, or (with probability ``shift_probability``) re-partitioning their data
+between them; other pairs are rejected at once (counted under ``.merge_invalid``).
+
+Launch states, restricted scans and proposal densities are those of
+:mod:`bnptree.engine.restricted`. The acceptance ratio is the exact joint times the ratio of
+those densities and of the discrete choices (split type 1/3, child assignment 1/2 per
+child, merge rather than shift).
+
+Two refinements keep the reverse densities of real data reasonable (docs/moves.md): the
+angle proposal integrates the joint translation out (they are strongly correlated), and the
+proposal mixes the scans from every launch variant the model offers (the stick model's
+sticks in both orientations).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...core.checks import check_int
+from ..move import Move, MoveInfo, metropolis_accept
+from ..registry import register
+from ..restricted import (
+    LOG_SPLIT_TYPE,
+    Restriction,
+    free_data,
+    log_child_assignment,
+    merge_structure,
+    pair_top,
+    propose,
+    require_split_merge,
+    split_structure,
+)
+
+__all__ = ["SplitMerge", "SplitMergeBase"]
+
+
+class SplitMergeBase(Move):
+    """What both split-merge moves share: their options and the probability of a split's
+    structure (:meth:`log_split_choice`)."""
+
+    def __init__(self, n_scans: int = 3, n_proposals: int = 1):
+        self.n_scans = check_int("n_scans", n_scans, 0)
+        self.n_proposals = check_int("n_proposals", n_proposals)
+
+    def log_split_choice(self, n_children: int) -> float:
+        """log P(a split's structure): one of three types, and each of the splitting node's
+        ``n_children`` children to either side."""
+        return LOG_SPLIT_TYPE + log_child_assignment(n_children)
+
+
+@register("split-merge")
+class SplitMerge(SplitMergeBase):
+    """Jain-Neal split-merge proposals on the tree (paper section 3.1.2; MODEL.md section 6).
+
+    Parameters
+    ----------
+    n_scans : int
+        Intermediate restricted scans that build each launch state.
+    n_proposals : int
+        Proposals per step.
+    shift_probability : float
+        When i and j are in two nodes that could merge, the probability of proposing
+        instead to re-partition the two nodes' data between them (same tree, a launch and
+        final scan exactly as for a split, reversed by the same move) rather than a merge.
+        It moves a boundary between two sticks in one step, where a merge then a split
+        would have to pass through a much worse state.
+
+    The info reports ``split-merge.split`` and ``split-merge.merge`` (proposals and
+    acceptances) separately, and ``split-merge.merge_invalid`` for pairs that cannot merge.
+    """
+
+    def __init__(self, n_scans: int = 3, n_proposals: int = 1, shift_probability: float = 0.5):
+        super().__init__(n_scans, n_proposals)
+        if not 0.0 <= shift_probability < 1.0:
+            raise ValueError(f"shift_probability must be in [0, 1), got {shift_probability!r}")
+        self.shift_probability = float(shift_probability)
+        self._log_merge = float(np.log1p(-self.shift_probability))
+
+    def __repr__(self) -> str:
+        return (f"SplitMerge(n_scans={self.n_scans}, n_proposals={self.n_proposals}, "
+                f"shift_probability={self.shift_probability})")
+
+    def step(self, state, model, data, rng):
+        counts = {"split": [0, 0], "merge": [0, 0], "shift": [0, 0], "merge_invalid": [0, 0]}
+        I = state.indicators.size
+        if I < 2:
+            return state, MoveInfo()
+        require_split_merge(model, "split-merge")
+        # the target is the joint with datum latents integrated out; the latents of the
+        # data whose node changed are redrawn from their conditionals after an acceptance
+        target = model.log_joint_marginal
+        lp = None
+        for _ in range(self.n_proposals):
+            i, j = (int(v) for v in rng.choice(I, 2, replace=False))
+            if lp is None:
+                lp = target(state, data)
+            if state.indicators[i] == state.indicators[j]:
+                new, log_ratio = self._split(state, model, data, rng, i, j)
+                kind = "split"
+            elif pair_top(state.parents, int(state.indicators[i]),
+                           int(state.indicators[j])) is None:
+                counts["merge_invalid"][0] += 1
+                continue
+            elif rng.random() < self.shift_probability:
+                new, log_ratio = self._shift(state, model, data, rng, i, j)
+                kind = "shift"
+            else:
+                new, log_ratio = self._merge(state, model, data, rng, i, j)
+                kind = "merge"
+            counts[kind][0] += 1
+            lp_new = target(new, data)
+            if metropolis_accept(lp_new - lp + log_ratio, rng):
+                moved = np.flatnonzero(np.isin(state.indicators,
+                                               [state.indicators[i], state.indicators[j]]))
+                state, lp = model.sample_latents(new, data, moved, rng), lp_new
+                counts[kind][1] += 1
+        return state, MoveInfo.of(self.name, counts)
+
+    # -- split ----------------------------------------------------------------------------
+    def _split(self, state, model, data, rng, i, j):
+        k = int(state.indicators[i])
+        anchors = np.array([i, j])
+        S = free_data(state, anchors, [k])
+        s, b, n_kids = split_structure(model, state, k, j, rng)
+        log_choice = self.log_split_choice(n_kids)
+        proposal, log_fwd = propose(model, s, data, Restriction((k, b), S, anchors), rng,
+                                    self.n_scans)
+        # reverse: the merge of a and b back into k, from its own launch
+        _, log_rev = propose(model, state, data, Restriction((k,), S, anchors), rng,
+                             self.n_scans, target=state)
+        return proposal, log_rev + self._log_merge - log_fwd - log_choice
+
+    # -- shift ----------------------------------------------------------------------------
+    def _shift(self, state, model, data, rng, i, j):
+        """Re-partition the data of c_i and c_j between them, tree unchanged: a launch and
+        final scan from the data, reversed by the same move from its own launch."""
+        u, v = int(state.indicators[i]), int(state.indicators[j])
+        anchors = np.array([i, j])
+        rx = Restriction((u, v), free_data(state, anchors, [u, v]), anchors)
+        proposal, log_fwd = propose(model, state, data, rx, rng, self.n_scans)
+        _, log_rev = propose(model, state, data, rx, rng, self.n_scans, target=state)
+        return proposal, log_rev - log_fwd
+
+    # -- merge ----------------------------------------------------------------------------
+    def _merge(self, state, model, data, rng, i, j):
+        u, v = int(state.indicators[i]), int(state.indicators[j])
+        anchors = np.array([i, j])
+        S = free_data(state, anchors, [u, v])
+        merged, n_kids = merge_structure(model, state, u, v)
+        log_choice_rev = self.log_split_choice(n_kids)
+        m = u - int(v < u)
+        proposal, log_fwd = propose(model, merged, data, Restriction((m,), S, anchors), rng,
+                                    self.n_scans)
+        # reverse: the split of m into u (holding i) and v (holding j), from its own launch
+        _, log_rev = propose(model, state, data, Restriction((u, v), S, anchors), rng,
+                             self.n_scans, target=state)
+        return proposal, log_rev + log_choice_rev - log_fwd - self._log_merge

@@ -1,0 +1,144 @@
+"""What generic code may ask of a model: one protocol every model implements, and small
+capability protocols that individual moves need (docs/models.md has the checklist).
+
+A model's state is a frozen dataclass of arrays (structure of arrays, node 0 the root) with at
+least ``parents`` (K+1,), ``indicators`` (I,) and ``growth``. The model names its per-node
+fields (``node_fields``: first axis of length K+1) and its per-datum fields (``datum_fields``:
+first axis of length I; a field may be None in a state that does not use it), so generic code
+can add, remove and relabel nodes (:mod:`bnptree.engine.nodes`) and record draws without
+knowing what they hold.
+
+Every protocol is ``runtime_checkable``: a move asks ``isinstance(model, Flippable)``, never
+``hasattr(model, "flip_node")``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from .blocks import Block
+from .nodes import NodeArrays
+
+__all__ = [
+    "Flippable",
+    "LaunchRefinable",
+    "LaunchVariants",
+    "Reattachable",
+    "SplitMergeable",
+    "TreeModel",
+    "VectorParameters",
+]
+
+
+@runtime_checkable
+class TreeModel(Protocol):
+    """A model on the tree prior: what indicators, parameter moves, sampling, traces and the
+    Geweke test use (docs/model.md section 1 for the prior every model shares).
+
+    - ``sample_base(state, parents, rng)`` draws one child's parameters under each parent
+      (the base distribution G(phi_child | phi_parent)); ``log_base(state, nodes)`` is log G;
+    - ``log_lik_table(state, data, params=None, markers=None, paired=False)`` is the log
+      likelihood of each datum under each node-parameter set, datum latents integrated out;
+    - ``sample_latents(state, data, markers, rng)`` redraws the datum latents of ``markers``;
+    - ``blocks()`` declares the parameter blocks, ``parameter_moves()`` the moves that update
+      them for a fixed tree, ``default_kernel()`` the full schedule;
+    - ``sample_prior``, ``sample_data``, ``log_joint`` and ``statistics`` make Geweke tests
+      and simulation studies possible; ``init_state`` starts chains; ``log_lik_data``,
+      ``trace_summaries``, ``trace_dims`` and ``describe_nodes`` fill traces and summaries.
+    """
+
+    node_fields: tuple[str, ...]
+    datum_fields: tuple[str, ...]
+    state_class: type
+
+    def sample_base(self, state, parents, rng) -> NodeArrays: ...
+
+    def log_base(self, state, nodes=None) -> np.ndarray: ...
+
+    def log_lik_table(self, state, data, params: NodeArrays | None = None, markers=None,
+                      paired: bool = False) -> np.ndarray: ...
+
+    def sample_latents(self, state, data, markers, rng) -> Any: ...
+
+    def blocks(self) -> dict[str, Block]: ...
+
+    def parameter_moves(self) -> list: ...
+
+    def default_kernel(self) -> Any: ...
+
+    def init_state(self, data, rng, how: str = "single") -> Any: ...
+
+    def sample_prior(self, n_data: int, n_frames: int, rng, tree=None) -> tuple: ...
+
+    def sample_data(self, state, rng, data=None, latents: bool = True) -> tuple: ...
+
+    def log_joint(self, state, data) -> float: ...
+
+    def log_lik_data(self, state, data) -> np.ndarray: ...
+
+    def statistics(self, state, data) -> dict[str, np.ndarray]: ...
+
+    def trace_summaries(self, state, data) -> dict[str, np.ndarray]: ...
+
+    def trace_dims(self, data) -> dict[str, list[str]]: ...
+
+    def describe_nodes(self, state, data) -> list[str]: ...
+
+
+@runtime_checkable
+class SplitMergeable(Protocol):
+    """What the split-merge moves and the sub-tree move's refit need (docs/model.md
+    section 6): the joint with datum latents integrated out, a deterministic data-driven fit
+    of given nodes, and a scan over given nodes' parameters that returns its log density
+    (or, with ``target``, the density of moving to the target's values)."""
+
+    def log_joint_marginal(self, state, data) -> float: ...
+
+    def fit_nodes(self, state, data, nodes) -> Any: ...
+
+    def param_scan(self, state, data, nodes, markers, rng, target=None) -> tuple: ...
+
+
+@runtime_checkable
+class LaunchVariants(Protocol):
+    """Several deterministic launch states for split-merge (the stick model: both stick
+    orientations); the proposal mixes the scans from each."""
+
+    def launch_variants(self, state, data, nodes) -> list: ...
+
+
+@runtime_checkable
+class LaunchRefinable(Protocol):
+    """A deterministic refinement run before every launch scan but the first."""
+
+    def refine_launch(self, state, data, nodes) -> Any: ...
+
+
+@runtime_checkable
+class Reattachable(Protocol):
+    """What the sub-tree move needs: re-attach node r under a new parent, redrawing what
+    ties it to its parent; returns ``(proposal, log q forward, log q reverse)``."""
+
+    def propose_attachment(self, state, data, r: int, new_parent: int, rng,
+                           flip: bool = False) -> tuple: ...
+
+
+@runtime_checkable
+class Flippable(Protocol):
+    """An involution with unit Jacobian that turns a node end for end (the stick model's
+    sticks); chain reversal and flipped re-attachments use it."""
+
+    def flip_node(self, state, r: int) -> Any: ...
+
+
+@runtime_checkable
+class VectorParameters(Protocol):
+    """The continuous parameters of a fixed tree as one vector (the emcee cross-check)."""
+
+    def continuous_fields(self, state) -> list: ...
+
+    def to_vector(self, state) -> np.ndarray: ...
+
+    def from_vector(self, state, vector) -> tuple: ...

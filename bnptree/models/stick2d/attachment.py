@@ -1,0 +1,74 @@
+"""Re-attaching and turning sticks: the stick model's support for the sub-tree move, chain
+reversal and split-merge launches (docs/model.md sections 6-7)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...core import tree as _tree
+from ...core.distributions import LOG_2PI
+from .conditionals import T_conditional
+from .state import rotate, stick_lengths
+
+__all__ = ["flip_node", "launch_variants", "propose_attachment"]
+
+
+def propose_attachment(model, state, data, r: int, new_parent: int, rng,
+                       flip: bool = False):
+    """Re-attach node r under ``new_parent`` with T_r redrawn from its Gaussian full
+    conditional there (MODEL.md section 7); with ``flip``, the stick is also turned end
+    for end first (:meth:`flip_node`).
+
+    Returns ``(proposal, log q(T_new | new parent), log q(T_old | old parent))``.
+    """
+    mean_old, prec_old = T_conditional(model, state, data, [r])
+    moved = state.replace(parents=_tree.reattach(state.parents, r, new_parent))
+    if flip:
+        moved = flip_node(model, moved, r)
+    mean_new, prec_new = T_conditional(model, moved, data, [r])
+    sd = 1.0 / np.sqrt(prec_new[0])[:, None]
+    T_r = mean_new[0] + sd * rng.standard_normal(mean_new[0].shape)
+    T = np.array(moved.T)
+    T[r] = T_r
+    return (moved.replace(T=T), _gauss2(T_r, mean_new[0], prec_new[0]),
+            _gauss2(state.T[r], mean_old[0], prec_old[0]))
+
+
+def flip_node(model, state, r: int):
+    """Turn stick r end for end: theta + pi, y -> (l - y_1, -y_2) for its markers, the
+    joint moved to the old distal end. The data's fitted positions are unchanged; it is
+    an involution with unit Jacobian (up to the 2 pi wrap of theta), so a move may
+    propose it with a fixed probability. Subtree moves use it (MODEL.md section 7)."""
+    L = stick_lengths(state.s_yh)
+    theta, T, y = np.array(state.theta), np.array(state.T), np.array(state.y)
+    T[r] += rotate(theta[r], np.array([L[r], 0.0]))
+    theta[r] = np.angle(np.exp(1j * (theta[r] + np.pi)))
+    members = state.indicators == r
+    y[members, 0] = L[r] - y[members, 0]
+    y[members, 1] = -y[members, 1]
+    return state.replace(theta=theta, T=T, y=y)
+
+
+def launch_variants(model, state, data, nodes) -> list:
+    """Alternative launch states for split-merge: the rigid fit as given, and, when one
+    of ``nodes`` hangs from the root, the same sticks turned end for end (theta + pi,
+    the joint moved to the old distal end).
+
+    A stick whose parent holds its joint only loosely (a root child when the root's
+    s_T is small) has a posterior mode for each orientation; a proposal that mixes
+    both launches reaches either (MODEL.md section 6). Deeper sticks have their joint
+    pinned at the parent's end, where the flipped launch adds nothing but cost. The
+    choice depends only on the launch's tree, which the move builds from the parts of
+    the state it leaves unchanged, so forward and reverse densities use the same rule.
+    """
+    if not np.any(state.parents[np.asarray(nodes, dtype=np.int64)] == 0):
+        return [state]
+    flipped = state
+    for k in nodes:
+        flipped = flip_node(model, flipped, int(k))
+    return [state, flipped]
+
+
+def _gauss2(v, mean, prec) -> float:
+    """log density of independent isotropic 2-D Gaussians, v and mean (F, 2), prec (F,)."""
+    return float(np.sum(np.log(prec) - LOG_2PI - 0.5 * prec * np.sum((v - mean) ** 2, -1)))

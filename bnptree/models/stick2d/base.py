@@ -1,0 +1,112 @@
+"""The base distribution G(phi_k | phi_parent) of a stick and the prior of a whole state
+(docs/model.md sections 1-2)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...core.distributions import LOG_2PI, gamma_logpdf, log_i0, vonmises_sample
+from ...core.prior import TreePrior
+from ...engine.nodes import NodeArrays
+from .state import stick_lengths
+
+__all__ = [
+    "joint_means",
+    "log_base",
+    "log_prior",
+    "sample_base",
+    "sample_theta_chain",
+    "theta_log_prior",
+]
+
+
+# -- node geometry --------------------------------------------------------------------
+def joint_means(state) -> np.ndarray:
+    """``R(theta_kf) L_k + T_kf`` for every node (K+1, F, 2): where children attach."""
+    L = stick_lengths(state.s_yh)
+    ends = state.T + L[:, None, None] * np.stack(
+        [np.cos(state.theta), np.sin(state.theta)], axis=-1)
+    ends[0] = 0.0
+    return ends
+
+
+# -- base distribution G(phi_k | phi_parent) (MODEL.md section 2) -----------------------
+def sample_base(model, state, parents, rng) -> NodeArrays:
+    """Draw one child's parameters under each node in ``parents`` (eqs. 3-5)."""
+    h = model.hyper
+    parents = np.atleast_1d(np.asarray(parents, dtype=np.int64))
+    B = parents.size
+    F = state.theta.shape[1]
+    out = {
+        "s_x": rng.gamma(h.a_sx, 1.0 / h.b_sx, B),
+        "s_yh": rng.gamma(h.a_syh, 1.0 / h.b_syh, B),
+        "s_yv": rng.gamma(h.a_syv, 1.0 / h.b_syv, B),
+        "s_T": rng.gamma(h.a_sT, 1.0 / h.b_sT, B),
+    }
+    ends = joint_means(state)[parents]
+    sd = 1.0 / np.sqrt(state.s_T[parents])
+    out["T"] = ends + sd[:, None, None] * rng.standard_normal((B, F, 2))
+    out["theta"] = sample_theta_chain(model, state.theta[parents], rng)
+    return out
+
+
+def sample_theta_chain(model, theta_parent, rng) -> np.ndarray:
+    """theta_k1 ~ vM(theta_rho1, kappa_rho), then frame by frame the normalised product
+    of eq. (5) (MODEL.md section 2), vectorised over the B nodes. The draws are those of
+    ``vonmises_sample`` (numpy's sampler around 0, shifted and wrapped), inlined because
+    this loop is the hot path of the Gibbs auxiliaries."""
+    h = model.hyper
+    B, F = theta_parent.shape
+    th = np.empty((B, F))
+    zeros = np.zeros(B)
+    two_pi = 2.0 * np.pi
+    th[:, 0] = vonmises_sample(theta_parent[:, 0], h.kappa_rho, rng)
+    cos_p, sin_p = h.kappa_rho * np.cos(theta_parent), h.kappa_rho * np.sin(theta_parent)
+    for f in range(1, F):
+        c = h.kappa_nd * np.cos(th[:, f - 1]) + cos_p[:, f]
+        s = h.kappa_nd * np.sin(th[:, f - 1]) + sin_p[:, f]
+        draw = rng.vonmises(zeros, np.hypot(c, s))
+        th[:, f] = np.mod(draw + np.arctan2(s, c) + np.pi, two_pi) - np.pi
+    return th
+
+
+def theta_log_prior(model, theta, theta_parent) -> np.ndarray:
+    """log G(theta_k | theta_parent) per node (eqs. 4-5, normalised; MODEL.md section 2)."""
+    h = model.hyper
+    lp = h.kappa_rho * np.cos(theta[:, 0] - theta_parent[:, 0]) - LOG_2PI - log_i0(
+        h.kappa_rho)
+    prev, par, cur = theta[:, :-1], theta_parent[:, 1:], theta[:, 1:]
+    c = h.kappa_nd * np.cos(prev) + h.kappa_rho * np.cos(par)
+    s = h.kappa_nd * np.sin(prev) + h.kappa_rho * np.sin(par)
+    lp = lp + np.sum(h.kappa_nd * np.cos(cur - prev) + h.kappa_rho * np.cos(cur - par)
+                     - LOG_2PI - log_i0(np.hypot(c, s)), axis=1)
+    return lp
+
+
+def log_base(model, state, nodes=None) -> np.ndarray:
+    """log G(phi_k | phi_parent) for ``nodes`` (default: all non-root nodes)."""
+    h = model.hyper
+    nodes = np.arange(1, state.parents.size) if nodes is None else np.atleast_1d(nodes)
+    par = state.parents[nodes]
+    lp = (gamma_logpdf(state.s_x[nodes], h.a_sx, h.b_sx)
+          + gamma_logpdf(state.s_yh[nodes], h.a_syh, h.b_syh)
+          + gamma_logpdf(state.s_yv[nodes], h.a_syv, h.b_syv)
+          + gamma_logpdf(state.s_T[nodes], h.a_sT, h.b_sT))
+    ends = joint_means(state)[par]
+    sT = state.s_T[par]
+    F = state.T.shape[1]
+    sq = np.sum((state.T[nodes] - ends) ** 2, axis=(1, 2))
+    lp = lp + F * (np.log(sT) - LOG_2PI) - 0.5 * sT * sq
+    return lp + theta_log_prior(model, state.theta[nodes], state.theta[par])
+
+
+# -- density --------------------------------------------------------------------------
+def log_prior(model, state) -> float:
+    """log p(tree, lambda, phi): the tree prior, lambda's prior, the root's s_T and the
+    base density of every node (MODEL.md sections 1-2)."""
+    h = model.hyper
+    lp = TreePrior(state.growth).log_prob(state.parents, state.indicators)
+    if h.growth_prior is not None:
+        lp += float(gamma_logpdf(state.growth, *h.growth_prior))
+    lp += float(gamma_logpdf(state.s_T[0], h.a_0T, h.b_0T))
+    return lp + float(np.sum(log_base(model, state)))

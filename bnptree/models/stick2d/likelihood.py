@@ -1,0 +1,193 @@
+"""The data model: observations with gaps, the y-integrated (Woodbury) likelihood, and
+y's conditional (docs/model.md sections 3-4)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...core.distributions import LOG_2PI
+from ...core.markers import MarkerData
+from ...engine.nodes import NodeArrays
+from .state import rotate, rotate_t, stick_lengths
+
+__all__ = [
+    "initial_imputation",
+    "log_lik_data",
+    "log_lik_own",
+    "log_lik_table",
+    "observations",
+    "woodbury_log_lik",
+    "woodbury_log_lik_paired",
+    "y_conditional",
+]
+
+
+# -- observations ---------------------------------------------------------------------
+def observations(model, state, data: MarkerData):
+    """``(X, M, F_i)``: positions with zeros where unobserved, the mask (float), counts.
+
+    In ``impute`` mode the imputed values fill the gaps and every entry counts.
+    """
+    _check_data(state, data)
+    if model.missing == "impute" and data.has_missing:
+        if state.x_missing is None:
+            raise ValueError("missing='impute' needs state.x_missing (see initial_imputation)")
+        X = np.where(data.mask[..., None], data.filled, state.x_missing)
+        M = np.ones(data.mask.shape)
+        return X, M, M.sum(axis=1)
+    return data.filled, data.mask_float, data.n_observed_float
+
+
+def initial_imputation(model, data: MarkerData) -> np.ndarray | None:
+    """Unobserved entries filled from the same marker's nearest observed frame (paper)."""
+    if model.missing != "impute" or not data.has_missing:
+        return None
+    F = data.n_frames
+    out = np.zeros(data.positions.shape)
+    frames = np.arange(F)
+    for i in range(data.n_markers):
+        obs = np.flatnonzero(data.mask[i])
+        nearest = obs[np.abs(frames[:, None] - obs[None, :]).argmin(axis=1)]
+        miss = ~data.mask[i]
+        out[i, miss] = data.positions[i, nearest[miss]]
+    return out
+
+
+def require_2d(data) -> None:
+    """A ValueError unless ``data`` are 2-D MarkerData."""
+    if not isinstance(data, MarkerData):
+        raise ValueError(f"data must be MarkerData, got {type(data)!r}")
+    if data.n_dims != 2:
+        raise ValueError(f"the 2-D stick-figure model needs 2-D marker data, got D = "
+                         f"{data.n_dims}; project the recording to a plane first (a reader's "
+                         f"view or plane option)")
+
+
+def _check_data(state, data) -> None:
+    require_2d(data)
+    if data.n_markers != state.indicators.size or data.n_frames != state.T.shape[1]:
+        raise ValueError(f"data are {data.n_markers} markers x {data.n_frames} frames but the "
+                         f"state has {state.indicators.size} x {state.T.shape[1]}")
+
+
+# -- likelihood (docs/model.md section 3, paper eq. 13) --------------------------------------
+def log_lik_table(model, state, data, params: NodeArrays | None = None,
+                  markers=None, paired: bool = False) -> np.ndarray:
+    """log p(x_i | phi) with y_i integrated out (Woodbury form, O(F)), for all pairs.
+
+    Returns an (n_markers, n_nodes) array for the given node parameter sets (default: the
+    state's nodes 1..K, columns 0..K-1) and markers (default: all). With ``paired``,
+    params have leading shape (n_markers, B) and marker n is scored against its own B.
+    """
+    X, M, Fi = observations(model, state, data)
+    if markers is not None:
+        X, M, Fi = X[markers], M[markers], Fi[markers]
+    if params is None:
+        params = {f: getattr(state, f)[1:] for f in model.node_fields}
+    if paired:
+        return woodbury_log_lik_paired(X, M, Fi, params)
+    return woodbury_log_lik(X, M, Fi, params)
+
+
+def log_lik_own(model, state, data) -> np.ndarray:
+    """log p(x_i | phi_{c_i}) with y integrated out, for every marker (I,)."""
+    c = state.indicators
+    params = {f: getattr(state, f)[c][:, None] for f in model.node_fields}
+    return log_lik_table(model, state, data, params, paired=True)[:, 0]
+
+
+def log_lik_data(model, state, data: MarkerData) -> np.ndarray:
+    """Per-marker log p(y_i | phi) + log p(x_i | y_i, phi) (observed or imputed entries)."""
+    X, M, Fi = observations(model, state, data)
+    k = state.indicators
+    L = stick_lengths(state.s_yh)
+    ly = (0.5 * (np.log(state.s_yh[k]) + np.log(state.s_yv[k])) - LOG_2PI
+          - 0.5 * state.s_yh[k] * (state.y[:, 0] - 0.5 * L[k]) ** 2
+          - 0.5 * state.s_yv[k] * state.y[:, 1] ** 2)
+    res = X - rotate(state.theta[k], state.y[:, None, :]) - state.T[k]
+    sq = np.sum(M * np.sum(res**2, axis=-1), axis=1)
+    lx = Fi * (np.log(state.s_x[k]) - LOG_2PI) - 0.5 * state.s_x[k] * sq
+    return ly + lx
+
+
+def y_conditional(X, M, Fi, s_x, s_yh, s_yv, T, theta):
+    """Mean and sd of y_i | x_i, phi (MODEL.md section 4), vectorised over markers.
+
+    All node arguments are already gathered per marker (first axis = markers).
+    """
+    prec_d = np.column_stack([s_yh, s_yv])
+    P = prec_d + (s_x * Fi)[:, None]
+    w = np.sum(M[..., None] * rotate_t(theta, X - T), axis=1)
+    prior_mean = np.column_stack([3.0 / np.sqrt(s_yh), np.zeros_like(s_yh)])
+    mean = (prec_d * prior_mean + s_x[:, None] * w) / P
+    return mean, 1.0 / np.sqrt(P)
+
+
+def _unpack(params: NodeArrays):
+    return tuple(np.asarray(params[f], dtype=float) for f in ("s_x", "s_yh", "s_yv", "T", "theta"))
+
+
+def _woodbury_combine(Fi, s_x, s_yh, s_yv, sumsq, u1, u2):
+    """The closed form of MODEL.md section 3 from the frame sums (all broadcast to (n, B))."""
+    sxF = s_x * Fi
+    return (Fi * (np.log(s_x) - LOG_2PI)
+            - 0.5 * (np.log1p(sxF / s_yh) + np.log1p(sxF / s_yv))
+            - 0.5 * s_x * sumsq
+            + 0.5 * s_x**2 * (u1**2 / (s_yh + sxF) + u2**2 / (s_yv + sxF)))
+
+
+def woodbury_log_lik(X, M, Fi, params: NodeArrays) -> np.ndarray:
+    """MODEL.md section 3's marginal log likelihood for all (marker, node) pairs.
+
+    X (I, F, 2) with zeros where unobserved, M (I, F) mask, Fi (I,) observed counts; params
+    hold B node-parameter sets. Every sum over frames is a matrix product, so the cost is
+    O(I B F).
+    """
+    s_x, s_yh, s_yv, T, th = _unpack(params)
+    half = 3.0 / np.sqrt(s_yh)  # l / 2
+    cos, sin = np.cos(th), np.sin(th)
+    c1 = half[:, None] * cos + T[..., 0]  # centre R L/2 + T, (B, F)
+    c2 = half[:, None] * sin + T[..., 1]
+    X1, X2 = X[..., 0], X[..., 1]
+    sumsq = (np.sum(M * (X1**2 + X2**2), axis=1)[:, None]
+             - 2.0 * (X1 @ c1.T + X2 @ c2.T) + M @ (c1**2 + c2**2).T)
+    rtT1 = cos * T[..., 0] + sin * T[..., 1]
+    rtT2 = -sin * T[..., 0] + cos * T[..., 1]
+    u1 = X1 @ cos.T + X2 @ sin.T - Fi[:, None] * half[None, :] - M @ rtT1.T
+    u2 = -X1 @ sin.T + X2 @ cos.T - M @ rtT2.T
+    return _woodbury_combine(Fi[:, None], s_x[None, :], s_yh[None, :], s_yv[None, :],
+                             sumsq, u1, u2)
+
+
+def woodbury_log_lik_paired(X, M, Fi, params: NodeArrays) -> np.ndarray:
+    """As :func:`woodbury_log_lik`, but marker n is scored only against ``params[n]``:
+    params have leading shape (n, B) and the result is (n, B)."""
+    s_x, s_yh, s_yv, T, th = _unpack(params)
+    half = 3.0 / np.sqrt(s_yh)
+    cos, sin = np.cos(th), np.sin(th)
+    c1 = half[..., None] * cos + T[..., 0]  # (n, B, F)
+    c2 = half[..., None] * sin + T[..., 1]
+    X1, X2 = X[..., 0], X[..., 1]
+
+    def fsum(a, b):  # sum over frames of a (n, F) times b (n, B, F)
+        return np.einsum("nf,nbf->nb", a, b)
+
+    sumsq = (np.sum(M * (X1**2 + X2**2), axis=1)[:, None]
+             - 2.0 * (fsum(X1, c1) + fsum(X2, c2)) + fsum(M, c1**2 + c2**2))
+    rtT1 = cos * T[..., 0] + sin * T[..., 1]
+    rtT2 = -sin * T[..., 0] + cos * T[..., 1]
+    u1 = fsum(X1, cos) + fsum(X2, sin) - Fi[:, None] * half - fsum(M, rtT1)
+    u2 = -fsum(X1, sin) + fsum(X2, cos) - fsum(M, rtT2)
+    return _woodbury_combine(Fi[:, None], s_x, s_yh, s_yv, sumsq, u1, u2)
+
+
+def sample_latents(model, state, data, markers, rng):
+    """Draw y_i from its Gaussian conditional for ``markers`` (docs/model.md section 4)."""
+    X, M, Fi = observations(model, state, data)
+    markers = np.atleast_1d(np.asarray(markers, dtype=np.int64))
+    k = state.indicators[markers]
+    mean, sd = y_conditional(X[markers], M[markers], Fi[markers], state.s_x[k],
+                             state.s_yh[k], state.s_yv[k], state.T[k], state.theta[k])
+    y = np.array(state.y)
+    y[markers] = mean + sd * rng.standard_normal(mean.shape)
+    return state.replace(y=y)

@@ -1,0 +1,104 @@
+"""The stick model's parameter moves, registered under short names (docs/model.md section 4).
+
+Each runs one of the model's declared blocks (:meth:`StickFigureModel.blocks`): exact Gibbs
+draws of y, T and the Gamma precisions, the I0-corrected rotation update, slice sampling of
+log s_yh, and the imputed observations in ``missing="impute"`` mode.
+"""
+
+from __future__ import annotations
+
+from ...engine.move import Move, MoveInfo
+from ...engine.moves import NamedBlock, Slice
+from ...engine.registry import register
+from .conditionals import theta_correction
+from .updates import update_theta
+
+__all__ = [
+    "Impute",
+    "JointPrecisions",
+    "LengthPrecisions",
+    "LocalPositions",
+    "NoisePrecisions",
+    "Rotations",
+    "Translations",
+    "VerticalPrecisions",
+]
+
+
+@register("rotations")
+class Rotations(Move):
+    """theta_kf for every stick and frame (docs/model.md section 4).
+
+    Eq. (19) draws theta_kf from vM(atan2(b, a), sqrt(a^2 + b^2)); under the normalised
+    angle prior the exact conditional has the extra factor exp(g(theta)), so the draw is an
+    independence proposal accepted with min(1, exp(g(new) - g(old))) (:meth:`log_correction`).
+    Sites are updated in four vectorised blocks (depth parity x frame parity) that are
+    conditionally independent.
+    """
+
+    def log_correction(self, model, theta, parents):
+        """g(theta_kf) at every (node, frame)
+        (:func:`~bnptree.models.stick2d.conditionals.theta_correction`)."""
+        return theta_correction(model, theta, parents)
+
+    def step(self, state, model, data, rng):
+        state, n_prop, n_acc = update_theta(model, state, data, rng,
+                                            log_correction=self.log_correction)
+        return state, MoveInfo.single(self.name, n_prop, n_acc)
+
+    def __repr__(self) -> str:
+        return "Rotations()"
+
+
+@register("y")
+class LocalPositions(NamedBlock):
+    """y_i | x_i, phi: Gaussian, for every marker (docs/model.md section 4)."""
+
+    block_name = "y"
+
+
+@register("translations")
+class Translations(NamedBlock):
+    """T_k | rest, all frames at once, in depth-parity blocks (paper eqs. 15-17, exact form)."""
+
+    block_name = "T"
+
+
+@register("s_x")
+class NoisePrecisions(NamedBlock):
+    """s_x,k | data: Gamma (docs/model.md section 4)."""
+
+    block_name = "s_x"
+
+
+@register("s_yv")
+class VerticalPrecisions(NamedBlock):
+    """s_yv,k | y: Gamma (docs/model.md section 4)."""
+
+    block_name = "s_yv"
+
+
+@register("s_T")
+class JointPrecisions(NamedBlock):
+    """s_T,k | the children's joints: Gamma (docs/model.md section 4), the root included."""
+
+    block_name = "s_T"
+
+
+@register("impute")
+class Impute(NamedBlock):
+    """Unobserved x_if ~ N(R y_i + T, I / s_x) in ``missing="impute"`` mode (the paper)."""
+
+    block_name = "x_missing"
+
+
+@register("s_yh")
+class LengthPrecisions(Slice):
+    """s_yh (which sets each stick's length) by slice sampling on log s_yh (docs/model.md
+    section 4)."""
+
+    def __init__(self, width: float | None = None, max_steps: int = 32):
+        super().__init__("s_yh", width=width, max_steps=max_steps)
+
+    def __repr__(self) -> str:
+        return "LengthPrecisions()"

@@ -1,0 +1,241 @@
+"""Parameter scans with densities for split-merge launches and final scans (docs/model.md
+section 6): theta with T integrated out, T with y integrated out, Gamma and Laplace
+proposals for the precisions."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...core.distributions import gamma_logpdf, normal_logpdf, vonmises_logpdf, vonmises_sample
+from .conditionals import s_T_conditional, s_yh_laplace, s_yh_terms
+from .likelihood import observations, y_conditional
+from .state import rotate, stick_lengths
+
+__all__ = [
+    "T_marginal_canonical",
+    "T_marginal_conditional",
+    "param_scan",
+    "theta_T_marginal_terms",
+    "theta_prior_terms_node",
+    "y_conditional_node",
+]
+
+
+def T_marginal_conditional(model, state, data, k: int):
+    """Mean (F, 2) and precision (2F, 2F) of T_k given everything but y_k (see
+    :func:`T_marginal_canonical`)."""
+    h, Lam = T_marginal_canonical(model, state, data, k)
+    F = state.theta.shape[1]
+    return np.linalg.solve(Lam, h).reshape(F, 2), Lam
+
+
+def T_marginal_canonical(model, state, data, k: int):
+    """The Gaussian of T_k (all frames jointly) given theta, the precisions, the parent and
+    the children, with the local positions y of k's markers integrated out.
+
+    Each marker contributes ``P^T (R D R^T + I/s_x)^{-1} P`` (the Woodbury form of MODEL.md
+    section 3), which couples the frames through the shared y_i. Returns the canonical form:
+    the precision matrix Lam (2F, 2F) over the frames' stacked (x, y) coordinates and
+    h = Lam @ mean (2F,).
+    """
+    X, M, Fi = observations(model, state, data)
+    p = state.parents
+    F = state.theta.shape[1]
+    L = stick_lengths(state.s_yh)
+    RL = L[:, None, None] * np.stack([np.cos(state.theta), np.sin(state.theta)], axis=-1)
+    rho = p[k]
+    s_rho = state.s_T[rho]
+    lam = np.full(2 * F, s_rho)
+    h = (s_rho * (RL[rho] + state.T[rho])).ravel()
+    kids = np.flatnonzero(p == k)
+    if kids.size:
+        lam += kids.size * state.s_T[k]
+        h += state.s_T[k] * (state.T[kids] - RL[k]).sum(axis=0).ravel()
+    Lam = np.diag(lam)
+    members = np.flatnonzero(state.indicators == k)
+    if members.size:
+        sx = state.s_x[k]
+        m = M[members]  # (n, F)
+        Lam[np.arange(2 * F), np.arange(2 * F)] += sx * np.repeat(m.sum(axis=0), 2)
+        cos, sin = np.cos(state.theta[k]), np.sin(state.theta[k])
+        R = np.stack([np.stack([cos, -sin], -1), np.stack([sin, cos], -1)], -2)  # (F, 2, 2)
+        D = np.array([1.0 / state.s_yh[k], 1.0 / state.s_yv[k]])
+        C = 1.0 / (1.0 / D[None, :] + sx * Fi[members][:, None])  # (n, 2)
+        r = (X[members] - rotate(state.theta[k], np.array([0.5 * L[k], 0.0]))) * m[..., None]
+        u = np.einsum("fad,nfa->nd", R, r)  # Q_n^T r_n
+        # sum_n Q_n C_n Q_n^T = sum_d (R[:, :, d] outer R[:, :, d]) * G_d, with the F x F
+        # G_d = m^T diag(C[:, d]) m (matrix products: O(n F^2) in BLAS, not a 4-index sum)
+        Lam4 = Lam.reshape(F, 2, F, 2)
+        for d in range(2):
+            G = (m * C[:, d, None]).T @ m
+            Rd = R[:, :, d]
+            Lam4 -= sx**2 * (Rd[:, :, None, None] * Rd[None, None, :, :]
+                             * G[:, None, :, None])
+            h -= sx**2 * (Rd * (m.T @ (C[:, d] * u[:, d]))[:, None]).ravel()
+        h += sx * r.sum(axis=0).ravel()
+    return h, Lam
+
+
+def theta_T_marginal_terms(model, state, data, k: int, ys=None):
+    """The (a, b) of the von Mises in theta_kf with T_kf integrated out, y held fixed.
+
+    Given y, every factor that involves T_kf (the node's data, its own prior around the
+    parent's end, its children's joints) is Gaussian in T_kf with a precision P that does
+    not depend on theta, and integrating T_kf out leaves ``a cos theta + b sin theta``: a
+    von Mises likelihood per frame. With T and theta strongly correlated (a stick turns
+    about its joint), this is the proposal that keeps split-merge's reverse densities
+    reasonable (MODEL.md section 6). Returns two (F,) arrays; the prior's neighbour terms
+    (:func:`theta_prior_terms`) are added by the caller. ``ys`` (..., n_k, 2) evaluates them
+    for other local positions of k's markers than ``state.y`` (a batch: (..., F) arrays).
+    """
+    X, M, _ = observations(model, state, data)
+    p = state.parents
+    L = stick_lengths(state.s_yh)
+    Lk = np.array([L[k], 0.0])
+    rho = p[k]
+    end_rho = rotate(state.theta[rho], np.array([L[rho], 0.0])) + state.T[rho]  # (F, 2)
+    members = np.flatnonzero(state.indicators == k)
+    kids = np.flatnonzero(p == k)
+    sx, sT = state.s_x[k], state.s_T[k]
+    m = M[members].astype(float)  # (n, F)
+    xs = X[members] * m[..., None]
+    ys = state.y[members] if ys is None else np.asarray(ys, dtype=float)  # (..., n, 2)
+    n_f = m.sum(axis=0)
+    P = sx * n_f + state.s_T[rho] + kids.size * sT  # (F,)
+    A0 = sx * xs.sum(axis=0) + state.s_T[rho] * end_rho + sT * state.T[kids].sum(axis=0)
+    B = sx * np.einsum("nf,...nd->...fd", m, ys) + kids.size * sT * Lk  # (..., F, 2), local
+
+    def dot(u, v):
+        return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1]
+
+    def cross(u, v):
+        return u[..., 1] * v[..., 0] - u[..., 0] * v[..., 1]
+
+    Tc = state.T[kids]  # (h, F, 2)
+    yb = ys[..., :, None, :]  # (..., n, 1, 2) against xs (n, F, 2)
+    a = (sx * dot(xs, yb).sum(axis=-2) + sT * dot(Tc, Lk).sum(axis=0) - dot(A0, B) / P)
+    b = (sx * cross(xs, yb).sum(axis=-2) + sT * cross(Tc, Lk).sum(axis=0) - cross(A0, B) / P)
+    return a, b
+
+
+def _mvn_draw_logpdf(h, Lam, rng, value=None):
+    """Draw from N(Lam^{-1} h, Lam^{-1}) (or take ``value``, (F, 2)) and return (value as
+    (F, 2), log density), with one Cholesky factorisation (LAPACK directly: at the arm's
+    size the wrappers' overhead exceeds the arithmetic)."""
+    from scipy.linalg.lapack import dpotrf, dtrtrs
+
+    U, info = dpotrf(Lam, lower=0)  # Lam = U^T U
+    if info != 0:
+        raise np.linalg.LinAlgError("T's precision is not positive definite")
+    w, _ = dtrtrs(U, h, lower=0, trans=1)  # U^T w = h
+    flat, _ = dtrtrs(U, w, lower=0)  # the mean
+    if value is None:
+        v = flat + dtrtrs(U, rng.standard_normal(flat.size), lower=0)[0]
+    else:
+        v = np.asarray(value, dtype=float).ravel()
+    w = U @ (v - flat)
+    logpdf = (np.sum(np.log(np.diag(U))) - 0.5 * flat.size * np.log(2 * np.pi)
+              - 0.5 * float(w @ w))
+    return v.reshape(-1, 2), float(logpdf)
+
+
+def param_scan(model, state, data, nodes, markers, rng, target=None):
+    """One scan over the parameters of ``nodes`` with y integrated out, returning
+    ``(state, log q)``: the log density of the values it produced (MODEL.md section 6).
+
+    For each node in the given order: theta from eq. (19) with T integrated out
+    (:func:`theta_T_marginal_terms`, every y_i at its conditional mean; odd, then even
+    frames); T from its y-marginal Gaussian (:func:`T_marginal_conditional`); s_x and s_yv
+    from Gamma proposals with the expected sufficient statistics under y's conditional;
+    log s_yh from the Laplace approximation of its conditional with those statistics
+    (:func:`s_yh_laplace`); then s_T from its exact Gamma conditional, given the length just
+    drawn. These are proposals with known densities (the
+    split-merge acceptance ratio corrects them). With ``target``, nothing is drawn: the scan
+    moves to the target's values and returns their density. ``markers`` is unused (y is
+    integrated out); the split-merge move redraws the latents after an accepted proposal.
+    """
+    h = model.hyper
+    logq = 0.0
+    F = state.theta.shape[1]
+    # one working copy of the fields the scan changes, updated in place
+    state = state.replace(**{f: np.array(getattr(state, f)) for f in _SCANNED})
+    X, M, Fi = observations(model, state, data)
+    for node in nodes:
+        node = int(node)
+        members = np.flatnonzero(state.indicators == node)
+        kids = np.flatnonzero(state.parents == node)
+        # theta with T integrated out, y at its conditional mean under the current values
+        if members.size:
+            state.y[members] = y_conditional_node(X, M, Fi, state, node, members)[0]
+        a0, b0 = theta_T_marginal_terms(model, state, data, node)
+        for fpar in (0, 1):
+            cols = np.arange(fpar, F, 2)
+            a1, b1 = theta_prior_terms_node(model, state.theta, state.parents, node, kids)
+            a = a0[cols] + a1[cols]
+            b = b0[cols] + b1[cols]
+            mu, kap = np.arctan2(b, a), np.hypot(a, b)
+            th_new = (target.theta[node, cols] if target is not None
+                      else vonmises_sample(mu, kap, rng))
+            logq += float(np.sum(vonmises_logpdf(th_new, mu, kap)))
+            state.theta[node, cols] = th_new
+        # T given theta (y integrated out)
+        hT, Lam = T_marginal_canonical(model, state, data, node)
+        Tk, lq = _mvn_draw_logpdf(hT, Lam, rng, None if target is None else target.T[node])
+        logq += lq
+        state.T[node] = Tk
+        # precisions: Gamma proposals with expected statistics under y | x, phi
+        ym, ysd = y_conditional_node(X, M, Fi, state, node, members)
+        res = X[members] - rotate(state.theta[node], ym[:, None, :]) - state.T[node]
+        ss_x = np.sum(M[members] * (np.sum(res**2, -1) + np.sum(ysd**2, -1)[:, None]))
+        shapes_rates = {
+            "s_x": (h.a_sx + Fi[members].sum(), h.b_sx + 0.5 * ss_x),
+            "s_yv": (h.a_syv + 0.5 * members.size,
+                     h.b_syv + 0.5 * np.sum(ym[:, 1] ** 2 + ysd[:, 1] ** 2)),
+        }
+        for field in ("s_x", "s_yv"):
+            shape, rate = shapes_rates[field]
+            v = (getattr(target, field)[node] if target is not None
+                 else rng.gamma(shape, 1.0 / rate))
+            logq += float(gamma_logpdf(v, shape, rate))
+            getattr(state, field)[node] = v
+        # s_yh (the length): Laplace in log s_yh with the expected y statistics
+        terms = s_yh_terms(state, node, ym[:, 0].sum(),
+                            np.sum(ym[:, 0] ** 2 + ysd[:, 0] ** 2))
+        mode, sd = s_yh_laplace(model, terms, math.log(state.s_yh[node]))
+        u = (math.log(target.s_yh[node]) if target is not None
+             else mode + sd * rng.standard_normal())
+        logq += float(normal_logpdf(u, mode, sd**-2)) - u  # density of s_yh = e^u
+        state.s_yh[node] = math.exp(u)
+        # s_T from its exact conditional, given the length just drawn
+        shape_T, rate_T = s_T_conditional(model, state, data)
+        v = target.s_T[node] if target is not None else rng.gamma(shape_T[node],
+                                                                  1.0 / rate_T[node])
+        logq += float(gamma_logpdf(v, shape_T[node], rate_T[node]))
+        state.s_T[node] = v
+    return state, logq
+
+
+_SCANNED = ("theta", "T", "s_x", "s_yv", "s_T", "s_yh", "y")
+
+
+def y_conditional_node(X, M, Fi, state, node, members):
+    """:func:`y_conditional` for the markers ``members`` of ``node``."""
+    k = np.full(members.size, node)
+    return y_conditional(X[members], M[members], Fi[members], state.s_x[k], state.s_yh[k],
+                         state.s_yv[k], state.T[k], state.theta[k])
+
+
+def theta_prior_terms_node(model, theta, parents, node, kids):
+    """Row ``node`` of :func:`theta_prior_terms` (its parent, children and neighbours)."""
+    h = model.hyper
+    cos, sin = np.cos(theta[node]), np.sin(theta[node])
+    rho = parents[node]
+    a = h.kappa_rho * (np.cos(theta[rho]) + np.cos(theta[kids]).sum(axis=0))
+    b = h.kappa_rho * (np.sin(theta[rho]) + np.sin(theta[kids]).sum(axis=0))
+    a[1:] += h.kappa_nd * cos[:-1]
+    a[:-1] += h.kappa_nd * cos[1:]
+    b[1:] += h.kappa_nd * sin[:-1]
+    b[:-1] += h.kappa_nd * sin[1:]
+    return a, b

@@ -1,0 +1,101 @@
+"""Drawing (state, data) from the stick model's joint, redrawing data, and starting states."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...core import tree as _tree
+from ...core.markers import MarkerData
+from ...core.prior import TreePrior
+from ...engine.nodes import draw_nodes_in_tree_order
+from .fits import fit_sticks
+from .likelihood import initial_imputation, require_2d, sample_latents
+from .state import StickState, rotate, stick_lengths
+
+__all__ = ["init_state", "sample_data", "sample_prior"]
+
+
+# -- simulation -----------------------------------------------------------------------
+def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
+                 tree=None, mask=None) -> tuple[StickState, MarkerData]:
+    """Draw (state, data) from the joint: tree, node parameters in tree order, y, x.
+
+    ``tree=(parents, indicators)`` holds the tree fixed (the prior is then conditional on
+    it); ``mask`` (I, F) marks which entries are observed (default: all).
+    """
+    h = model.hyper
+    I, F = int(n_markers), int(n_frames)
+    if I < 1 or F < 2:
+        raise ValueError(f"need n_markers >= 1 and n_frames >= 2, got {I}, {F}")
+    if h.growth_prior is not None and tree is None:
+        growth = float(rng.gamma(h.growth_prior[0], 1.0 / h.growth_prior[1]))
+    else:
+        growth = h.growth
+    if tree is None:
+        parents, indicators = TreePrior(growth).sample(I, rng)
+    else:
+        parents, indicators = _tree.validate(*tree)
+        if indicators.size != I:
+            raise ValueError(f"tree has {indicators.size} data, expected {I}")
+    K = parents.size - 1
+    nan = np.full(K + 1, np.nan)
+    s_T = nan.copy()
+    s_T[0] = rng.gamma(h.a_0T, 1.0 / h.b_0T)
+    state = StickState(parents=parents, indicators=indicators, s_x=nan.copy(),
+                       s_yh=nan.copy(), s_yv=nan.copy(), s_T=s_T,
+                       T=np.zeros((K + 1, F, 2)), theta=np.zeros((K + 1, F)),
+                       y=np.zeros((I, 2)), growth=growth)
+    state = draw_nodes_in_tree_order(model, state, rng)
+    if mask is None:
+        data = MarkerData(np.zeros((I, F, 2)), _checked=True)
+    else:
+        m = np.asarray(mask, dtype=bool)
+        if m.shape != (I, F):
+            raise ValueError(f"mask must have shape ({I}, {F}), got {m.shape}")
+        x = np.zeros((I, F, 2))
+        x[~m] = np.nan
+        data = MarkerData(x)
+    return sample_data(model, state, rng, data=data, latents=True)
+
+
+def sample_data(model, state, rng, data: MarkerData | None = None,
+                latents: bool = True) -> tuple[StickState, MarkerData]:
+    """Redraw x given the rest, and the latents (y, imputed entries) when ``latents``.
+
+    Keeps ``data``'s mask, names and units (default: every entry observed).
+    """
+    k = state.indicators
+    I, F = k.size, state.T.shape[1]
+    if latents:
+        sd = np.column_stack([1.0 / np.sqrt(state.s_yh[k]), 1.0 / np.sqrt(state.s_yv[k])])
+        mean = np.column_stack([0.5 * stick_lengths(state.s_yh)[k], np.zeros(I)])
+        state = state.replace(y=mean + sd * rng.standard_normal((I, 2)))
+    x = (rotate(state.theta[k], state.y[:, None, :]) + state.T[k]
+         + rng.standard_normal((I, F, 2)) / np.sqrt(state.s_x[k])[:, None, None])
+    if data is None:
+        data = MarkerData(x, _checked=True)
+    else:
+        data = data.with_positions(x)
+    if model.missing == "impute" and data.has_missing:
+        # the imputed entries are latents: redrawn with y, kept otherwise
+        if latents or state.x_missing is None:
+            state = state.replace(x_missing=np.where(data.mask[..., None], 0.0, x))
+    elif state.x_missing is not None:
+        state = state.replace(x_missing=None)
+    return state, data
+
+
+def init_state(model, data: MarkerData, rng, how: str = "single") -> StickState:
+    """A starting state: ``"single"`` (one stick holding every marker, fitted to them)
+    or ``"prior"`` (tree and parameters from the prior, y from its conditional)."""
+    require_2d(data)
+    x_missing = initial_imputation(model, data)
+    if how == "single":
+        I = data.n_markers
+        return fit_sticks(model, data, np.array([-1, 0]), np.ones(I, dtype=np.int64),
+                          x_missing=x_missing)
+    if how == "prior":
+        state, _ = sample_prior(model, data.n_markers, data.n_frames, rng)
+        state = state.replace(x_missing=x_missing)
+        return sample_latents(model, state, data, np.arange(data.n_markers), rng)
+    raise ValueError(f"unknown init {how!r}; use 'single' or 'prior'")

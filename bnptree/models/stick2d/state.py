@@ -1,0 +1,91 @@
+"""The stick model's state (arrays, node 0 the root) and its geometry helpers."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+__all__ = ["StickState", "rotate", "rotate_t", "stick_lengths"]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class StickState:
+    """The sampler state as arrays (ARCHITECTURE.md contract; node 0 is the root).
+
+    Attributes
+    ----------
+    parents : (K+1,) int, ``parents[0] == -1``
+    indicators : (I,) int in 1..K
+    s_x, s_yh, s_yv, s_T : (K+1,) float
+        Node precisions; the root uses only ``s_T[0]`` (its other entries are NaN).
+    T : (K+1, F, 2) float
+        Joint translations (root: zeros).
+    theta : (K+1, F) float
+        Stick angles (root: zeros).
+    y : (I, 2) float
+        Local marker positions.
+    growth : float
+        lambda.
+    x_missing : (I, F, 2) float or None
+        Imputed positions at unobserved entries (``missing="impute"``), zeros elsewhere.
+    """
+
+    parents: np.ndarray
+    indicators: np.ndarray
+    s_x: np.ndarray
+    s_yh: np.ndarray
+    s_yv: np.ndarray
+    s_T: np.ndarray
+    T: np.ndarray
+    theta: np.ndarray
+    y: np.ndarray
+    growth: float
+    x_missing: np.ndarray | None = None
+
+    @property
+    def n_nodes(self) -> int:
+        """K, the number of sticks (non-root nodes)."""
+        return self.parents.size - 1
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """Stick lengths ``6 / sqrt(s_yh)`` (root: 0)."""
+        return stick_lengths(self.s_yh)
+
+    def copy(self) -> StickState:
+        """A deep copy (every array copied)."""
+        return dataclasses.replace(
+            self, **{f.name: (np.array(getattr(self, f.name))
+                              if isinstance(getattr(self, f.name), np.ndarray)
+                              else getattr(self, f.name))
+                     for f in dataclasses.fields(self)})
+
+    def replace(self, **changes) -> StickState:
+        """A new state with some fields replaced (the others shared)."""
+        return dataclasses.replace(self, **changes)
+
+    def arrays(self) -> dict:
+        """All fields as a dict (arrays and the float growth); None fields omitted."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if getattr(self, f.name) is not None}
+
+
+def stick_lengths(s_yh) -> np.ndarray:
+    """``l = 6 / sqrt(s_yh)`` with the root's length 0 (paper fig. 3)."""
+    s = np.asarray(s_yh, dtype=float)
+    out = np.zeros_like(s)
+    out[1:] = 6.0 / np.sqrt(s[1:])
+    return out
+
+
+def rotate(theta, v):
+    """``R(theta) v`` for broadcastable ``theta`` (...) and ``v`` (..., 2)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
+
+
+def rotate_t(theta, v):
+    """``R(theta)^T v``."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1]], axis=-1)

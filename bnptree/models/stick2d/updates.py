@@ -1,0 +1,165 @@
+"""Parameter updates of the stick model (docs/model.md section 4): each takes
+``(model, state, data, rng)`` and returns ``(state, n_proposed, n_accepted)``; none modifies
+its input arrays.
+
+Nodes are updated in blocks that are conditionally independent given the rest, so each
+block is one vectorised draw: translations by depth parity (a node's T couples only to its
+parent's and children's), angles by depth parity x frame parity (with the I0 correction,
+theta_kf also couples to theta_rho,f+1 and theta_c,f-1, which still have the other depth
+parity)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...core import tree as _tree
+from ...core.distributions import vonmises_sample
+from ...core.prior import TreePrior
+from .conditionals import (
+    T_conditional,
+    s_T_conditional,
+    s_x_conditional,
+    s_yv_conditional,
+    theta_correction,
+    theta_prior_terms,
+    theta_proposal_terms,
+)
+from .likelihood import sample_latents
+from .state import rotate
+
+__all__ = [
+    "s_yh_elements",
+    "s_yh_get",
+    "s_yh_set",
+    "update_T",
+    "update_growth",
+    "update_missing",
+    "update_s_T",
+    "update_s_x",
+    "update_s_yv",
+    "update_theta",
+    "update_y",
+]
+
+
+def update_y(model, state, data, rng):
+    """y_i | x_i, phi for every marker: Gaussian (MODEL.md section 4)."""
+    I = state.indicators.size
+    return sample_latents(model, state, data, np.arange(I), rng), I, I
+
+
+def update_T(model, state, data, rng):
+    """T_k | rest for all frames, in two vectorised half-sweeps by depth parity."""
+    p = state.parents
+    K1 = p.size
+    depth = _tree.depths(p)
+    for parity in (1, 0):
+        nodes = np.flatnonzero((depth % 2 == parity) & (np.arange(K1) > 0))
+        if nodes.size == 0:
+            continue
+        mean, prec = T_conditional(model, state, data, nodes)
+        T = np.array(state.T)
+        T[nodes] = mean + rng.standard_normal(mean.shape) / np.sqrt(prec)[..., None]
+        state = state.replace(T=T)
+    n = (K1 - 1) * state.T.shape[1]
+    return state, n, n
+
+
+def update_theta(model, state, data, rng, log_correction=theta_correction):
+    """theta_kf: eq. (19) as an independence proposal, MH-corrected by g (docs/model.md
+    section 4).
+
+    Four vectorised quarter-sweeps (depth parity x frame parity) whose sites are
+    conditionally independent. ``log_correction(model, theta, parents)`` is g at every
+    (node, frame) (:func:`~bnptree.models.stick2d.conditionals.theta_correction`).
+    """
+    p = state.parents
+    K1, F = state.theta.shape
+    if K1 == 1:
+        return state, 0, 0
+    depth = _tree.depths(p)
+    a0, b0 = theta_proposal_terms(model, state, data)
+    theta = np.array(state.theta)
+    frames = np.arange(F)
+    n_prop = n_acc = 0
+    for dpar in (1, 0):
+        rows = np.flatnonzero((depth % 2 == dpar) & (np.arange(K1) > 0))
+        if rows.size == 0:
+            continue
+        for fpar in (0, 1):
+            cols = frames[frames % 2 == fpar]
+            a, b = theta_prior_terms(model, theta, p)
+            a = (a + a0)[np.ix_(rows, cols)]
+            b = (b + b0)[np.ix_(rows, cols)]
+            prop = vonmises_sample(np.arctan2(b, a), np.hypot(a, b), rng)
+            n_prop += prop.size
+            g_old = log_correction(model, theta, p)[np.ix_(rows, cols)]
+            cand = np.array(theta)
+            cand[np.ix_(rows, cols)] = prop
+            g_new = log_correction(model, cand, p)[np.ix_(rows, cols)]
+            accept = np.log(rng.random(prop.shape)) < g_new - g_old
+            n_acc += int(accept.sum())
+            block = theta[np.ix_(rows, cols)]
+            theta[np.ix_(rows, cols)] = np.where(accept, prop, block)
+    return state.replace(theta=theta), n_prop, n_acc
+
+
+def _gamma_update(field, conditional, root: bool):
+    def update(model, state, data, rng):
+        shape, rate = conditional(model, state, data)
+        s = np.array(getattr(state, field))
+        start = 0 if root else 1
+        s[start:] = rng.gamma(shape[start:], 1.0 / rate[start:])
+        n = s.size - start
+        return state.replace(**{field: s}), n, n
+
+    update.__name__ = f"update_{field}"
+    update.__doc__ = f"Draw {field} from its Gamma full conditional ({conditional.__name__})."
+    return update
+
+
+update_s_x = _gamma_update("s_x", s_x_conditional, root=False)
+
+
+update_s_yv = _gamma_update("s_yv", s_yv_conditional, root=False)
+
+
+update_s_T = _gamma_update("s_T", s_T_conditional, root=True)
+
+
+def s_yh_elements(state):
+    """The nodes whose s_yh is slice-sampled (all non-root nodes)."""
+    return range(1, state.parents.size)
+
+
+def s_yh_get(state, k):
+    """The slice coordinate u = log s_yh of node k."""
+    return float(np.log(state.s_yh[k]))
+
+
+def s_yh_set(state, k, u):
+    s = np.array(state.s_yh)
+    s[k] = np.exp(u)
+    return state.replace(s_yh=s)
+
+
+def update_growth(model, state, data, rng):
+    """lambda | K by Escobar & West (1995) when the model has a growth prior; else fixed."""
+    gp = model.hyper.growth_prior
+    if gp is None:
+        return state, 0, 0
+    lam = TreePrior(state.growth).update_growth(state.parents.size - 1, state.indicators.size,
+                                                rng, gp[0], gp[1])
+    return state.replace(growth=lam), 1, 1
+
+
+def update_missing(model, state, data, rng):
+    """Imputed x_if ~ N(R y_i + T, I / s_x) at unobserved entries (``missing="impute"``)."""
+    if model.missing != "impute" or not data.has_missing:
+        return state, 0, 0
+    c = state.indicators
+    I, F = data.mask.shape
+    x = (rotate(state.theta[c], state.y[:, None, :]) + state.T[c]
+         + rng.standard_normal((I, F, 2)) / np.sqrt(state.s_x[c])[:, None, None])
+    n = int((~data.mask).sum())
+    return state.replace(x_missing=np.where(data.mask[..., None], 0.0, x)), n, n

@@ -1,0 +1,7 @@
+"""Running chains and keeping their draws: ``sample``, ``resume``, traces, the on-disk store
+and the ArviZ export."""
+
+from .run import resume, sample
+from .trace import Trace, load_trace, read_netcdf
+
+__all__ = ["Trace", "load_trace", "read_netcdf", "resume", "sample"]

@@ -1,0 +1,232 @@
+"""Running chains: ``sample``, ``resume``; seeds, parallel executors, progress, checkpoints.
+
+Each chain gets an independent child seed from ``numpy.random.SeedSequence(seed).spawn``, and
+its whole run depends only on that seed, so results are identical whatever executor or number
+of processes runs the chains, and after an interrupted run is resumed from its checkpoint
+(the store keeps every chain's generator state).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import multiprocessing
+import os
+
+import numpy as np
+
+from ..core.checks import check_int
+from ..core.markers import MarkerData
+from ..engine.kernel import as_move
+from ..engine.protocols import TreeModel
+from ..engine.schedule import default_kernel
+from .progress import progress_bar
+from .trace import (
+    ChainRecord,
+    RecordBuilder,
+    Trace,
+    read_chain,
+    read_run,
+    segment_path,
+    write_run,
+)
+
+__all__ = ["resume", "sample"]
+
+INITS = ("prior", "single")
+
+
+@dataclasses.dataclass
+class _ChainJob:
+    chain: int
+    model: object
+    data: object
+    kernel: object
+    total: int  # tune + draws
+    tune: int
+    start: int  # draws already done
+    state: object  # the state to continue from (None: initialise)
+    init: object
+    rng_state: dict
+    checkpoint: str | None
+    every: int
+    progress: bool
+
+
+def _initial_state(model, data, init, rng):
+    if isinstance(init, str):
+        if init not in INITS:
+            raise ValueError(f"init must be one of {INITS} or a state, got {init!r}")
+        return model.init_state(data, rng, init)
+    if not isinstance(init, model.state_class):
+        raise ValueError(f"init must be one of {INITS} or a state, got {type(init)!r}")
+    return init
+
+
+def _run_chain(job: _ChainJob):
+    """Run one chain from ``job.start`` to ``job.total`` draws; returns its ChainRecord."""
+    model, data, kernel = job.model, job.data, job.kernel
+    rng = np.random.default_rng()
+    rng.bit_generator.state = job.rng_state
+    state = job.state
+    if state is None:
+        state = _initial_state(model, data, job.init, rng)
+    builder = RecordBuilder(job.chain, model)
+    parts = []
+    with progress_bar(job.total, f"chain {job.chain}", enabled=job.progress,
+                      position=job.chain) as bar:
+        bar.update(job.start)
+        for t in range(job.start, job.total):
+            state, info = kernel.step(state, model, data, rng)
+            lp = model.log_joint(state, data)
+            loglik = float(np.sum(model.log_lik_data(state, data)))
+            builder.add(state, lp, loglik, info, warmup=t < job.tune)
+            bar.update(1)
+            if job.progress and (t % 10 == 0 or t + 1 == job.total):
+                acc = " ".join(f"{n}={a / p:.2f}" for n, (p, a) in (info.counts.items()
+                               if info is not None else []) if p and "." not in n)
+                bar.set_postfix_str(f"K={state.parents.size - 1} lp={lp:.1f} {acc}")
+            if job.checkpoint and ((t + 1) % job.every == 0 or t + 1 == job.total):
+                rec = builder.build(rng.bit_generator.state)
+                rec.save(segment_path(job.checkpoint, job.chain, t + 1))
+                parts.append(rec)
+    if len(builder):
+        parts.append(builder.build(rng.bit_generator.state))
+    return ChainRecord.concat(parts) if parts else None
+
+
+def _run(jobs, executor, cores):
+    if executor is not None:
+        if not isinstance(executor, cf.Executor):
+            raise ValueError(f"executor must be a concurrent.futures.Executor, got "
+                             f"{type(executor)!r}")
+        return list(executor.map(_run_chain, jobs))
+    n = len(jobs) if cores is None else min(cores, len(jobs))
+    if n <= 1:
+        return [_run_chain(j) for j in jobs]
+    # fork where the platform has it: scripts need no ``if __name__ == "__main__"`` guard and
+    # user-defined moves need not be importable (OpenBLAS and numpy are fork-safe). Pass an
+    # executor built on another start method to avoid fork.
+    ctx = (multiprocessing.get_context("fork")
+           if "fork" in multiprocessing.get_all_start_methods() else None)
+    with cf.ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
+        return list(pool.map(_run_chain, jobs))
+
+
+def sample(model, data, kernel=None, draws: int = 1000, tune: int = 200, chains: int = 4,
+           seed=None, init="single", progress: bool = True, checkpoint: str | None = None,
+           executor=None, cores: int | None = None, checkpoint_every: int = 50) -> Trace:
+    """Run MCMC chains and return a :class:`~bnptree.trace.Trace`.
+
+    Parameters
+    ----------
+    model
+        A model (e.g. :class:`~bnptree.StickFigureModel`).
+    data : MarkerData
+        The observations.
+    kernel : move, optional
+        Any move or combinator (default: ``default_kernel(model)``).
+    draws, tune : int
+        Kept draws per chain, and warm-up draws before them (kept in the store, flagged).
+    chains : int
+        Number of independent chains.
+    seed : int or SeedSequence, optional
+        Reproduces the run exactly; each chain gets ``SeedSequence(seed).spawn(chains)[c]``.
+    init : {"single", "prior"} or state
+        ``"single"``: one stick holding every marker, fitted to them; ``"prior"``: a draw
+        from the prior; or a given state (used for every chain).
+    progress : bool
+        A progress bar per chain (sticks, log joint, acceptance rates).
+    checkpoint : str, optional
+        A directory: every ``checkpoint_every`` draws each chain appends its new draws and
+        its generator state atomically. ``resume(path, draws=...)`` continues the run.
+    executor : concurrent.futures.Executor, optional
+        Runs the chains (e.g. ``dask.distributed.Client.get_executor()``); default: a process
+        pool of ``cores`` processes (all chains in parallel), or in-process for one chain.
+
+    Examples
+    --------
+    >>> import bnptree
+    >>> from bnptree.data import articulated_arm
+    >>> data, _ = articulated_arm()
+    >>> trace = bnptree.sample(bnptree.StickFigureModel(), data, draws=20, tune=5, chains=2,
+    ...                        seed=0, progress=False)
+    >>> trace.posterior["n_sticks"].shape
+    (2, 20)
+    """
+    draws = check_int("draws", draws)
+    tune = check_int("tune", tune, 0)
+    chains = check_int("chains", chains)
+    every = check_int("checkpoint_every", checkpoint_every)
+    if cores is not None:
+        cores = check_int("cores", cores)
+    if not isinstance(model, TreeModel):
+        raise ValueError(f"{type(model).__name__} does not implement the TreeModel protocol "
+                         "(docs/models.md lists what a model provides)")
+    if not isinstance(data, MarkerData) and not hasattr(type(data), "n_markers"):
+        raise ValueError(f"data must be MarkerData (or the model's data type), got "
+                         f"{type(data)!r}")
+    kernel = default_kernel(model) if kernel is None else as_move(kernel)
+    if not isinstance(init, str):
+        _initial_state(model, data, init, None)
+    elif init not in INITS:
+        raise ValueError(f"init must be one of {INITS} or a state, got {init!r}")
+    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    children = ss.spawn(chains)
+    settings = {"draws": draws, "tune": tune, "chains": chains, "entropy": ss.entropy,
+                "checkpoint_every": every}
+    if checkpoint is not None:
+        if os.path.exists(os.path.join(checkpoint, "run.pkl")):
+            raise ValueError(f"{checkpoint} already holds a run; use bnptree.resume() or "
+                             "choose another directory")
+        write_run(checkpoint, {"model": model, "data": data, "kernel": kernel, "init": init,
+                               "settings": settings, "children": children,
+                               "state_class": (model.state_class.__module__,
+                                               model.state_class.__qualname__)})
+    jobs = [_ChainJob(c, model, data, kernel, tune + draws, tune, 0, None, init,
+                      np.random.default_rng(children[c]).bit_generator.state, checkpoint,
+                      every, progress) for c in range(chains)]
+    records = _run(jobs, executor, cores)
+    return Trace(records, model, data, model.state_class, settings)
+
+
+def resume(path: str, draws: int, progress: bool = True, executor=None,
+           cores: int | None = None) -> Trace:
+    """Continue the run stored at ``path`` until every chain has ``draws`` kept draws.
+
+    The result equals, bit for bit, an uninterrupted run of ``draws`` draws with the same
+    seed. Chains that already have that many draws are left as they are.
+    """
+    import importlib
+
+    draws = check_int("draws", draws)
+    run = read_run(path)
+    st = run["settings"]
+    module, name = run["state_class"]
+    state_class = getattr(importlib.import_module(module), name)
+    total = st["tune"] + draws
+    jobs, have = [], []
+    for c in range(st["chains"]):
+        rec = read_chain(path, c)
+        done = 0 if rec is None else rec.n_draws
+        if rec is None:
+            rng_state = np.random.default_rng(run["children"][c]).bit_generator.state
+            state = None
+        else:
+            rng_state = rec.rng_state
+            state = state_class(**rec.state_fields(rec.n_draws - 1))
+        have.append(rec)
+        # a chain that already has enough draws (e.g. it ran ahead before a kill) is kept
+        jobs.append(_ChainJob(c, run["model"], run["data"], run["kernel"], max(total, done),
+                              st["tune"], done, state, run["init"], rng_state, path,
+                              st["checkpoint_every"], progress))
+    todo = [j for j in jobs if j.start < j.total]
+    new = dict(zip([j.chain for j in todo], _run(todo, executor, cores), strict=True))
+    records = []
+    for c, old in enumerate(have):
+        parts = [r for r in (old, new.get(c)) if r is not None]
+        records.append(ChainRecord.concat(parts))
+    settings = dict(st, draws=max(draws, st["draws"]))
+    run["settings"] = settings
+    write_run(path, run)
+    return Trace(records, run["model"], run["data"], state_class, settings)

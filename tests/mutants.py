@@ -1,0 +1,42 @@
+"""Planted mutants: each overrides one method of a correct move with a known error, so the
+statistical tests can show that they catch it (docs/diagnostics.md)."""
+
+import numpy as np
+
+from bnptree.engine.moves import GibbsIndicators, NeighbourSplitMerge, SplitMerge
+from bnptree.engine.restricted import LOG_SPLIT_TYPE
+from bnptree.models.stick2d.moves import Rotations
+
+
+class PaperWeights(GibbsIndicators):
+    """The paper's Gibbs weights: n_k for an existing node and lambda / (K + 1) per parent,
+    without the path factors of the exact tree prior."""
+
+    def log_prior_weights(self, parents, counts, alive, growth):
+        K = int(alive.sum()) - 1
+        existing = np.full(parents.size, -np.inf)
+        new = np.full(parents.size, -np.inf)
+        live = np.flatnonzero(alive)
+        existing[live[1:]] = np.log(counts[live[1:]])
+        new[live] = np.log(growth) - np.log(K + 1.0)
+        return existing, new
+
+
+class UncorrectedRotations(Rotations):
+    """The paper's rotation update: eq. (19) accepted without the I0 correction g."""
+
+    def log_correction(self, model, theta, parents):
+        return np.zeros(theta.shape)
+
+
+class _NoChildAssignment:
+    def log_split_choice(self, n_children):
+        return LOG_SPLIT_TYPE  # the 2^-n of the children's assignment left out
+
+
+class SplitMergeNoChildAssignment(_NoChildAssignment, SplitMerge):
+    """Split-merge without the child-assignment probability in its acceptance ratio."""
+
+
+class NeighbourNoChildAssignment(_NoChildAssignment, NeighbourSplitMerge):
+    """The neighbour split-merge without the child-assignment probability."""
