@@ -1,4 +1,4 @@
-"""Speed of the sampler: one table, printed (issue 7).
+"""Speed of the sampler: one table, printed.
 
     bnptree bench [--quick]        (or: python benchmarks/run.py [--quick])
 
@@ -17,6 +17,8 @@ import sys
 import time
 
 import numpy as np
+
+from .engine.moves import SplitMergeBase
 
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -81,7 +83,7 @@ def per_move_table(label, model, data, state, repeat, rng):
             note = f"   (per call; runs on {move.probability:.0%} of the sweeps)"
             move = move.move
             name = move.name.replace("split-merge-", "") + (
-                f" s={move.n_scans}" if hasattr(move, "n_scans") else "")
+                f" s={move.n_scans}" if isinstance(move, SplitMergeBase) else "")
         ms = 1e3 * time_call(call(move), repeat)
         print(f"  {label:24s} {name:16s} {ms:10.2f}{note}")
     # the neighbour split-merge with other launch lengths, not part of the full sweep below

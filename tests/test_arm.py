@@ -72,7 +72,7 @@ def test_parameter_moves_recover_lengths_and_angles_with_the_tree_fixed():
 
 @pytest.mark.slow
 def test_default_kernel_recovers_the_arm_from_a_single_stick():
-    """Issue 5's recovery test: 4 chains from the single-node start, default kernel."""
+    """Recovery: 4 chains from the single-node start, default kernel."""
     from bnptree import sample
     from bnptree.core.tree import canonical_form
     from bnptree.diagnostics import adjusted_rand_index
@@ -132,5 +132,4 @@ def test_neighbour_split_merge_proposes_the_way_out_of_the_three_stick_trap():
     assert max(gain2) < max(gain3) - 100, (gain3, gain2)
     # and they are accepted: with the launch refinement (sticks turned to their best common
     # rotation) and the length's Laplace proposal, 3 of these 20 have log acceptance > 0
-    # (on the code before them, none of these 20; 1 of 40 in a longer run)
     assert max(log_acc) > 0, log_acc

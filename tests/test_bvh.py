@@ -43,7 +43,7 @@ def test_walker_markers_like_the_papers_walking_man():
     data = load(WALK)
     assert data.positions.shape == (40, 35, 2)
     assert data.labels.min() == 1 and np.all(np.bincount(data.labels)[1:] >= 1)
-    # per-frame centring and an invertible scale (MODEL.md section 8)
+    # per-frame centring and an invertible scale (docs/model.md section 8)
     np.testing.assert_allclose(data.positions.mean(axis=0), 0.0, atol=1e-12)
     raw = load_bvh(WALK, normalize=False)
     np.testing.assert_allclose(data.to_original(data.positions), raw.positions, atol=1e-9)

@@ -1,6 +1,7 @@
-"""Every example runs in its fast mode."""
+"""Every example runs in its fast mode, and the recipes' examples show what they claim."""
 
 import os
+import re
 import subprocess
 import sys
 
@@ -9,12 +10,39 @@ import pytest
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples")
 
 
+def _custom_move(out):
+    # the user's move passes its Geweke test and the broken copy fails it
+    good, bad = (float(v) for v in re.search(r"the move ([\d.]+), the broken copy ([\d.]+)",
+                                              out).groups())
+    assert good < 4.0 < bad, out
+    assert "lambda: posterior mean" in out
+
+
+def _toy_model(out):
+    # the user's model: its default kernel passes the Geweke test and the fit finds the
+    # simulated number of clusters
+    assert float(re.search(r"max \|z\| = ([\d.]+)", out).group(1)) < 4.0, out
+    true, mean = re.search(r"true number of clusters (\d+); posterior mean ([\d.]+)",
+                           out).groups()
+    assert abs(float(mean) - int(true)) < 1.0, out
+
+
+CHECKS = {"custom_move.py": _custom_move, "toy_model.py": _toy_model}
+
+
 @pytest.mark.parametrize("script", sorted(f for f in os.listdir(EXAMPLES) if f.endswith(".py")))
 def test_example_runs(script):
     r = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), "--fast"],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.strip()
+    CHECKS.get(script, lambda out: None)(r.stdout)
+
+
+@pytest.mark.parametrize("script", sorted(CHECKS))
+def test_recipe_examples_stay_short(script):
+    with open(os.path.join(EXAMPLES, script)) as fh:
+        assert len(fh.readlines()) < 100, script
 
 
 def test_benchmark_quick_mode_runs():

@@ -1,4 +1,4 @@
-"""Geweke joint-distribution tests of every parameter move (MODEL.md section 9).
+"""Geweke joint-distribution tests of every parameter move (docs/model.md section 9).
 
 Each move alternates with redrawing the data; the states must match forward draws from the
 joint. The planted mutants (the paper's uncorrected rotation update, an imputation with the

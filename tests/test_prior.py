@@ -260,7 +260,7 @@ def test_bad_arguments_raise():
 
 
 def test_reduced_weights_fast_path_equals_the_path_factor_definition():
-    # the vectorised (ancestor-matrix) weights against the definition of MODEL.md section 1
+    # the vectorised (ancestor-matrix) weights against the definition of docs/model.md section 1
     from bnptree.core import tree as T
 
     rng = np.random.default_rng(5)

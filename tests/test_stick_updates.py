@@ -1,5 +1,5 @@
 """Each full conditional agrees with the log joint: log p(v1|.) - log p(v2|.) equals
-log_joint(v1) - log_joint(v2) for every block (MODEL.md section 4), exactly."""
+log_joint(v1) - log_joint(v2) for every block (docs/model.md section 4), exactly."""
 
 import numpy as np
 import pytest
@@ -177,7 +177,7 @@ def test_param_scan_density_matches_its_draws(setup):
 
 
 def test_theta_with_T_integrated_out_is_von_mises():
-    # MODEL.md section 6 proposal: given y, integrating T_kf out of every factor that holds
+    # docs/model.md section 6 proposal: given y, integrating T_kf out of every factor that holds
     # it leaves a cos(theta) + b sin(theta) + const; checked against 2-D quadrature over T
     from scipy.special import logsumexp
 

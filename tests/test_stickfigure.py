@@ -81,7 +81,7 @@ def test_state_contract_and_prior_simulation():
 
 def test_prior_moments_of_the_base_distribution():
     # the first-frame joint of a root child has mean 0 and variance 1/s_0T (eq. 3); sticks are
-    # about 0.6 long with the paper's hyperparameters (MODEL.md section 8)
+    # about 0.6 long with the paper's hyperparameters (docs/model.md section 8)
     rng = np.random.default_rng(2)
     model = StickFigureModel()
     tree = (np.array([-1, 0, 1]), np.array([1, 1, 2, 2]))

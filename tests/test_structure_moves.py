@@ -1,4 +1,4 @@
-"""Structure moves (MODEL.md sections 1, 5-7): Geweke tests for both models, the planted
+"""Structure moves (docs/model.md sections 1, 5-7): Geweke tests for both models, the planted
 mutants, and invariants checked after every move of a long randomised run."""
 
 import numpy as np
@@ -111,8 +111,8 @@ def test_split_merge_with_the_length_proposal_jacobian_left_out_fails():
     # cases above suffices (|z| 8.5 on root_children; 38.7 with their full run on the
     # default hyperparameters)
     class LengthWithoutJacobian(StickFigureModel):
-        def param_scan(self, state, data, nodes, markers, rng, target=None):
-            out, lq = super().param_scan(state, data, nodes, markers, rng, target)
+        def param_scan(self, state, data, nodes, markers, rng, *, target=None):
+            out, lq = super().param_scan(state, data, nodes, markers, rng, target=target)
             return out, lq + float(np.sum(np.log(out.s_yh[np.asarray(nodes, dtype=int)])))
 
     res = geweke_test(LengthWithoutJacobian(STICK.hyper), moves.SplitMerge(), n_markers=5,

@@ -1,7 +1,7 @@
 """Distributions the model needs: von Mises (stable for kappa in [0, 1e8]), Gamma and Gaussian
 helpers, and a univariate slice sampler (Neal 2003).
 
-``log I0(kappa)`` is always computed as ``log(i0e(kappa)) + kappa`` (MODEL.md section 2), which
+``log I0(kappa)`` is always computed as ``log(i0e(kappa)) + kappa`` (docs/model.md section 2), which
 neither overflows for large kappa nor loses precision for small kappa.
 """
 
@@ -72,7 +72,7 @@ def vonmises_sample(mu, kappa, rng: np.random.Generator, size=None) -> np.ndarra
 
 
 def vonmises_product(mu1, kappa1, mu2, kappa2) -> tuple[np.ndarray, np.ndarray]:
-    """The product of two von Mises factors as one von Mises (MODEL.md section 2).
+    """The product of two von Mises factors as one von Mises (docs/model.md section 2).
 
     ``kappa1 e^{i mu1} + kappa2 e^{i mu2} = r e^{i mu}``; returns ``(mu, r)``. The product of
     the two densities is ``vM(mu, r)`` times ``I0(r) / (2 pi I0(kappa1) I0(kappa2))``.
@@ -100,6 +100,7 @@ def slice_sample(
     x0: float,
     log_density: Callable[[float], float],
     rng: np.random.Generator,
+    *,
     width: float = 1.0,
     max_steps: int = 32,
     lower: float = -np.inf,

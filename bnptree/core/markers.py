@@ -50,7 +50,7 @@ class MarkerData:
     True
     """
 
-    def __init__(self, positions, names: Sequence[str] | None = None, frame_rate=None,
+    def __init__(self, positions, *, names: Sequence[str] | None = None, frame_rate=None,
                  labels=None, offset=None, scale: float = 1.0, _checked: bool = False):
         x = np.array(positions, dtype=float)
         if not _checked:

@@ -1,4 +1,4 @@
-"""The nonparametric prior over trees (paper section 2.2, MODEL.md section 1).
+"""The nonparametric prior over trees (paper section 2.2, docs/model.md section 1).
 
 The paper defines the prior by a sequential process: a Chinese restaurant process with growth
 ``lambda`` whose new tables become nodes attached uniformly below the root or an existing node,
@@ -7,7 +7,7 @@ with the data permuted at random at the end. Marginalising that order gives the 
     P(c, rho | lambda) = lambda^K Gamma(lambda) / Gamma(lambda + I) / K! * prod_k n_k! / N_k
 
 which :meth:`TreePrior.log_prob` evaluates in O(K). :meth:`TreePrior.gibbs_weights` are the
-exact ratios of that density for moving one datum (MODEL.md section 1, "Consequences").
+exact ratios of that density for moving one datum (docs/model.md section 1, "Consequences").
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def _check_growth(growth) -> float:
 
 @dataclass(frozen=True)
 class GibbsWeights:
-    """Log prior weights for re-assigning one datum (MODEL.md section 1).
+    """Log prior weights for re-assigning one datum (docs/model.md section 1).
 
     Attributes
     ----------
@@ -114,7 +114,7 @@ class TreePrior:
 
     # -- density --------------------------------------------------------------------------
     def log_prob(self, parents, indicators, growth: float | None = None) -> float:
-        """Exact log P(c, rho | lambda) of MODEL.md section 1, O(K + I).
+        """Exact log P(c, rho | lambda) of docs/model.md section 1, O(K + I).
 
         ``growth`` overrides ``self.growth`` (useful when updating lambda).
         """
@@ -184,7 +184,7 @@ class TreePrior:
         return existing, new
 
     def gibbs_weights(self, parents, indicators, i: int) -> GibbsWeights:
-        """Exact log prior weights for re-assigning datum ``i`` (MODEL.md section 1).
+        """Exact log prior weights for re-assigning datum ``i`` (docs/model.md section 1).
 
         The datum is removed first (all counts are taken without it). If it was the only
         member of a leaf, that leaf is removed and the weights refer to the reduced tree
@@ -219,7 +219,7 @@ class TreePrior:
         """One Escobar & West (1995) auxiliary-variable update of lambda ~ Gamma(a, rate b).
 
         lambda enters the prior only through ``lambda^K Gamma(lambda) / Gamma(lambda + I)``
-        (MODEL.md section 1), so the Dirichlet-process update applies unchanged: draw
+        (docs/model.md section 1), so the Dirichlet-process update applies unchanged: draw
         ``eta ~ Beta(lambda + 1, I)``, then lambda from the two-component Gamma mixture.
         Returns the new value (``self.growth`` is not changed); ``growth`` overrides the
         current value.

@@ -1,4 +1,4 @@
-"""Trees over nodes, held as arrays (MODEL.md notation).
+"""Trees over nodes, held as arrays (docs/model.md notation).
 
 A tree with K non-root nodes is a ``parents`` array of length K+1 with ``parents[0] == -1``
 (node 0 is the root, which holds no data) and ``parents[k]`` in 0..K for k >= 1. Data are
@@ -161,7 +161,7 @@ def ancestor_matrix(parents) -> np.ndarray:
     """``M[k, a] = 1`` when a is k or one of its ancestors, the root excluded (read-only,
     cached per tree). ``M.T @ counts`` gives the subtree sizes of the non-root nodes and
     ``M @ v`` sums v along every path to the root: the vectorised form of the Gibbs path
-    factors (MODEL.md section 1)."""
+    factors (docs/model.md section 1)."""
     p = np.ascontiguousarray(parents, dtype=np.int64)
     return _ancestors_cached(p.tobytes())
 

@@ -262,7 +262,7 @@ def _allocate(bvh, n_markers, min_bone, layout):
     return bones[keep], [names[k] for k in keep], np.array(counts)[keep]
 
 
-def virtual_markers(bvh: BVH, frames, n_markers: int = 40, min_bone: float = 0.1,
+def virtual_markers(bvh: BVH, frames, *, n_markers: int = 40, min_bone: float = 0.1,
                     marker_offset: float = 0.05, seed: int = 0, layout="length"):
     """3-D virtual optical markers (I, F, 3) on the bones, their bone labels and names.
 
@@ -302,7 +302,7 @@ def _place_markers(bvh, pos, rot, n_markers, min_bone, marker_offset, seed, layo
 
 
 @reader("bvh", (".bvh",), "BVH motion capture, with virtual markers on the bones")
-def load_bvh(path, n_markers: int = 40, n_frames: int | None = 35, start: int = 1,
+def load_bvh(path, *, n_markers: int = 40, n_frames: int | None = 35, start: int = 1,
              stop: int | None = None, view="side", up: str = "Y", min_bone: float = 0.1,
              marker_offset: float = 0.05, seed: int = 0, normalize: bool = True,
              scale="auto", layout="length"):

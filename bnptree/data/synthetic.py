@@ -13,7 +13,7 @@ __all__ = ["articulated_arm"]
 ARM_LENGTHS = (0.65, 0.6, 0.6, 0.55)
 
 
-def articulated_arm(seed: int = 0, n_frames: int = 33, markers_per_stick: int = 8,
+def articulated_arm(seed: int = 0, *, n_frames: int = 33, markers_per_stick: int = 8,
                     noise: float = 0.03, bend: float = 2.6, sweep: float = 0.5 * np.pi):
     """The 4-stick, 4-joint articulated arm, in model units: ``(data, truth)``.
 

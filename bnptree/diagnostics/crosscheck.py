@@ -72,9 +72,9 @@ def _ensemble_se(x) -> np.ndarray:
     return x.std(axis=(0, 1)) * np.sqrt(np.maximum(tau, 1.0) / (n_steps * n_walkers))
 
 
-def emcee_crosscheck(model, kernel, state, data, n_draws: int = 4000, n_walkers: int | None = None,
-                     n_emcee_steps: int = 4000, seed: int = 0, burn: float = 0.25
-                     ) -> CrossCheckResult:
+def emcee_crosscheck(model, kernel, state, data, *, n_draws: int = 4000,
+                     n_walkers: int | None = None, n_emcee_steps: int = 4000, seed: int = 0,
+                     burn: float = 0.25) -> CrossCheckResult:
     """Compare a move schedule with emcee on the same log joint, for a fixed tree.
 
     The ``kernel`` (any move; it must keep the tree fixed) runs ``n_draws`` steps from

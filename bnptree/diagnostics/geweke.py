@@ -74,11 +74,11 @@ def _flatten(stats: dict) -> tuple[list[str], np.ndarray]:
     return names, np.concatenate(vals) if vals else np.zeros(0)
 
 
-def geweke_test(model, move, n_markers: int = 5, n_frames: int = 3, n_forward: int = 4000,
+def geweke_test(model, move, *, n_markers: int = 5, n_frames: int = 3, n_forward: int = 4000,
                 n_chains: int = 400, n_steps: int = 20, seed: int = 0, tree=None, mask=None,
                 redraw_latents: bool = True, statistics=None,
                 second_moments: bool = True) -> GewekeResult:
-    """Geweke (2004) joint-distribution test of ``move`` for ``model`` (MODEL.md section 9).
+    """Geweke (2004) joint-distribution test of ``move`` for ``model`` (docs/model.md section 9).
 
     Forward draws of (state, data) from ``model.sample_prior`` are compared with states of
     ``n_chains`` chains, each started from an independent prior draw and alternating
@@ -127,19 +127,19 @@ def geweke_test(model, move, n_markers: int = 5, n_frames: int = 3, n_forward: i
 
     if n_forward < 2 or n_chains < 2 or n_steps < 1:
         raise ValueError("need n_forward >= 2, n_chains >= 2 and n_steps >= 1")
+    # a mask is passed only when given: a model without missing data need not take one
+    prior = {"tree": tree} if mask is None else {"tree": tree, "mask": mask}
     ss = np.random.SeedSequence(seed)
     fwd_rng, chain_rng = (np.random.default_rng(s) for s in ss.spawn(2))
-    names, first = _flatten(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng,
-                                                          tree=tree, mask=mask)))
+    names, first = _flatten(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng, **prior)))
     fwd = np.empty((n_forward, first.size))
     fwd[0] = first
     for t in range(1, n_forward):
-        fwd[t] = _flatten(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng, tree=tree,
-                                                       mask=mask)))[1]
+        fwd[t] = _flatten(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng, **prior)))[1]
     keep = range(n_steps // 2, n_steps)
     chain_means = np.empty((n_chains, first.size))
     for ch in range(n_chains):
-        state, data = model.sample_prior(n_markers, n_frames, chain_rng, tree=tree, mask=mask)
+        state, data = model.sample_prior(n_markers, n_frames, chain_rng, **prior)
         acc = np.zeros(first.size)
         for t in range(n_steps):
             state, _ = move.step(state, model, data, chain_rng)

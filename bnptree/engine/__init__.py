@@ -4,12 +4,14 @@ conjugate, slice, growth)."""
 
 from . import moves  # noqa: F401  (registers the generic moves)
 from .blocks import Block
+from .defaults import ModelDefaults
 from .kernel import Mixture, Repeat, Sequence, Sometimes, as_move
 from .move import Move, MoveInfo, metropolis_accept
 from .protocols import (
     Flippable,
     LaunchRefinable,
     LaunchVariants,
+    Observations,
     Reattachable,
     SplitMergeable,
     TreeModel,
@@ -24,8 +26,10 @@ __all__ = [
     "LaunchRefinable",
     "LaunchVariants",
     "Mixture",
+    "ModelDefaults",
     "Move",
     "MoveInfo",
+    "Observations",
     "Reattachable",
     "Repeat",
     "Sequence",

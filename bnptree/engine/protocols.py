@@ -23,6 +23,7 @@ from .nodes import NodeArrays
 
 __all__ = [
     "Flippable",
+    "Observations",
     "LaunchRefinable",
     "LaunchVariants",
     "Reattachable",
@@ -30,6 +31,23 @@ __all__ = [
     "TreeModel",
     "VectorParameters",
 ]
+
+
+@runtime_checkable
+class Observations(Protocol):
+    """What generic code reads of the data: ``positions`` (I, ...) with NaN where
+    unobserved, the ``mask`` of observed entries, ``n_markers``, ``has_missing`` and the
+    optional ground-truth ``labels`` (I,) (:class:`~bnptree.MarkerData` is one)."""
+
+    positions: np.ndarray
+    mask: np.ndarray
+    labels: np.ndarray | None
+
+    @property
+    def n_markers(self) -> int: ...
+
+    @property
+    def has_missing(self) -> bool: ...
 
 
 @runtime_checkable
@@ -70,7 +88,7 @@ class TreeModel(Protocol):
 
     def init_state(self, data, rng, how: str = "single") -> Any: ...
 
-    def sample_prior(self, n_data: int, n_frames: int, rng, tree=None) -> tuple: ...
+    def sample_prior(self, n_data: int, n_frames: int, rng, *, tree=None) -> tuple: ...
 
     def sample_data(self, state, rng, data=None, latents: bool = True) -> tuple: ...
 
@@ -98,7 +116,7 @@ class SplitMergeable(Protocol):
 
     def fit_nodes(self, state, data, nodes) -> Any: ...
 
-    def param_scan(self, state, data, nodes, markers, rng, target=None) -> tuple: ...
+    def param_scan(self, state, data, nodes, markers, rng, *, target=None) -> tuple: ...
 
 
 @runtime_checkable
@@ -121,7 +139,7 @@ class Reattachable(Protocol):
     """What the sub-tree move needs: re-attach node r under a new parent, redrawing what
     ties it to its parent; returns ``(proposal, log q forward, log q reverse)``."""
 
-    def propose_attachment(self, state, data, r: int, new_parent: int, rng,
+    def propose_attachment(self, state, data, r: int, new_parent: int, rng, *,
                            flip: bool = False) -> tuple: ...
 
 

@@ -167,7 +167,7 @@ def restricted_scan(model, state, data, rx: Restriction, rng, target=None):
             group.add(c[i])
         state = state.replace(indicators=c)
     order = parent_first(state.parents, nodes)
-    state, lq = model.param_scan(state, data, order, rx.touched(), rng, target)
+    state, lq = model.param_scan(state, data, order, rx.touched(), rng, target=target)
     return state, logq + lq
 
 

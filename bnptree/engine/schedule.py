@@ -5,21 +5,27 @@ parameter moves and full schedule; :class:`~bnptree.engine.protocols.TreeModel`)
 from __future__ import annotations
 
 from .kernel import Sequence, Sometimes, as_move
-from .protocols import Flippable
+from .protocols import Flippable, Reattachable, SplitMergeable
 from .registry import make
 
 __all__ = ["default_kernel", "parameter_kernel", "structure_moves"]
 
 
 def structure_moves(model) -> list:
-    """The paper's structure moves (section 3.2.4) and one addition: node indicators
-    (Gibbs), split-merge, on a quarter of the sweeps a split-merge that also re-partitions a
-    neighbouring node (:class:`~bnptree.engine.moves.NeighbourSplitMerge` with 5 launch
-    scans; it takes chains out of local modes with shifted boundaries, docs/moves.md), and
-    sub-tree moves; for :class:`~bnptree.engine.protocols.Flippable` models a chain
-    reversal follows (:class:`~bnptree.engine.moves.ChainReversal`)."""
-    neighbour = Sometimes(make("split-merge-neighbour", n_scans=5), 0.25)
-    structure = ["indicators", "split-merge", neighbour, "subtree"]
+    """The paper's structure moves (section 3.2.4) and one addition, each where the model
+    has what it needs (docs/models.md): node indicators (Gibbs; every model); for
+    :class:`~bnptree.engine.protocols.SplitMergeable` models split-merge and, on a quarter
+    of the sweeps, a split-merge that also re-partitions a neighbouring node
+    (:class:`~bnptree.engine.moves.NeighbourSplitMerge` with 5 launch scans; it takes chains
+    out of local modes with shifted boundaries, docs/moves.md); for
+    :class:`~bnptree.engine.protocols.Reattachable` models sub-tree moves; for
+    :class:`~bnptree.engine.protocols.Flippable` ones a chain reversal
+    (:class:`~bnptree.engine.moves.ChainReversal`)."""
+    structure = ["indicators"]
+    if isinstance(model, SplitMergeable):
+        structure += ["split-merge", Sometimes(make("split-merge-neighbour", n_scans=5), 0.25)]
+    if isinstance(model, Reattachable):
+        structure.append("subtree")
     if isinstance(model, Flippable):
         structure.append("reversal")
     return [as_move(m) for m in structure]

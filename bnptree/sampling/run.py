@@ -16,9 +16,8 @@ import os
 import numpy as np
 
 from ..core.checks import check_int
-from ..core.markers import MarkerData
 from ..engine.kernel import as_move
-from ..engine.protocols import TreeModel
+from ..engine.protocols import Observations, TreeModel
 from ..engine.schedule import default_kernel
 from .progress import progress_bar
 from .trace import (
@@ -36,8 +35,10 @@ __all__ = ["resume", "sample"]
 INITS = ("prior", "single")
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(kw_only=True)
 class _ChainJob:
+    """Everything one chain's run needs (picklable, for process pools)."""
+
     chain: int
     model: object
     data: object
@@ -113,7 +114,7 @@ def _run(jobs, executor, cores):
         return list(pool.map(_run_chain, jobs))
 
 
-def sample(model, data, kernel=None, draws: int = 1000, tune: int = 200, chains: int = 4,
+def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chains: int = 4,
            seed=None, init="single", progress: bool = True, checkpoint: str | None = None,
            executor=None, cores: int | None = None, checkpoint_every: int = 50) -> Trace:
     """Run MCMC chains and return a :class:`~bnptree.trace.Trace`.
@@ -163,7 +164,7 @@ def sample(model, data, kernel=None, draws: int = 1000, tune: int = 200, chains:
     if not isinstance(model, TreeModel):
         raise ValueError(f"{type(model).__name__} does not implement the TreeModel protocol "
                          "(docs/models.md lists what a model provides)")
-    if not isinstance(data, MarkerData) and not hasattr(type(data), "n_markers"):
+    if not isinstance(data, Observations):
         raise ValueError(f"data must be MarkerData (or the model's data type), got "
                          f"{type(data)!r}")
     kernel = default_kernel(model) if kernel is None else as_move(kernel)
@@ -183,14 +184,16 @@ def sample(model, data, kernel=None, draws: int = 1000, tune: int = 200, chains:
                                "settings": settings, "children": children,
                                "state_class": (model.state_class.__module__,
                                                model.state_class.__qualname__)})
-    jobs = [_ChainJob(c, model, data, kernel, tune + draws, tune, 0, None, init,
-                      np.random.default_rng(children[c]).bit_generator.state, checkpoint,
-                      every, progress) for c in range(chains)]
+    jobs = [_ChainJob(chain=c, model=model, data=data, kernel=kernel, total=tune + draws,
+                      tune=tune, start=0, state=None, init=init,
+                      rng_state=np.random.default_rng(children[c]).bit_generator.state,
+                      checkpoint=checkpoint, every=every, progress=progress)
+            for c in range(chains)]
     records = _run(jobs, executor, cores)
     return Trace(records, model, data, model.state_class, settings)
 
 
-def resume(path: str, draws: int, progress: bool = True, executor=None,
+def resume(path: str, draws: int, *, progress: bool = True, executor=None,
            cores: int | None = None) -> Trace:
     """Continue the run stored at ``path`` until every chain has ``draws`` kept draws.
 
@@ -217,9 +220,11 @@ def resume(path: str, draws: int, progress: bool = True, executor=None,
             state = state_class(**rec.state_fields(rec.n_draws - 1))
         have.append(rec)
         # a chain that already has enough draws (e.g. it ran ahead before a kill) is kept
-        jobs.append(_ChainJob(c, run["model"], run["data"], run["kernel"], max(total, done),
-                              st["tune"], done, state, run["init"], rng_state, path,
-                              st["checkpoint_every"], progress))
+        jobs.append(_ChainJob(chain=c, model=run["model"], data=run["data"],
+                              kernel=run["kernel"], total=max(total, done), tune=st["tune"],
+                              start=done, state=state, init=run["init"], rng_state=rng_state,
+                              checkpoint=path, every=st["checkpoint_every"],
+                              progress=progress))
     todo = [j for j in jobs if j.start < j.total]
     new = dict(zip([j.chain for j in todo], _run(todo, executor, cores), strict=True))
     records = []

@@ -24,6 +24,8 @@ dead nodes keep their slot until the end of the sweep, so labels stay fixed whil
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from ...core import tree as _tree
@@ -74,14 +76,14 @@ class GibbsIndicators(Move):
         I = state.indicators.size
         K0 = state.parents.size - 1
         c = np.array(state.indicators)
-        parents = np.array(state.parents)
-        counts = _tree.node_counts(c, K0 + 1)
-        alive = np.ones(K0 + 1, dtype=bool)
         start = np.array(c)
         # likelihood of every datum under every existing node, in one batch
         lik = np.full((I, K0 + 1), -np.inf)
         if K0:
             lik[:, 1:] = model.log_lik_table(state, data)
+        sweep = _Sweep(state=state, c=c, parents=np.array(state.parents),
+                       counts=_tree.node_counts(c, K0 + 1),
+                       alive=np.ones(K0 + 1, dtype=bool), lik=lik)
         order = rng.permutation(I)
         n_blocks = I if self.refresh is None else min(self.refresh, I)
         blocks = np.array_split(order, n_blocks)
@@ -97,29 +99,31 @@ class GibbsIndicators(Move):
             pre_lik = model.log_lik_table(state, data, paired, markers=order, paired=True)
         for b, block in enumerate(blocks):
             drawn = {f: v[b * width:(b + 1) * width] for f, v in pre.items()}
-            pool = _AuxPool(model, state, data, rng, m, block, pre_parent[:width], drawn,
+            pool = _AuxPool(model, sweep.state, data, rng, m, block, pre_parent[:width], drawn,
                             None if pre_lik is None else pre_lik[b:b + 1])
+            alive = sweep.alive
             if alive.size > K0 + 1 or not alive.all():
                 pool.drop_parents(np.flatnonzero(~alive))
-                pool.extend(state, np.flatnonzero(alive[K0 + 1:]) + K0 + 1)
+                pool.extend(sweep.state, np.flatnonzero(alive[K0 + 1:]) + K0 + 1)
             for i in block:
-                state, parents, counts, alive, lik = self._datum(
-                    i, model, state, c, parents, counts, alive, lik, pool, log_m)
+                self._datum(i, model, sweep, pool, log_m)
         moved = np.flatnonzero(c != start)
-        state = state.replace(indicators=c)
-        if not alive.all():
-            state = keep_nodes(model, state, alive)
+        state = sweep.state.replace(indicators=c)
+        if not sweep.alive.all():
+            state = keep_nodes(model, state, sweep.alive)
         if moved.size:  # y redrawn for every datum that changed node
             state = model.sample_latents(state, data, moved, rng)
         return state, MoveInfo.single(self.name, I, moved.size)
 
-    def _datum(self, i, model, state, c, parents, counts, alive, lik, pool, log_m):
-        """The update of datum i's node (``c`` in place); returns the changed sweep arrays."""
+    def _datum(self, i, model, sweep, pool, log_m) -> None:
+        """The update of datum i's node, in ``sweep`` (changed in place)."""
+        state, c, parents, counts, alive, lik = (sweep.state, sweep.c, sweep.parents,
+                                                 sweep.counts, sweep.alive, sweep.lik)
         k = c[i]
         counts[k] -= 1
         if counts[k] == 0 and np.any(parents[alive] == k):
             counts[k] += 1  # internal singleton: stays put (docs/model.md section 1)
-            return state, parents, counts, alive, lik
+            return
         dead = None
         if counts[k] == 0:
             # leaf singleton: its node dies, its parameters take the place of one of its
@@ -153,7 +157,22 @@ class GibbsIndicators(Move):
             pool.refresh(state, j)
             pool.extend(state, [c[i]])
         counts[c[i]] += 1
-        return state, parents, counts, alive, lik
+        sweep.state, sweep.parents, sweep.counts, sweep.alive, sweep.lik = (
+            state, parents, counts, alive, lik)
+
+
+@dataclasses.dataclass
+class _Sweep:
+    """What one Gibbs sweep changes as it visits the data: the state (with nodes born in the
+    sweep), the indicators ``c``, the live tree (``parents``, ``counts``, ``alive``; dead
+    nodes keep their slot until the sweep ends) and the likelihood table ``lik`` (I, K+1)."""
+
+    state: object
+    c: np.ndarray
+    parents: np.ndarray
+    counts: np.ndarray
+    alive: np.ndarray
+    lik: np.ndarray
 
 
 def _draw(logits, rng) -> int:

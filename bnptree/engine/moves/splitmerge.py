@@ -57,7 +57,7 @@ class SplitMergeBase(Move):
 
 @register("split-merge")
 class SplitMerge(SplitMergeBase):
-    """Jain-Neal split-merge proposals on the tree (paper section 3.1.2; MODEL.md section 6).
+    """Jain-Neal split-merge proposals on the tree (paper section 3.1.2; docs/model.md section 6).
 
     Parameters
     ----------

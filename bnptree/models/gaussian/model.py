@@ -198,7 +198,7 @@ class GaussianTreeModel:
         return (moved.replace(mean=mean), lq(mu, m_new[0], p_new[0]),
                 lq(state.mean[r], m_old[0], p_old[0]))
 
-    def param_scan(self, state, data, nodes, markers, rng, target=None):
+    def param_scan(self, state, data, nodes, markers, rng, *, target=None):
         """Conjugate draws of mean, s and t for ``nodes`` in order, with their log density
         (or the density of moving to ``target``'s values)."""
         h = self.hyper
@@ -244,7 +244,7 @@ class GaussianTreeModel:
         return state.replace(mean=mean, s=s, t=t)
 
     # -- simulation -----------------------------------------------------------------------
-    def sample_prior(self, n_data: int, n_dims: int, rng, tree=None, mask=None):
+    def sample_prior(self, n_data: int, n_dims: int, rng, *, tree=None):
         h = self.hyper
         I, D = int(n_data), int(n_dims)
         if h.growth_prior is not None and tree is None:

@@ -13,10 +13,10 @@ from .state import rotate, stick_lengths
 __all__ = ["flip_node", "launch_variants", "propose_attachment"]
 
 
-def propose_attachment(model, state, data, r: int, new_parent: int, rng,
+def propose_attachment(model, state, data, r: int, new_parent: int, rng, *,
                        flip: bool = False):
     """Re-attach node r under ``new_parent`` with T_r redrawn from its Gaussian full
-    conditional there (MODEL.md section 7); with ``flip``, the stick is also turned end
+    conditional there (docs/model.md section 7); with ``flip``, the stick is also turned end
     for end first (:meth:`flip_node`).
 
     Returns ``(proposal, log q(T_new | new parent), log q(T_old | old parent))``.
@@ -38,7 +38,7 @@ def flip_node(model, state, r: int):
     """Turn stick r end for end: theta + pi, y -> (l - y_1, -y_2) for its markers, the
     joint moved to the old distal end. The data's fitted positions are unchanged; it is
     an involution with unit Jacobian (up to the 2 pi wrap of theta), so a move may
-    propose it with a fixed probability. Subtree moves use it (MODEL.md section 7)."""
+    propose it with a fixed probability. Subtree moves use it (docs/model.md section 7)."""
     L = stick_lengths(state.s_yh)
     theta, T, y = np.array(state.theta), np.array(state.T), np.array(state.y)
     T[r] += rotate(theta[r], np.array([L[r], 0.0]))
@@ -56,7 +56,7 @@ def launch_variants(model, state, data, nodes) -> list:
 
     A stick whose parent holds its joint only loosely (a root child when the root's
     s_T is small) has a posterior mode for each orientation; a proposal that mixes
-    both launches reaches either (MODEL.md section 6). Deeper sticks have their joint
+    both launches reaches either (docs/model.md section 6). Deeper sticks have their joint
     pinned at the parent's end, where the flipped launch adds nothing but cost. The
     choice depends only on the launch's tree, which the move builds from the parts of
     the state it leaves unchanged, so forward and reverse densities use the same rule.

@@ -30,7 +30,7 @@ def joint_means(state) -> np.ndarray:
     return ends
 
 
-# -- base distribution G(phi_k | phi_parent) (MODEL.md section 2) -----------------------
+# -- base distribution G(phi_k | phi_parent) (docs/model.md section 2) -----------------------
 def sample_base(model, state, parents, rng) -> NodeArrays:
     """Draw one child's parameters under each node in ``parents`` (eqs. 3-5)."""
     h = model.hyper
@@ -52,7 +52,7 @@ def sample_base(model, state, parents, rng) -> NodeArrays:
 
 def sample_theta_chain(model, theta_parent, rng) -> np.ndarray:
     """theta_k1 ~ vM(theta_rho1, kappa_rho), then frame by frame the normalised product
-    of eq. (5) (MODEL.md section 2), vectorised over the B nodes. The draws are those of
+    of eq. (5) (docs/model.md section 2), vectorised over the B nodes. The draws are those of
     ``vonmises_sample`` (numpy's sampler around 0, shifted and wrapped), inlined because
     this loop is the hot path of the Gibbs auxiliaries."""
     h = model.hyper
@@ -71,7 +71,7 @@ def sample_theta_chain(model, theta_parent, rng) -> np.ndarray:
 
 
 def theta_log_prior(model, theta, theta_parent) -> np.ndarray:
-    """log G(theta_k | theta_parent) per node (eqs. 4-5, normalised; MODEL.md section 2)."""
+    """log G(theta_k | theta_parent) per node (eqs. 4-5, normalised; docs/model.md section 2)."""
     h = model.hyper
     lp = h.kappa_rho * np.cos(theta[:, 0] - theta_parent[:, 0]) - LOG_2PI - log_i0(
         h.kappa_rho)
@@ -103,7 +103,7 @@ def log_base(model, state, nodes=None) -> np.ndarray:
 # -- density --------------------------------------------------------------------------
 def log_prior(model, state) -> float:
     """log p(tree, lambda, phi): the tree prior, lambda's prior, the root's s_T and the
-    base density of every node (MODEL.md sections 1-2)."""
+    base density of every node (docs/model.md sections 1-2)."""
     h = model.hyper
     lp = TreePrior(state.growth).log_prob(state.parents, state.indicators)
     if h.growth_prior is not None:

@@ -48,7 +48,7 @@ def _residuals(model, state, data):
 
 
 def T_conditional(model, state, data, nodes):
-    """Mean (n, F, 2) and precision (n, F) of T_k | rest for ``nodes`` (MODEL.md section 4).
+    """Mean (n, F, 2) and precision (n, F) of T_k | rest for ``nodes`` (docs/model.md section 4).
 
     ``nodes`` must not contain a parent and its child (their conditionals are coupled).
     Precision ``s_rho,T + n_kf s_x + |H_k| s_kT``; mean
@@ -111,7 +111,7 @@ def theta_prior_terms(model, theta, parents):
 
 
 def theta_correction(model, theta, parents):
-    """g(theta_kf) of MODEL.md section 4 at every (node, frame), using ``theta`` as given.
+    """g(theta_kf) of docs/model.md section 4 at every (node, frame), using ``theta`` as given.
 
     ``g = -log I0(r_k,f+1) [f < F] - sum_c log I0(r_cf) [f > 1]`` with
     ``r_k,f+1 = |kappa_nd e^{i theta_kf} + kappa_rho e^{i theta_rho,f+1}|`` and
@@ -189,7 +189,7 @@ def s_yh_terms(state, k, sy, syy):
 
 
 def s_yh_log_conditional(model, state, data, k):
-    """log p(u = log s_yh,k | rest) up to a constant (MODEL.md section 4), as a function of u.
+    """log p(u = log s_yh,k | rest) up to a constant (docs/model.md section 4), as a function of u.
 
     ``a u - b e^u + sum_i log N(y_i1 | 3 e^{-u/2}, e^{-u})
     + sum_c sum_f log N(T_cf | R_kf [6 e^{-u/2}, 0] + T_kf, I / s_kT)``.
@@ -217,7 +217,7 @@ def s_yh_laplace(model, terms, u0: float, max_iter: int = 50):
     (+ const) with c = a_syh + n/2 and C = b_syh + syy/2: the length l = 6 e^{-u/2} enters
     both the markers' mean position along the stick and the children's joints. Where the
     curvature is not negative, Newton steps are replaced by half-unit steps uphill. The
-    split-merge scan proposes u from this Gaussian (MODEL.md section 6): unlike a Gamma in
+    split-merge scan proposes u from this Gaussian (docs/model.md section 6): unlike a Gamma in
     s_yh with the current length held fixed, it moves the length to where the markers and
     the children's joints put it.
     """

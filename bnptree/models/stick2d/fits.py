@@ -1,7 +1,7 @@
 """Deterministic rigid fits of stick parameters to their markers.
 
 Used to start chains (``init="single"``) and, because they depend only on the data and on the
-parts of the state a move leaves unchanged, to build split-merge launch states (MODEL.md
+parts of the state a move leaves unchanged, to build split-merge launch states (docs/model.md
 section 6).
 """
 
@@ -17,7 +17,7 @@ from .scan import theta_prior_terms_node, theta_T_marginal_terms, y_conditional_
 from .state import StickState, rotate, rotate_t, stick_lengths
 
 
-def fit_sticks(model, data, parents, indicators, growth=None, x_missing=None) -> StickState:
+def fit_sticks(model, data, parents, indicators, *, growth=None, x_missing=None) -> StickState:
     """Fit every stick of the tree (parents, indicators) to its markers, in tree order.
 
     Per frame, a stick's angle is the principal axis of its markers (oriented away from its
@@ -117,7 +117,7 @@ def fit_nodes(model, state, data, nodes) -> StickState:
     markers, given everything else; their other precisions are set to the prior means.
 
     Depends only on the data, the assignments and the other nodes' parameters, so it can
-    build split-merge launch states (MODEL.md section 6).
+    build split-merge launch states (docs/model.md section 6).
     """
     h = model.hyper
     X, M, _ = observations(model, state, data)
@@ -139,7 +139,7 @@ def fit_nodes(model, state, data, nodes) -> StickState:
 def align_rotations(model, state, data, nodes, half_width: float = 0.5,
                     n_grid: int = 41) -> StickState:
     """Turn each of ``nodes`` (parents first) to its best common rotation: a launch
-    refinement for split-merge (MODEL.md section 6).
+    refinement for split-merge (docs/model.md section 6).
 
     A stick's angles and its markers' local positions y have a near-symmetry: turning every
     y_i by -d and every theta_kf by +d leaves the data term unchanged, and only the priors

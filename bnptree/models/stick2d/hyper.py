@@ -11,7 +11,7 @@ __all__ = ["StickHyperparameters"]
 
 @dataclasses.dataclass(frozen=True)
 class StickHyperparameters:
-    """Hyperparameters Theta and lambda with the paper's defaults (MODEL.md section 8).
+    """Hyperparameters Theta and lambda with the paper's defaults (docs/model.md section 8).
 
     Gamma priors are given by shape ``a_*`` and rate ``b_*``. ``a_0T, b_0T`` are the root's
     joint precision prior (default: ``a_sT, b_sT``). ``growth_prior`` is None (lambda fixed at

@@ -111,7 +111,7 @@ def log_lik_data(model, state, data: MarkerData) -> np.ndarray:
 
 
 def y_conditional(X, M, Fi, s_x, s_yh, s_yv, T, theta):
-    """Mean and sd of y_i | x_i, phi (MODEL.md section 4), vectorised over markers.
+    """Mean and sd of y_i | x_i, phi (docs/model.md section 4), vectorised over markers.
 
     All node arguments are already gathered per marker (first axis = markers).
     """
@@ -128,7 +128,7 @@ def _unpack(params: NodeArrays):
 
 
 def _woodbury_combine(Fi, s_x, s_yh, s_yv, sumsq, u1, u2):
-    """The closed form of MODEL.md section 3 from the frame sums (all broadcast to (n, B))."""
+    """The closed form of docs/model.md section 3 from the frame sums (all broadcast to (n, B))."""
     sxF = s_x * Fi
     return (Fi * (np.log(s_x) - LOG_2PI)
             - 0.5 * (np.log1p(sxF / s_yh) + np.log1p(sxF / s_yv))
@@ -137,7 +137,7 @@ def _woodbury_combine(Fi, s_x, s_yh, s_yv, sumsq, u1, u2):
 
 
 def woodbury_log_lik(X, M, Fi, params: NodeArrays) -> np.ndarray:
-    """MODEL.md section 3's marginal log likelihood for all (marker, node) pairs.
+    """docs/model.md section 3's marginal log likelihood for all (marker, node) pairs.
 
     X (I, F, 2) with zeros where unobserved, M (I, F) mask, Fi (I,) observed counts; params
     hold B node-parameter sets. Every sum over frames is a matrix product, so the cost is

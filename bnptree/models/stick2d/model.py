@@ -182,10 +182,10 @@ class StickFigureModel:
         return Sequence(*structure_moves(self), *self.parameter_moves())
 
     # -- structure-move support (docs/model.md sections 6-7) --------------------------------
-    def propose_attachment(self, state, data, r: int, new_parent: int, rng,
+    def propose_attachment(self, state, data, r: int, new_parent: int, rng, *,
                            flip: bool = False):
         """Re-attach stick r under ``new_parent`` with T_r redrawn from its conditional."""
-        return attachment.propose_attachment(self, state, data, r, new_parent, rng, flip)
+        return attachment.propose_attachment(self, state, data, r, new_parent, rng, flip=flip)
 
     def flip_node(self, state, r: int):
         """Turn stick r end for end (an involution with unit Jacobian)."""
@@ -195,9 +195,9 @@ class StickFigureModel:
         """The rigid-fit launch and, for root children, the same sticks turned end for end."""
         return attachment.launch_variants(self, state, data, nodes)
 
-    def param_scan(self, state, data, nodes, markers, rng, target=None):
+    def param_scan(self, state, data, nodes, markers, rng, *, target=None):
         """A scan over ``nodes``' parameters (y integrated out) with its log density."""
-        return scan.param_scan(self, state, data, nodes, markers, rng, target)
+        return scan.param_scan(self, state, data, nodes, markers, rng, target=target)
 
     def fit_nodes(self, state, data, nodes):
         """Data-driven parameters for ``nodes`` (rigid fits)."""
@@ -208,10 +208,10 @@ class StickFigureModel:
         return fits.align_rotations(self, state, data, nodes)
 
     # -- simulation and starting states -----------------------------------------------------
-    def sample_prior(self, n_markers: int, n_frames: int, rng: np.random.Generator,
+    def sample_prior(self, n_markers: int, n_frames: int, rng: np.random.Generator, *,
                      tree=None, mask=None) -> tuple[StickState, MarkerData]:
         """Draw (state, data) from the joint (``tree`` fixes the tree, ``mask`` the gaps)."""
-        return simulate.sample_prior(self, n_markers, n_frames, rng, tree, mask)
+        return simulate.sample_prior(self, n_markers, n_frames, rng, tree=tree, mask=mask)
 
     def sample_data(self, state, rng, data: MarkerData | None = None,
                     latents: bool = True) -> tuple[StickState, MarkerData]:

@@ -35,7 +35,7 @@ def T_marginal_canonical(model, state, data, k: int):
     """The Gaussian of T_k (all frames jointly) given theta, the precisions, the parent and
     the children, with the local positions y of k's markers integrated out.
 
-    Each marker contributes ``P^T (R D R^T + I/s_x)^{-1} P`` (the Woodbury form of MODEL.md
+    Each marker contributes ``P^T (R D R^T + I/s_x)^{-1} P`` (the Woodbury form of docs/model.md
     section 3), which couples the frames through the shared y_i. Returns the canonical form:
     the precision matrix Lam (2F, 2F) over the frames' stacked (x, y) coordinates and
     h = Lam @ mean (2F,).
@@ -86,7 +86,7 @@ def theta_T_marginal_terms(model, state, data, k: int, ys=None):
     not depend on theta, and integrating T_kf out leaves ``a cos theta + b sin theta``: a
     von Mises likelihood per frame. With T and theta strongly correlated (a stick turns
     about its joint), this is the proposal that keeps split-merge's reverse densities
-    reasonable (MODEL.md section 6). Returns two (F,) arrays; the prior's neighbour terms
+    reasonable (docs/model.md section 6). Returns two (F,) arrays; the prior's neighbour terms
     (:func:`theta_prior_terms`) are added by the caller. ``ys`` (..., n_k, 2) evaluates them
     for other local positions of k's markers than ``state.y`` (a batch: (..., F) arrays).
     """
@@ -141,9 +141,9 @@ def _mvn_draw_logpdf(h, Lam, rng, value=None):
     return v.reshape(-1, 2), float(logpdf)
 
 
-def param_scan(model, state, data, nodes, markers, rng, target=None):
+def param_scan(model, state, data, nodes, markers, rng, *, target=None):
     """One scan over the parameters of ``nodes`` with y integrated out, returning
-    ``(state, log q)``: the log density of the values it produced (MODEL.md section 6).
+    ``(state, log q)``: the log density of the values it produced (docs/model.md section 6).
 
     For each node in the given order: theta from eq. (19) with T integrated out
     (:func:`theta_T_marginal_terms`, every y_i at its conditional mean; odd, then even

@@ -16,7 +16,7 @@ __all__ = ["init_state", "sample_data", "sample_prior"]
 
 
 # -- simulation -----------------------------------------------------------------------
-def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
+def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator, *,
                  tree=None, mask=None) -> tuple[StickState, MarkerData]:
     """Draw (state, data) from the joint: tree, node parameters in tree order, y, x.
 

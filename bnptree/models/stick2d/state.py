@@ -11,7 +11,7 @@ __all__ = ["StickState", "rotate", "rotate_t", "stick_lengths"]
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class StickState:
-    """The sampler state as arrays (ARCHITECTURE.md contract; node 0 is the root).
+    """The sampler state as arrays (docs/architecture.md; node 0 is the root).
 
     Attributes
     ----------

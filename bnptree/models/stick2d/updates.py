@@ -43,7 +43,7 @@ __all__ = [
 
 
 def update_y(model, state, data, rng):
-    """y_i | x_i, phi for every marker: Gaussian (MODEL.md section 4)."""
+    """y_i | x_i, phi for every marker: Gaussian (docs/model.md section 4)."""
     I = state.indicators.size
     return sample_latents(model, state, data, np.arange(I), rng), I, I
 
