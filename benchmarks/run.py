@@ -1,4 +1,4 @@
-"""The benchmark of issue 7 (the code lives in ``bnptree.bench``; ``bnptree bench`` runs it).
+"""The benchmark (the code lives in ``bnptree.bench``; ``bnptree bench`` runs it).
 
     python benchmarks/run.py [--quick]
 """

@@ -110,6 +110,8 @@ def test_fit_summary_and_plot_end_to_end(arm_file, tmp_path):
     (("summary", "no-such-dir"), "no such trace"),
     (("summary", "docs"), "not a bnptree trace store"),
     (("plot", "docs", "--kind", "pie"), "invalid choice"),
+    (("fit", "README.md", "--model", "stick9d"), "invalid choice"),
+    (("fit", "docs"), "is a folder"),
 ])
 def test_user_errors_print_one_line_and_exit_non_zero(args, words):
     r = run(*args)
@@ -125,3 +127,15 @@ def test_rhat_text_for_stuck_chains():
     assert _rhat_text(1.0123) == " 1.012"
     assert _rhat_text(6.5e15) == " >1000" and _rhat_text(float("inf")) == " >1000"
     assert _rhat_text(float("nan")).strip() == "nan"
+
+
+def test_fit_lists_models_and_formats_from_their_registries(arm_file):
+    r = run("fit", "--help")
+    assert r.returncode == 0
+    assert "--model {stick2d}" in r.stdout
+    for name in ("bvh", "c3d", "csv", "hopkins", "npz"):
+        assert f"{name} (." in r.stdout, name
+    # a reader option the format does not take names the format's options
+    r = run("fit", str(arm_file), "--option", "scale=auto")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "format 'npz' has no option 'scale'; its options: normalize" in r.stderr

@@ -98,3 +98,48 @@ def test_dispatch_errors(tmp_path):
         load(str(q))
     with pytest.raises(ValueError, match="unknown format"):
         load(str(q), format="xlsx")
+
+
+def test_the_format_registry_lists_every_reader_and_checks_options(tmp_path):
+    from bnptree.data import format_of, formats
+
+    assert set(formats()) == {"bvh", "c3d", "csv", "hopkins", "npz"}
+    assert format_of("walk.BVH").name == "bvh" and format_of("x.mat").name == "hopkins"
+    assert "normalize" in formats()["csv"].options()
+    path = tmp_path / "arm.csv"
+    path.write_text("marker,frame,x,y\na,0,0,0\na,1,1,1\nb,0,2,2\nb,1,3,3\n")
+    # an option the reader does not take: the message lists the format's options
+    with pytest.raises(ValueError, match="format 'csv' has no option 'scale'; its options: "
+                                         "normalize, frame_rate"):
+        load(str(path), scale="auto")
+    # an option of the wrong type
+    with pytest.raises(ValueError, match="option 'normalize' takes a bool"):
+        load(str(path), normalize="no")
+    with pytest.raises(ValueError, match="is a folder"):
+        load(str(tmp_path))
+    with pytest.raises(ValueError, match="unknown format 'tsv'"):
+        load(str(path), format="tsv")
+    with pytest.raises(ValueError, match="cannot tell the format"):
+        format_of(tmp_path / "walk.xyz")
+
+
+def test_a_new_format_is_one_decorated_function(tmp_path):
+    from bnptree.data import formats, reader
+    from bnptree.data.loaders import finish
+    from bnptree.data.registry import _FORMATS
+
+    @reader("test-tsv", (".tsv",), "tab-separated test data")
+    def load_tsv(path, normalize: bool = True):
+        raw = np.loadtxt(path).reshape(2, 2, 2)
+        return finish(raw, normalize)
+
+    try:
+        path = tmp_path / "walk.tsv"
+        path.write_text("0 0 1 1\n2 2 3 3\n")
+        assert formats()["test-tsv"].summary == "tab-separated test data"
+        data = load(str(path), normalize=False)
+        np.testing.assert_array_equal(data.positions[1, 1], [3, 3])
+        with pytest.raises(ValueError, match="already read by format 'test-tsv'"):
+            reader("other", (".tsv",))(load_tsv)
+    finally:
+        _FORMATS.pop("test-tsv")

@@ -46,7 +46,7 @@ CASES = {
 # 10 steps per chain (a Geweke chain is exact at every step; 400 chains keep the power)
 SHORT = {"stick-default-kernel", "stick-split-merge-neighbour"}
 # seed 3's forward sample has a heavy tail in T^2 that raises |z| ~ 4.4-4.6 on moves that
-# pass on other seeds (the session-2 note); the reuse case runs on seed 5 (seed 7: max |z| 2.84)
+# pass on other seeds; the reuse case runs on seed 5 (seed 7: max |z| 2.84)
 SEEDS = {"stick-indicators-reuse": 5}
 
 

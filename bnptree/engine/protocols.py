@@ -36,12 +36,14 @@ __all__ = [
 @runtime_checkable
 class Observations(Protocol):
     """What generic code reads of the data: ``positions`` (I, ...) with NaN where
-    unobserved, the ``mask`` of observed entries, ``n_markers``, ``has_missing`` and the
-    optional ground-truth ``labels`` (I,) (:class:`~bnptree.MarkerData` is one)."""
+    unobserved, the ``mask`` of observed entries, ``n_markers``, ``has_missing``, the
+    optional ground-truth ``labels`` (I,), and the name of the coordinate dimension in
+    traces (``coordinate_dim``; :class:`~bnptree.MarkerData` is one)."""
 
     positions: np.ndarray
     mask: np.ndarray
     labels: np.ndarray | None
+    coordinate_dim: str
 
     @property
     def n_markers(self) -> int: ...

@@ -338,8 +338,9 @@ class Trace:
                                for k, v in group.items()}, coords=coords)
 
         pos = np.asarray(self.data.positions)
-        obs_dims = ("marker", "frame", "xy") if pos.ndim == 3 else ("marker", "dim")
-        obs = xr.Dataset({"positions": (obs_dims[: pos.ndim], pos)})
+        # (marker, frame, coordinate) or (marker, coordinate); the data name the coordinate
+        obs_dims = ("marker", "frame")[: pos.ndim - 1] + (self.data.coordinate_dim,)
+        obs = xr.Dataset({"positions": (obs_dims, pos)})
         return {"posterior": ds(self.posterior, dims),
                 "sample_stats": ds(self.sample_stats, {}), "observed_data": obs}
 

@@ -42,12 +42,49 @@ __all__ = ["SplitMerge", "SplitMergeBase"]
 
 
 class SplitMergeBase(Move):
-    """What both split-merge moves share: their options and the probability of a split's
-    structure (:meth:`log_split_choice`)."""
+    """What both split-merge moves share: their options, the probability of a split's
+    structure (:meth:`log_split_choice`), and the step (a template): each proposal comes from
+    :meth:`propose` and is accepted on the joint with datum latents integrated out; after an
+    acceptance the latents of the data whose node changed are redrawn from their
+    conditionals.
+
+    Subclasses set ``parts`` (the names their counts are reported under, the last one for
+    picks that cannot move) and ``min_data``."""
+
+    parts: tuple[str, ...] = ()
+    min_data = 2
 
     def __init__(self, n_scans: int = 3, n_proposals: int = 1):
         self.n_scans = check_int("n_scans", n_scans, 0)
         self.n_proposals = check_int("n_proposals", n_proposals)
+
+    def propose(self, state, model, data, rng):
+        """One proposal: ``(part, proposal, log proposal ratio, nodes whose data moved)``,
+        or None for a pick that cannot move."""
+        raise NotImplementedError
+
+    def step(self, state, model, data, rng):
+        counts = {part: [0, 0] for part in self.parts}
+        if state.indicators.size < self.min_data:
+            return state, MoveInfo()
+        require_split_merge(model, self.name)
+        target = model.log_joint_marginal
+        lp = None
+        for _ in range(self.n_proposals):
+            out = self.propose(state, model, data, rng)
+            if out is None:
+                counts[self.parts[-1]][0] += 1
+                continue
+            kind, new, log_ratio, nodes = out
+            if lp is None:
+                lp = target(state, data)
+            counts[kind][0] += 1
+            lp_new = target(new, data)
+            if metropolis_accept(lp_new - lp + log_ratio, rng):
+                moved = np.flatnonzero(np.isin(state.indicators, nodes))
+                state, lp = model.sample_latents(new, data, moved, rng), lp_new
+                counts[kind][1] += 1
+        return state, MoveInfo.of(self.name, counts)
 
     def log_split_choice(self, n_children: int) -> float:
         """log P(a split's structure): one of three types, and each of the splitting node's
@@ -87,41 +124,18 @@ class SplitMerge(SplitMergeBase):
         return (f"SplitMerge(n_scans={self.n_scans}, n_proposals={self.n_proposals}, "
                 f"shift_probability={self.shift_probability})")
 
-    def step(self, state, model, data, rng):
-        counts = {"split": [0, 0], "merge": [0, 0], "shift": [0, 0], "merge_invalid": [0, 0]}
-        I = state.indicators.size
-        if I < 2:
-            return state, MoveInfo()
-        require_split_merge(model, "split-merge")
-        # the target is the joint with datum latents integrated out; the latents of the
-        # data whose node changed are redrawn from their conditionals after an acceptance
-        target = model.log_joint_marginal
-        lp = None
-        for _ in range(self.n_proposals):
-            i, j = (int(v) for v in rng.choice(I, 2, replace=False))
-            if lp is None:
-                lp = target(state, data)
-            if state.indicators[i] == state.indicators[j]:
-                new, log_ratio = self._split(state, model, data, rng, i, j)
-                kind = "split"
-            elif pair_top(state.parents, int(state.indicators[i]),
-                           int(state.indicators[j])) is None:
-                counts["merge_invalid"][0] += 1
-                continue
-            elif rng.random() < self.shift_probability:
-                new, log_ratio = self._shift(state, model, data, rng, i, j)
-                kind = "shift"
-            else:
-                new, log_ratio = self._merge(state, model, data, rng, i, j)
-                kind = "merge"
-            counts[kind][0] += 1
-            lp_new = target(new, data)
-            if metropolis_accept(lp_new - lp + log_ratio, rng):
-                moved = np.flatnonzero(np.isin(state.indicators,
-                                               [state.indicators[i], state.indicators[j]]))
-                state, lp = model.sample_latents(new, data, moved, rng), lp_new
-                counts[kind][1] += 1
-        return state, MoveInfo.of(self.name, counts)
+    parts = ("split", "merge", "shift", "merge_invalid")
+
+    def propose(self, state, model, data, rng):
+        i, j = (int(v) for v in rng.choice(state.indicators.size, 2, replace=False))
+        u, v = int(state.indicators[i]), int(state.indicators[j])
+        if u == v:
+            return ("split", *self._split(state, model, data, rng, i, j), [u])
+        if pair_top(state.parents, u, v) is None:
+            return None
+        if rng.random() < self.shift_probability:
+            return ("shift", *self._shift(state, model, data, rng, i, j), [u, v])
+        return ("merge", *self._merge(state, model, data, rng, i, j), [u, v])
 
     # -- split ----------------------------------------------------------------------------
     def _split(self, state, model, data, rng, i, j):

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..move import MoveInfo, metropolis_accept
 from ..registry import register
 from ..restricted import (
     Restriction,
@@ -38,7 +37,6 @@ from ..restricted import (
     merge_structure,
     pair_top,
     propose,
-    require_split_merge,
     split_structure,
 )
 from .splitmerge import SplitMergeBase
@@ -74,38 +72,23 @@ class NeighbourSplitMerge(SplitMergeBase):
     def __repr__(self) -> str:
         return f"NeighbourSplitMerge(n_scans={self.n_scans}, n_proposals={self.n_proposals})"
 
-    def step(self, state, model, data, rng):
-        counts = {"split": [0, 0], "merge": [0, 0], "invalid": [0, 0]}
-        I = state.indicators.size
-        if I < 3:
-            return state, MoveInfo()
-        require_split_merge(model, "split-merge-neighbour")
-        target = model.log_joint_marginal
-        lp = None
-        for _ in range(self.n_proposals):
-            i, j = (int(v) for v in rng.choice(I, 2, replace=False))
-            c, p = state.indicators, state.parents
-            u, v = int(c[i]), int(c[j])
-            top = u if u == v else pair_top(p, u, v)
-            nbrs = [] if top is None else _neighbours(p, top, [u, v])
-            if not nbrs:
-                counts["invalid"][0] += 1
-                continue
-            w = nbrs[int(rng.integers(len(nbrs)))]
-            in_w = np.flatnonzero(c == w)
-            l = int(in_w[rng.integers(in_w.size)])
-            if lp is None:
-                lp = target(state, data)
-            kind = "split" if u == v else "merge"
-            move = self._split if u == v else self._merge
-            new, log_ratio = move(state, model, data, rng, i, j, w, l)
-            counts[kind][0] += 1
-            lp_new = target(new, data)
-            if metropolis_accept(lp_new - lp + log_ratio, rng):
-                moved = np.flatnonzero(np.isin(c, [u, v, w]))
-                state, lp = model.sample_latents(new, data, moved, rng), lp_new
-                counts[kind][1] += 1
-        return state, MoveInfo.of(self.name, counts)
+    parts = ("split", "merge", "invalid")
+    min_data = 3
+
+    def propose(self, state, model, data, rng):
+        i, j = (int(v) for v in rng.choice(state.indicators.size, 2, replace=False))
+        c, p = state.indicators, state.parents
+        u, v = int(c[i]), int(c[j])
+        top = u if u == v else pair_top(p, u, v)
+        nbrs = [] if top is None else _neighbours(p, top, [u, v])
+        if not nbrs:
+            return None
+        w = nbrs[int(rng.integers(len(nbrs)))]
+        in_w = np.flatnonzero(c == w)
+        l = int(in_w[rng.integers(in_w.size)])
+        move = self._split if u == v else self._merge
+        return ("split" if u == v else "merge", *move(state, model, data, rng, i, j, w, l),
+                [u, v, w])
 
     @staticmethod
     def _log_anchor(state, w):

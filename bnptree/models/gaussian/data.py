@@ -36,5 +36,10 @@ class PointData:
     def n_dims(self) -> int:
         return self.positions.shape[1]
 
+    @property
+    def coordinate_dim(self) -> str:
+        """The name of the coordinate dimension in traces."""
+        return "dim"
+
     def __repr__(self) -> str:
         return f"PointData(I={self.n_markers}, D={self.n_dims})"

@@ -320,6 +320,7 @@ class GaussianTreeModel:
         return ["mean (" + ", ".join(f"{v:.3g}" for v in m) + ")" for m in state.mean]
 
     def trace_dims(self, data) -> dict:
-        return {"node_mean": ["node", "dim"], "marker_mean": ["marker", "dim"],
+        dim = data.coordinate_dim
+        return {"node_mean": ["node", dim], "marker_mean": ["marker", dim],
                 "marker_depth": ["marker"]}
 
