@@ -2,6 +2,7 @@
 and the ArviZ export."""
 
 from .run import resume, sample
-from .trace import Trace, load_trace, read_netcdf
+from .store import load_trace
+from .trace import Trace, read_netcdf
 
 __all__ = ["Trace", "load_trace", "read_netcdf", "resume", "sample"]

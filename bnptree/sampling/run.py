@@ -20,15 +20,9 @@ from ..engine.kernel import as_move
 from ..engine.protocols import Observations, TreeModel
 from ..engine.schedule import default_kernel
 from .progress import progress_bar
-from .trace import (
-    ChainRecord,
-    RecordBuilder,
-    Trace,
-    read_chain,
-    read_run,
-    segment_path,
-    write_run,
-)
+from .record import ChainRecord, RecordBuilder
+from .store import read_chain, read_run, segment_path, write_run
+from .trace import Trace
 
 __all__ = ["resume", "sample"]
 
