@@ -22,6 +22,7 @@ from .models.stick2d.moves import (
     LocalPositions,
     NoisePrecisions,
     Rotations,
+    Scales,
     Translations,
     VerticalPrecisions,
 )
@@ -40,6 +41,7 @@ __all__ = [
     "NeighbourSplitMerge",
     "NoisePrecisions",
     "Rotations",
+    "Scales",
     "Slice",
     "SplitMerge",
     "SubtreeMove",

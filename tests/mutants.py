@@ -3,9 +3,10 @@ statistical tests can show that they catch it (docs/diagnostics.md)."""
 
 import numpy as np
 
+from bnptree.engine.move import MoveInfo
 from bnptree.engine.moves import GibbsIndicators, NeighbourSplitMerge, SplitMerge
 from bnptree.engine.restricted import LOG_SPLIT_TYPE
-from bnptree.models.stick2d.moves import Rotations
+from bnptree.models.stick2d.moves import Rotations, Scales
 
 
 class PaperWeights(GibbsIndicators):
@@ -40,3 +41,18 @@ class SplitMergeNoChildAssignment(_NoChildAssignment, SplitMerge):
 
 class NeighbourNoChildAssignment(_NoChildAssignment, NeighbourSplitMerge):
     """The neighbour split-merge without the child-assignment probability."""
+
+
+class ScalesWithoutTheRoot(Scales):
+    """omega drawn as if the root's joint precision s_0T were not a length-type precision:
+    its shape a_0T and its rate term b_0T s_0T left out."""
+
+    def step(self, state, model, data, rng):
+        h = model.hyper
+        a0, b0 = h.scale_prior
+        K = state.parents.size - 1
+        shape = a0 + K * (h.a_syh + h.a_syv + h.a_sT)
+        rate = (b0 + h.b_syh * state.s_yh[1:].sum() + h.b_syv * state.s_yv[1:].sum()
+                + h.b_sT * state.s_T[1:].sum())
+        omega = float(rng.gamma(shape, 1.0 / rate))
+        return state.replace(omega=omega), MoveInfo.single(self.name, 1, 1)

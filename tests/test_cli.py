@@ -136,6 +136,6 @@ def test_fit_lists_models_and_formats_from_their_registries(arm_file):
     for name in ("bvh", "c3d", "csv", "hopkins", "npz"):
         assert f"{name} (." in r.stdout, name
     # a reader option the format does not take names the format's options
-    r = run("fit", str(arm_file), "--option", "scale=auto")
+    r = run("fit", str(arm_file), "--option", "plane=xz")
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert "format 'npz' has no option 'scale'; its options: normalize" in r.stderr
+    assert "format 'npz' has no option 'plane'; its options: normalize, centre, scale" in r.stderr

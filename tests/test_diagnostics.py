@@ -22,8 +22,8 @@ class DoubledShapeNoise(moves.NoisePrecisions):
         return state.replace(s_x=s), moves.MoveInfo.single("s_x", 1, 1)
 
 
-def problem():
-    return MODEL.sample_prior(4, 3, np.random.default_rng(3), tree=TREE)
+def problem(model=MODEL):
+    return model.sample_prior(4, 3, np.random.default_rng(3), tree=TREE)
 
 
 @pytest.mark.slow
@@ -35,6 +35,18 @@ def test_parameter_moves_agree_with_emcee():
     assert 0.1 < res.emcee_acceptance < 0.6
     # the kernel's posterior sds match emcee's within 15%
     np.testing.assert_allclose(res.kernel_sd, res.emcee_sd, rtol=0.15)
+
+
+@pytest.mark.slow
+def test_parameter_moves_with_learned_scales_agree_with_emcee():
+    # the scales omega and nu (docs/model.md section 8) are among the compared parameters
+    model = StickFigureModel(a_sx=1000.0, b_sx=1.0, scale_prior=(20.0, 20.0))
+    state, data = problem(model)
+    res = emcee_crosscheck(model, parameter_kernel(model), state, data, n_draws=6000,
+                           n_emcee_steps=3000, seed=1)
+    assert any(n.startswith("log omega") for n in res.names), res.names
+    assert any(n.startswith("log nu") for n in res.names), res.names
+    assert res.max_abs_z < 4.5, res.summary()
 
 
 @pytest.mark.slow

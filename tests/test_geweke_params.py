@@ -7,9 +7,9 @@ wrong variance) must fail the same test, which shows the test has power.
 
 import numpy as np
 import pytest
-from mutants import UncorrectedRotations
+from mutants import ScalesWithoutTheRoot, UncorrectedRotations
 
-from bnptree import StickFigureModel, moves
+from bnptree import Repeat, StickFigureModel, moves, parameter_kernel
 from bnptree.diagnostics import geweke_test
 from bnptree.models.stick2d import rotate
 
@@ -17,6 +17,8 @@ TREE = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 3, 3]))  # a chain and a for
 MASK = np.ones((5, 3), dtype=bool)
 MASK[0, 1] = MASK[3, 2] = MASK[4, 0] = False
 COUPLED = StickFigureModel(kappa_rho=3.0, kappa_nd=3.0)  # angles strongly tied
+# the learned scales (docs/model.md section 8), with a prior narrow enough for forward draws
+SCALED = StickFigureModel(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0))
 RUN = dict(n_forward=4000, n_chains=400, n_steps=20)
 
 
@@ -42,6 +44,8 @@ CASES = {
     "s_T": (moves.JointPrecisions(), COUPLED, {}),
     "s_yh": (moves.LengthPrecisions(), COUPLED, {}),
     "growth": (moves.Growth(), StickFigureModel(growth_prior=(2.0, 1.0)), dict(tree=None)),
+    "scales": (Repeat(moves.Scales(), 3), SCALED, {}),
+    "parameter-kernel-scales": (parameter_kernel(SCALED), SCALED, {}),
     "impute": (moves.Impute(), StickFigureModel(missing="impute"),
                dict(mask=MASK, redraw_latents=False)),
     "y-with-missing": (moves.LocalPositions(), StickFigureModel(),
@@ -64,6 +68,13 @@ def test_rotation_without_the_I0_correction_fails():
     res = geweke_test(COUPLED, UncorrectedRotations(), seed=2, tree=TREE, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith(("mean_cos", "cos_"))
+
+
+@pytest.mark.slow
+def test_scales_without_the_roots_precision_fail():
+    res = geweke_test(SCALED, Repeat(ScalesWithoutTheRoot(), 3), seed=2, tree=TREE, **RUN)
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].startswith(("log_omega", "s_T", "s_yv", "s_yh", "length"))
 
 
 @pytest.mark.slow

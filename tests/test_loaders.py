@@ -109,9 +109,14 @@ def test_the_format_registry_lists_every_reader_and_checks_options(tmp_path):
     path = tmp_path / "arm.csv"
     path.write_text("marker,frame,x,y\na,0,0,0\na,1,1,1\nb,0,2,2\nb,1,3,3\n")
     # an option the reader does not take: the message lists the format's options
-    with pytest.raises(ValueError, match="format 'csv' has no option 'scale'; its options: "
-                                         "normalize, frame_rate"):
-        load(str(path), scale="auto")
+    with pytest.raises(ValueError, match="format 'csv' has no option 'plane'; its options: "
+                                         "normalize, frame_rate, centre, scale"):
+        load(str(path), plane="xz")
+    # every reader takes the normalisation's options (a number or "auto" for the scale)
+    assert load(str(path), scale=2.0, centre="global").scale == 2.0
+    assert load(str(path), scale="auto").scale > 0
+    with pytest.raises(ValueError, match="centre must be 'global', 'frame' or 'none'"):
+        load(str(path), centre="middle")
     # an option of the wrong type
     with pytest.raises(ValueError, match="option 'normalize' takes a bool"):
         load(str(path), normalize="no")

@@ -88,3 +88,17 @@ def test_three_dimensional_data_are_kept_and_the_2d_model_rejects_them():
     assert MarkerData(np.zeros((3, 2, 2))).coordinate_dim == "xy"
     with pytest.raises(ValueError, match="2-D stick-figure model needs 2-D marker data"):
         StickFigureModel().init_state(data, np.random.default_rng(0))
+
+
+def test_global_centring_keeps_fixed_points_fixed():
+    rng = np.random.default_rng(1)
+    raw = rng.normal(size=(5, 6, 2)) + np.array([100.0, -50.0])
+    raw[0] = [100.0, -50.0]  # a marker that never moves
+    g = MarkerData.from_raw(raw, centre="global", scale=1.0)
+    np.testing.assert_allclose(g.positions[0], g.positions[0, :1].repeat(6, axis=0))
+    np.testing.assert_allclose(g.offset, np.broadcast_to(raw.mean(axis=(0, 1)), (6, 2)))
+    np.testing.assert_allclose(g.to_original(g.positions), raw)
+    f = MarkerData.from_raw(raw)  # per frame, scaled to radius 1 (the default)
+    np.testing.assert_allclose(f.positions.mean(axis=0), 0.0, atol=1e-12)
+    none = MarkerData.from_raw(raw, centre="none", scale=1.0)
+    np.testing.assert_allclose(none.positions, raw)

@@ -233,14 +233,14 @@ def test_s_yh_laplace_sits_at_the_mode_of_the_length_conditional(setup):
         logf = C.s_yh_log_conditional(model, state, data, k)
         y1 = state.y[state.indicators == k, 0]
         terms = C.s_yh_terms(state, k, y1.sum(), np.dot(y1, y1))
-        mode, sd = C.s_yh_laplace(model, terms, np.log(state.s_yh[k]))
+        mode, sd = C.s_yh_laplace(model, state, terms, np.log(state.s_yh[k]))
         e = 1e-4
         grad = (logf(mode + e) - logf(mode - e)) / (2 * e)
         curv = (logf(mode + e) - 2 * logf(mode) + logf(mode - e)) / e**2
         assert abs(grad) < 1e-3 * abs(curv) ** 0.5, (k, grad, curv)
         assert sd == pytest.approx(1 / np.sqrt(-curv), rel=1e-3)
         for u0 in (mode - 2.0, mode + 2.0):
-            assert C.s_yh_laplace(model, terms, u0)[0] == pytest.approx(mode, abs=1e-6)
+            assert C.s_yh_laplace(model, state, terms, u0)[0] == pytest.approx(mode, abs=1e-6)
 
 
 def test_align_rotations_undoes_a_common_turn():

@@ -11,6 +11,7 @@ from bnptree.diagnostics import geweke_test
 from bnptree.models import GaussianTreeModel
 
 STICK = StickFigureModel(growth_prior=(2.0, 2.0))
+SCALED = StickFigureModel(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0))
 GAUSS = GaussianTreeModel(growth=3.0)
 RUN = dict(n_forward=4000, n_chains=400, n_steps=20, seed=3)
 STRUCTURE = ["K", "depth", "root_children", "largest_node"]
@@ -32,6 +33,8 @@ CASES = {
     "stick-split-merge-neighbour": (STICK, moves.NeighbourSplitMerge(), 5),
     "stick-reversal": (STICK, moves.ChainReversal(), 5),
     "stick-default-kernel": (STICK, default_kernel(STICK), 5),
+    # the learned scales (docs/model.md section 8): every move sees the state's rates
+    "stick-default-kernel-scales": (SCALED, default_kernel(SCALED), 5),
     "gauss-indicators": (GAUSS, moves.GibbsIndicators(), 6),
     "gauss-indicators-reuse": (GAUSS, moves.GibbsIndicators(refresh=1), 6),
     "gauss-subtree": (GAUSS, moves.SubtreeMove(), 6),
@@ -44,7 +47,7 @@ CASES = {
 
 # the default kernel on the stick model costs ~40 ms per step at this size, so that case runs
 # 10 steps per chain (a Geweke chain is exact at every step; 400 chains keep the power)
-SHORT = {"stick-default-kernel", "stick-split-merge-neighbour"}
+SHORT = {"stick-default-kernel", "stick-default-kernel-scales", "stick-split-merge-neighbour"}
 # seed 3's forward sample has a heavy tail in T^2 that raises |z| ~ 4.4-4.6 on moves that
 # pass on other seeds; the reuse case runs on seed 5 (seed 7: max |z| 2.84)
 SEEDS = {"stick-indicators-reuse": 5}

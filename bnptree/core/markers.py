@@ -90,24 +90,36 @@ class MarkerData:
 
     # -- construction ---------------------------------------------------------------------
     @classmethod
-    def from_raw(cls, raw, centre: bool = True, scale: float | str = "auto", **kwargs):
-        """Bring raw positions (I, F, D) to model units (docs/model.md section 8).
+    def from_raw(cls, raw, centre: str = "frame", scale: float | str = "auto", **kwargs):
+        """Positions (I, F, D) in the recording's units, translated (and optionally rescaled)
+        for the model (docs/data.md); the offset and scale are kept, so results map back.
 
-        ``centre=True`` subtracts each frame's mean over its observed markers (as the paper
-        does for the giraffe and the walker). ``scale="auto"`` divides by the root mean square
-        distance of the markers from the frame centres, so that the cloud has radius about 1;
-        a number gives the factor directly.
+        ``centre`` is ``"frame"`` (the default: subtract each frame's mean over its observed
+        markers, as the paper does for the giraffe and the walker), ``"global"`` (subtract one
+        point, the mean of every observed position, so that what stays fixed in the
+        recording, such as an arm's pivot, stays fixed) or ``"none"`` (``True`` and ``False``
+        mean ``"frame"`` and ``"none"``). ``scale`` is
+        ``"auto"`` (the default: divide by the root mean square distance of the markers from
+        the centre, so that the cloud has radius about 1, the units the paper's priors
+        assume) or a factor to divide by (1: keep the file's units, for a model that learns
+        its scales, docs/model.md section 8).
         """
         x = np.array(raw, dtype=float)
         _validate_positions(x)
         F, D = x.shape[1], x.shape[2]
-        if centre:
+        if isinstance(centre, bool):  # True / False: per frame / not at all
+            centre = "frame" if centre else "none"
+        if centre == "frame":
             empty = np.flatnonzero(np.all(np.isnan(x[..., 0]), axis=0))
             if empty.size:
                 raise ValueError(f"frame {int(empty[0])} has no observed marker; cannot centre it")
             offset = np.nanmean(x, axis=0)
-        else:
+        elif centre == "global":
+            offset = np.broadcast_to(np.nanmean(x, axis=(0, 1)), (F, D)).copy()
+        elif centre == "none":
             offset = np.zeros((F, D))
+        else:
+            raise ValueError(f"centre must be 'global', 'frame' or 'none', got {centre!r}")
         centred = x - offset
         if isinstance(scale, str):
             if scale != "auto":

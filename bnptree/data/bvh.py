@@ -305,7 +305,7 @@ def _place_markers(bvh, pos, rot, n_markers, min_bone, marker_offset, seed, layo
 def load_bvh(path, *, n_markers: int = 40, n_frames: int | None = 35, start: int = 1,
              stop: int | None = None, view="side", up: str = "Y", min_bone: float = 0.1,
              marker_offset: float = 0.05, seed: int = 0, normalize: bool = True,
-             scale="auto", layout="length"):
+             centre: str = "frame", scale: float | str = "auto", layout="length"):
     """A BVH recording as :class:`~bnptree.MarkerData` with virtual markers on its bones.
 
     Forward kinematics gives every joint's 3-D position; each bone (a joint to its child,
@@ -316,8 +316,9 @@ def load_bvh(path, *, n_markers: int = 40, n_frames: int | None = 35, start: int
     (``Spine1>Neck`` where a joint starts several). Frames ``start`` to ``stop`` (the CMU
     files' frame 0 is a T-pose) are subsampled evenly to ``n_frames`` (None keeps them all);
     ``view`` projects orthographically ('side' by default, as the paper's walking man).
-    ``labels`` is the bone (1-based, in ``names`` order) each marker sits on. ``scale`` is
-    passed to ``MarkerData.from_raw`` (``"auto"``: the centred cloud gets radius about 1).
+    ``labels`` is the bone (1-based, in ``names`` order) each marker sits on. ``centre`` and
+    ``scale`` are passed to ``MarkerData.from_raw`` (default: each frame centred, as the
+    paper does for its walking man; ``scale="auto"`` gives the centred cloud radius 1).
 
     ``layout`` chooses how many markers each bone carries: ``"length"`` (``n_markers`` in
     proportion to bone length), ``"cmu"`` (the CMU optical marker set's counts per body part,
@@ -343,5 +344,5 @@ def load_bvh(path, *, n_markers: int = 40, n_frames: int | None = 35, start: int
     rate = 1.0 / bvh.frame_time if bvh.frame_time > 0 else None
     if normalize:
         return MarkerData.from_raw(raw, names=names, labels=labels, frame_rate=rate,
-                                   scale=scale)
+                                   centre=centre, scale=scale)
     return MarkerData(raw, names=names, labels=labels, frame_rate=rate)

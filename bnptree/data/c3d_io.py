@@ -50,11 +50,13 @@ def read_c3d_points(path):
 
 
 @reader("c3d", (".c3d",), "C3D optical motion capture (needs the c3d extra)")
-def load_c3d(path, plane: str = "xz", drop_empty: bool = True, normalize: bool = True):
+def load_c3d(path, plane: str = "xz", drop_empty: bool = True, normalize: bool = True,
+             centre: str = "frame", scale: float | str = "auto"):
     """A C3D file as :class:`~bnptree.MarkerData`: marker labels kept as ``names``, gaps as
     NaN, projected orthographically onto ``plane`` (two of x, y, z; default ``"xz"``: x
     across, z up, the usual laboratory frame). Markers never observed are dropped (with
-    ``drop_empty``) or are an error."""
+    ``drop_empty``) or are an error. ``centre`` and ``scale`` go to
+    ``MarkerData.from_raw`` (default: each frame centred, for walks)."""
     if plane not in PLANES:
         raise ValueError(f"plane must be one of {', '.join(PLANES)}, got {plane!r}")
     xyz, names, rate = read_c3d_points(path)
@@ -66,7 +68,8 @@ def load_c3d(path, plane: str = "xz", drop_empty: bool = True, normalize: bool =
     if raw.shape[0] == 0:
         raise ValueError(f"{path}: no marker is observed in any frame")
     if normalize:
-        return MarkerData.from_raw(raw, names=names, frame_rate=rate)
+        return MarkerData.from_raw(raw, names=names, frame_rate=rate, centre=centre,
+                                   scale=scale)
     return MarkerData(raw, names=names, frame_rate=rate)
 
 

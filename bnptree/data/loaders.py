@@ -1,7 +1,8 @@
 """Readers of tables and arrays: Hopkins 155 ``.mat`` tracks, CSV and NPZ files.
 
-Every reader brings the data to model units with ``MarkerData.from_raw`` (per-frame
-centring and a recorded scale, docs/model.md section 8) unless ``normalize=False``.
+Every reader brings the data to model units with ``MarkerData.from_raw`` (by default each
+frame centred and the cloud scaled to radius 1; both recorded, docs/data.md) unless
+``normalize=False``; ``centre`` and ``scale`` choose other normalisations.
 """
 
 from __future__ import annotations
@@ -15,18 +16,20 @@ from .registry import reader
 
 __all__ = ["finish", "load_csv", "load_hopkins", "load_npz"]
 
-def finish(raw, normalize, names=None, labels=None, frame_rate=None, scale="auto"):
-    """MarkerData in model units (``normalize``: centred per frame and rescaled by
-    ``scale``) or as given."""
+def finish(raw, normalize, names=None, labels=None, frame_rate=None, centre="frame",
+           scale="auto"):
+    """MarkerData for the model (``normalize``: :meth:`MarkerData.from_raw` with ``centre``
+    and ``scale``) or exactly as given."""
     if normalize:
         return MarkerData.from_raw(raw, names=names, labels=labels, frame_rate=frame_rate,
-                                   scale=scale)
+                                   centre=centre, scale=scale)
     return MarkerData(raw, names=names, labels=labels, frame_rate=frame_rate)
 
 
 @reader("hopkins", (".mat",), "Hopkins 155 feature tracks (*_truth.mat)")
 def load_hopkins(path, coordinates: str = "pixel", flip_y: bool = True,
-                 normalize: bool = True) -> MarkerData:
+                 normalize: bool = True, centre: str = "frame",
+                 scale: float | str = "auto") -> MarkerData:
     """A Hopkins 155 ``*_truth.mat`` file (Tron & Vidal 2007): feature tracks from video.
 
     The file holds ``y`` (3 x P x F, homogeneous pixel coordinates), ``x`` (the same in
@@ -60,11 +63,12 @@ def load_hopkins(path, coordinates: str = "pixel", flip_y: bool = True,
     labels = np.asarray(mat["s"]).ravel().astype(np.int64)
     if labels.size != raw.shape[0]:
         raise ValueError(f"{path}: {labels.size} labels for {raw.shape[0]} tracks")
-    return finish(raw, normalize, labels=labels)
+    return finish(raw, normalize, labels=labels, centre=centre, scale=scale)
 
 
 @reader("csv", (".csv",), "a table with columns marker, frame, x, y")
-def load_csv(path, normalize: bool = True, frame_rate=None) -> MarkerData:
+def load_csv(path, normalize: bool = True, frame_rate=None, centre: str = "frame",
+             scale: float | str = "auto") -> MarkerData:
     """A CSV file with a header and columns ``marker, frame, x, y`` (extra columns ignored).
 
     Markers are named by their ``marker`` values (in order of first appearance); frames are
@@ -106,11 +110,13 @@ def load_csv(path, normalize: bool = True, frame_rate=None) -> MarkerData:
             raise ValueError(f"{path}: marker {names[i]!r}, frame {f} appears twice")
         seen[i, f] = True
         raw[i, f] = v
-    return finish(raw, normalize, names=names, frame_rate=frame_rate)
+    return finish(raw, normalize, names=names, frame_rate=frame_rate, centre=centre,
+                  scale=scale)
 
 
 @reader("npz", (".npz",), "a NumPy archive with positions (I, F, 2)")
-def load_npz(path, normalize: bool = True) -> MarkerData:
+def load_npz(path, normalize: bool = True, centre: str = "frame",
+             scale: float | str = "auto") -> MarkerData:
     """An ``.npz`` file with ``positions`` (I, F, 2) (or a single array), and optionally
     ``labels`` (I,), ``names`` (I,) and ``frame_rate``."""
     try:
@@ -131,4 +137,5 @@ def load_npz(path, normalize: bool = True) -> MarkerData:
         names = [str(n) for n in z["names"]] if "names" in keys else None
         rate = float(z["frame_rate"]) if "frame_rate" in keys else None
     return finish(np.asarray(raw, dtype=float), normalize, names=names, labels=labels,
+                  centre=centre, scale=scale,
                    frame_rate=rate)

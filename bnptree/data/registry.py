@@ -42,10 +42,12 @@ class Format:
                 raise ValueError(f"format {self.name!r} has no option {key!r}; its options: "
                                  f"{', '.join(valid) or 'none'}")
             default = valid[key].default
+            takes_str = "str" in str(valid[key].annotation)
             if isinstance(default, bool):
                 ok = isinstance(value, bool)
             elif isinstance(default, int | float):
-                ok = isinstance(value, int | float) and not isinstance(value, bool)
+                ok = ((isinstance(value, int | float) and not isinstance(value, bool))
+                      or (takes_str and isinstance(value, str)))
             else:
                 ok = True  # None or a str default: the reader checks the value itself
             if not ok:

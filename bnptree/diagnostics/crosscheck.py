@@ -48,7 +48,7 @@ class CrossCheckResult:
 def _crosscheck_stats(model, state, vector) -> tuple[list[str], np.ndarray]:
     names, vals, pos = [], [], 0
     for field, idx, tr in model.continuous_fields(state):
-        n = np.asarray(getattr(state, field)[idx]).size
+        n = np.asarray(getattr(state, field))[idx].size
         v = vector[..., pos: pos + n]
         pos += n
         if tr == "angle":

@@ -23,6 +23,7 @@ class ModelDefaults:
     subclass says otherwise, and every structure move its capabilities allow."""
 
     datum_fields: tuple[str, ...] = ()
+    scalar_fields: tuple[str, ...] = ("growth",)
 
     def sample_latents(self, state, data, markers, rng):
         """No datum latents: the state as it is."""

@@ -6,7 +6,7 @@ least ``parents`` (K+1,), ``indicators`` (I,) and ``growth``. The model names it
 fields (``node_fields``: first axis of length K+1) and its per-datum fields (``datum_fields``:
 first axis of length I; a field may be None in a state that does not use it), so generic code
 can add, remove and relabel nodes (:mod:`bnptree.engine.nodes`) and record draws without
-knowing what they hold.
+knowing what they hold; ``scalar_fields`` names its scalars (``growth`` and any others).
 
 Every protocol is ``runtime_checkable``: a move asks ``isinstance(model, Flippable)``, never
 ``hasattr(model, "flip_node")``.
@@ -71,6 +71,7 @@ class TreeModel(Protocol):
 
     node_fields: tuple[str, ...]
     datum_fields: tuple[str, ...]
+    scalar_fields: tuple[str, ...]
     state_class: type
 
     def sample_base(self, state, parents, rng) -> NodeArrays: ...

@@ -124,6 +124,7 @@ class RecordBuilder:
         self.chain = chain
         self.node_fields = ("parents",) + tuple(model.node_fields)
         self.datum_fields = ("indicators",) + tuple(model.datum_fields)
+        self.scalar_fields = tuple(model.scalar_fields)
         self.rows = []
 
     def add(self, state, lp: float, loglik: float, info, warmup: bool) -> None:
@@ -139,9 +140,10 @@ class RecordBuilder:
         # a datum field may be None in states that do not use it (e.g. no imputation)
         datum = {f: np.stack([getattr(s, f) for s in states]) for f in self.datum_fields
                  if states and getattr(states[0], f) is not None}
-        scalar = {"growth": np.array([s.growth for s in states], dtype=float),
-                  "lp": np.array([r[1] for r in self.rows], dtype=float),
-                  "loglik": np.array([r[2] for r in self.rows], dtype=float)}
+        scalar = {f: np.array([getattr(s, f) for s in states], dtype=float)
+                  for f in self.scalar_fields}
+        scalar["lp"] = np.array([r[1] for r in self.rows], dtype=float)
+        scalar["loglik"] = np.array([r[2] for r in self.rows], dtype=float)
         names = list(dict.fromkeys(n for r in self.rows for n in r[3]))
         counts = np.zeros((len(self.rows), len(names), 2), dtype=np.int64)
         for d, r in enumerate(self.rows):

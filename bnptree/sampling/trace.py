@@ -76,7 +76,8 @@ class Trace:
         node_fields = [f for f in self.model.node_fields]
         post["n_sticks"] = np.zeros((C, D), dtype=np.int64)
         post["depth"] = np.zeros((C, D), dtype=np.int64)
-        post["growth"] = np.zeros((C, D))
+        for f in self.model.scalar_fields:
+            post[f] = np.zeros((C, D))
         post["indicators"] = np.zeros((C, D, I), dtype=np.int64)
         post["node_parent"] = np.full((C, D, Kmax), np.nan)
         post["node_size"] = np.full((C, D, Kmax), np.nan)
@@ -92,7 +93,8 @@ class Trace:
                 K1 = st.parents.size
                 post["n_sticks"][c, d] = K1 - 1
                 post["depth"][c, d] = _tree.tree_depth(st.parents)
-                post["growth"][c, d] = st.growth
+                for f in self.model.scalar_fields:
+                    post[f][c, d] = getattr(st, f)
                 post["indicators"][c, d] = st.indicators
                 post["node_parent"][c, d, :K1] = st.parents
                 post["node_size"][c, d, :K1] = np.bincount(st.indicators, minlength=K1)
@@ -124,7 +126,8 @@ class Trace:
 
     @property
     def posterior(self) -> dict:
-        """Summaries as ``(chain, draw, ...)`` arrays: ``n_sticks``, ``depth``, ``growth``,
+        """Summaries as ``(chain, draw, ...)`` arrays: ``n_sticks``, ``depth``, the model's
+        scalar fields (``growth``, ...),
         ``indicators``, padded ``node_*`` arrays, and the model's per-marker summaries."""
         if self._summary is None:
             self._compute()

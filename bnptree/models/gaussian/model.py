@@ -42,6 +42,7 @@ class GaussianTreeModel:
 
     node_fields = ("mean", "s", "t")
     datum_fields = ()
+    scalar_fields = ("growth",)
     state_class = GaussianTreeState
     missing = "marginalize"
 

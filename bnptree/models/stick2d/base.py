@@ -8,6 +8,7 @@ import numpy as np
 from ...core.distributions import LOG_2PI, gamma_logpdf, log_i0, vonmises_sample
 from ...core.prior import TreePrior
 from ...engine.nodes import NodeArrays
+from .hyper import rates
 from .state import stick_lengths
 
 __all__ = [
@@ -33,15 +34,15 @@ def joint_means(state) -> np.ndarray:
 # -- base distribution G(phi_k | phi_parent) (docs/model.md section 2) -----------------------
 def sample_base(model, state, parents, rng) -> NodeArrays:
     """Draw one child's parameters under each node in ``parents`` (eqs. 3-5)."""
-    h = model.hyper
+    h, b = model.hyper, rates(model.hyper, state)
     parents = np.atleast_1d(np.asarray(parents, dtype=np.int64))
     B = parents.size
     F = state.theta.shape[1]
     out = {
-        "s_x": rng.gamma(h.a_sx, 1.0 / h.b_sx, B),
-        "s_yh": rng.gamma(h.a_syh, 1.0 / h.b_syh, B),
-        "s_yv": rng.gamma(h.a_syv, 1.0 / h.b_syv, B),
-        "s_T": rng.gamma(h.a_sT, 1.0 / h.b_sT, B),
+        "s_x": rng.gamma(h.a_sx, 1.0 / b.s_x, B),
+        "s_yh": rng.gamma(h.a_syh, 1.0 / b.s_yh, B),
+        "s_yv": rng.gamma(h.a_syv, 1.0 / b.s_yv, B),
+        "s_T": rng.gamma(h.a_sT, 1.0 / b.s_T, B),
     }
     ends = joint_means(state)[parents]
     sd = 1.0 / np.sqrt(state.s_T[parents])
@@ -85,13 +86,13 @@ def theta_log_prior(model, theta, theta_parent) -> np.ndarray:
 
 def log_base(model, state, nodes=None) -> np.ndarray:
     """log G(phi_k | phi_parent) for ``nodes`` (default: all non-root nodes)."""
-    h = model.hyper
+    h, b = model.hyper, rates(model.hyper, state)
     nodes = np.arange(1, state.parents.size) if nodes is None else np.atleast_1d(nodes)
     par = state.parents[nodes]
-    lp = (gamma_logpdf(state.s_x[nodes], h.a_sx, h.b_sx)
-          + gamma_logpdf(state.s_yh[nodes], h.a_syh, h.b_syh)
-          + gamma_logpdf(state.s_yv[nodes], h.a_syv, h.b_syv)
-          + gamma_logpdf(state.s_T[nodes], h.a_sT, h.b_sT))
+    lp = (gamma_logpdf(state.s_x[nodes], h.a_sx, b.s_x)
+          + gamma_logpdf(state.s_yh[nodes], h.a_syh, b.s_yh)
+          + gamma_logpdf(state.s_yv[nodes], h.a_syv, b.s_yv)
+          + gamma_logpdf(state.s_T[nodes], h.a_sT, b.s_T))
     ends = joint_means(state)[par]
     sT = state.s_T[par]
     F = state.T.shape[1]
@@ -102,11 +103,15 @@ def log_base(model, state, nodes=None) -> np.ndarray:
 
 # -- density --------------------------------------------------------------------------
 def log_prior(model, state) -> float:
-    """log p(tree, lambda, phi): the tree prior, lambda's prior, the root's s_T and the
-    base density of every node (docs/model.md sections 1-2)."""
+    """log p(tree, lambda, scales, phi): the tree prior, the priors of lambda and of the
+    scales omega and nu (when learned), the root's s_T and the base density of every node
+    (docs/model.md sections 1, 2 and 8)."""
     h = model.hyper
     lp = TreePrior(state.growth).log_prob(state.parents, state.indicators)
     if h.growth_prior is not None:
         lp += float(gamma_logpdf(state.growth, *h.growth_prior))
-    lp += float(gamma_logpdf(state.s_T[0], h.a_0T, h.b_0T))
+    if h.learns_scale:
+        lp += float(gamma_logpdf(state.omega, *h.scale_prior)
+                    + gamma_logpdf(state.nu, *h.scale_prior))
+    lp += float(gamma_logpdf(state.s_T[0], h.a_0T, rates(h, state).root_T))
     return lp + float(np.sum(log_base(model, state)))

@@ -9,6 +9,7 @@ import numpy as np
 
 from ...core.distributions import log_i0
 from .base import joint_means
+from .hyper import rates
 from .likelihood import observations
 from .state import rotate, stick_lengths
 
@@ -142,7 +143,7 @@ def s_x_conditional(model, state, data):
     K1 = state.parents.size
     c = state.indicators
     shape = h.a_sx + np.bincount(c, weights=Fi, minlength=K1)
-    rate = h.b_sx + 0.5 * np.bincount(c, weights=np.sum(M * np.sum(res**2, -1), 1),
+    rate = rates(h, state).s_x + 0.5 * np.bincount(c, weights=np.sum(M * np.sum(res**2, -1), 1),
                                       minlength=K1)
     return shape, rate
 
@@ -153,7 +154,8 @@ def s_yv_conditional(model, state, data):
     K1 = state.parents.size
     c = state.indicators
     shape = h.a_syv + 0.5 * np.bincount(c, minlength=K1)
-    rate = h.b_syv + 0.5 * np.bincount(c, weights=state.y[:, 1] ** 2, minlength=K1)
+    rate = rates(h, state).s_yv + 0.5 * np.bincount(c, weights=state.y[:, 1] ** 2,
+                                                    minlength=K1)
     return shape, rate
 
 
@@ -169,10 +171,28 @@ def s_T_conditional(model, state, data):
     kids = np.arange(1, K1)
     sq = np.sum((state.T[kids] - ends[p[kids]]) ** 2, axis=(1, 2))
     n_children = np.bincount(p[kids], minlength=K1)
+    r = rates(h, state)
     a = np.full(K1, h.a_sT)
-    b = np.full(K1, h.b_sT)
-    a[0], b[0] = h.a_0T, h.b_0T
+    b = np.full(K1, r.s_T)
+    a[0], b[0] = h.a_0T, r.root_T
     return a + n_children * F, b + 0.5 * np.bincount(p[kids], weights=sq, minlength=K1)
+
+
+def scales_conditional(model, state):
+    """Shape and rate of omega and of nu given the precisions (docs/model.md section 8):
+    ``omega ~ Gamma(a0 + K (a_syh + a_syv + a_sT) + a_0T, b0 + sum_k (b_syh s_yh + b_syv s_yv
+    + b_sT s_T) + b_0T s_0T)`` and ``nu ~ Gamma(a0 + K a_sx, b0 + b_sx sum_k s_x)``, with
+    (a0, b0) the scale prior. Returns ``(shape_omega, rate_omega, shape_nu, rate_nu)``."""
+    h = model.hyper
+    a0, b0 = h.scale_prior
+    K = state.parents.size - 1
+    sticks = slice(1, None)
+    shape_omega = a0 + K * (h.a_syh + h.a_syv + h.a_sT) + h.a_0T
+    rate_omega = (b0 + h.b_syh * np.sum(state.s_yh[sticks]) + h.b_syv * np.sum(state.s_yv[sticks])
+                  + h.b_sT * np.sum(state.s_T[sticks]) + h.b_0T * state.s_T[0])
+    shape_nu = a0 + K * h.a_sx
+    rate_nu = b0 + h.b_sx * np.sum(state.s_x[sticks])
+    return float(shape_omega), float(rate_omega), float(shape_nu), float(rate_nu)
 
 
 def s_yh_terms(state, k, sy, syy):
@@ -195,26 +215,28 @@ def s_yh_log_conditional(model, state, data, k):
     + sum_c sum_f log N(T_cf | R_kf [6 e^{-u/2}, 0] + T_kf, I / s_kT)``.
     """
     h = model.hyper
+    b_syh = rates(h, state).s_yh
     y1 = state.y[state.indicators == k, 0]
     n, sy, syy, A, B, sT = s_yh_terms(state, k, y1.sum(), np.dot(y1, y1))
 
     def logf(u):
         eu = np.exp(u)
         l = 6.0 * np.exp(-0.5 * u)
-        return float(h.a_syh * u - h.b_syh * eu + 0.5 * n * u
+        return float(h.a_syh * u - b_syh * eu + 0.5 * n * u
                      - 0.5 * (eu * syy - 6.0 * np.exp(0.5 * u) * sy + 9.0 * n)
                      + sT * (l * A - 0.5 * l * l * B))
 
     return logf
 
 
-def s_yh_laplace(model, terms, u0: float, max_iter: int = 50):
+def s_yh_laplace(model, state, terms, u0: float, max_iter: int = 50):
     """The Laplace approximation ``(mode, sd)`` of u = log s_yh's conditional
     (:func:`s_yh_log_conditional`) from its :func:`s_yh_terms`, found by Newton's method
     from u0.
 
     Written out, ``log p(u) = c u - C e^u + 3 sy e^{u/2} + 6 s_T A e^{-u/2} - 18 s_T B e^{-u}``
-    (+ const) with c = a_syh + n/2 and C = b_syh + syy/2: the length l = 6 e^{-u/2} enters
+    (+ const) with c = a_syh + n/2 and C = b_syh omega + syy/2 (``state`` gives omega): the
+    length l = 6 e^{-u/2} enters
     both the markers' mean position along the stick and the children's joints. Where the
     curvature is not negative, Newton steps are replaced by half-unit steps uphill. The
     split-merge scan proposes u from this Gaussian (docs/model.md section 6): unlike a Gamma in
@@ -223,7 +245,7 @@ def s_yh_laplace(model, terms, u0: float, max_iter: int = 50):
     """
     h = model.hyper
     n, sy, syy, A, B, sT = terms
-    c, C = h.a_syh + 0.5 * n, h.b_syh + 0.5 * syy
+    c, C = h.a_syh + 0.5 * n, rates(h, state).s_yh + 0.5 * syy
 
     def derivatives(u):
         eu, eh, emh, em = math.exp(u), math.exp(0.5 * u), math.exp(-0.5 * u), math.exp(-u)

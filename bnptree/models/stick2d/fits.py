@@ -12,21 +12,25 @@ import numpy as np
 from ...core import tree as _tree
 from ...core.distributions import log_i0
 from .base import joint_means
+from .hyper import rates
 from .likelihood import observations
 from .scan import theta_prior_terms_node, theta_T_marginal_terms, y_conditional_node
 from .state import StickState, rotate, rotate_t, stick_lengths
 
 
-def fit_sticks(model, data, parents, indicators, *, growth=None, x_missing=None) -> StickState:
+def fit_sticks(model, data, parents, indicators, *, growth=None, x_missing=None,
+               omega: float = 1.0, nu: float = 1.0) -> StickState:
     """Fit every stick of the tree (parents, indicators) to its markers, in tree order.
 
     Per frame, a stick's angle is the principal axis of its markers (oriented away from its
     parent's distal end, and kept within pi/2 of the previous frame), its length six times
     the spread of the markers along the axis (y_1 ~ N(l/2, (l/6)^2) under the model), its
     joint the proximal end of that segment; y are the markers' mean local coordinates; the
-    precisions are their conditional modes given the fit (prior means where data are few).
+    precisions are their conditional modes given the fit (prior means where data are few),
+    with the scales ``omega`` and ``nu`` (docs/model.md section 8).
     """
     h = model.hyper
+    b = rates(h, StickState.scales(omega, nu))
     p, c = _tree.validate(parents, indicators)
     F = data.n_frames
     K1 = p.size
@@ -38,7 +42,7 @@ def fit_sticks(model, data, parents, indicators, *, growth=None, x_missing=None)
     T = np.zeros((K1, F, 2))
     s_yh = np.full(K1, np.nan)
     ends = np.zeros((K1, F, 2))
-    prior_len = 6.0 / np.sqrt(h.a_syh / h.b_syh)
+    prior_len = 6.0 / np.sqrt(h.a_syh / b.s_yh)
     for k in _tree.topological_order(p)[1:]:
         theta[k], T[k], s_yh[k], ends[k] = fit_geometry(X, M, np.flatnonzero(c == k),
                                                         ends[p[k]], prior_len)
@@ -52,20 +56,20 @@ def fit_sticks(model, data, parents, indicators, *, growth=None, x_missing=None)
     for k in range(1, K1):
         members = c == k
         sq = np.sum(M[members] * np.sum(res[members] ** 2, -1))
-        s_x[k] = (h.a_sx + M[members].sum()) / (h.b_sx + 0.5 * sq)
-        s_yv[k] = (h.a_syv + 0.5 * members.sum()) / (h.b_syv + 0.5 * np.sum(y[members, 1] ** 2))
+        s_x[k] = (h.a_sx + M[members].sum()) / (b.s_x + 0.5 * sq)
+        s_yv[k] = (h.a_syv + 0.5 * members.sum()) / (b.s_yv + 0.5 * np.sum(y[members, 1] ** 2))
     L = stick_lengths(s_yh)
     ends_all = T + L[:, None, None] * np.stack([np.cos(theta), np.sin(theta)], -1)
     ends_all[0] = 0.0
     s_T = np.empty(K1)
     for k in range(K1):
         kids = np.flatnonzero(p == k)
-        a, b = (h.a_0T, h.b_0T) if k == 0 else (h.a_sT, h.b_sT)
+        shape, rate = (h.a_0T, b.root_T) if k == 0 else (h.a_sT, b.s_T)
         sq = np.sum((T[kids] - ends_all[k]) ** 2)
-        s_T[k] = (a + kids.size * F) / (b + 0.5 * sq)
+        s_T[k] = (shape + kids.size * F) / (rate + 0.5 * sq)
     return StickState(parents=p, indicators=c, s_x=s_x, s_yh=s_yh, s_yv=s_yv, s_T=s_T, T=T,
                       theta=theta, y=y, growth=h.growth if growth is None else float(growth),
-                      x_missing=x_missing)
+                      omega=float(omega), nu=float(nu), x_missing=x_missing)
 
 
 def fit_geometry(X, M, members, parent_end, prior_len: float):
@@ -119,9 +123,9 @@ def fit_nodes(model, state, data, nodes) -> StickState:
     Depends only on the data, the assignments and the other nodes' parameters, so it can
     build split-merge launch states (docs/model.md section 6).
     """
-    h = model.hyper
+    h, b = model.hyper, rates(model.hyper, state)
     X, M, _ = observations(model, state, data)
-    prior_len = 6.0 / np.sqrt(h.a_syh / h.b_syh)
+    prior_len = 6.0 / np.sqrt(h.a_syh / b.s_yh)
     changes = {f: np.array(getattr(state, f)) for f in ("theta", "T", "s_yh", "s_x", "s_yv",
                                                          "s_T")}
     for k in nodes:
@@ -130,9 +134,9 @@ def fit_nodes(model, state, data, nodes) -> StickState:
         th, T, syh, _ = fit_geometry(X, M, np.flatnonzero(state.indicators == k), parent_end,
                                      prior_len)
         changes["theta"][k], changes["T"][k], changes["s_yh"][k] = th, T, syh
-        changes["s_x"][k] = h.a_sx / h.b_sx
-        changes["s_yv"][k] = h.a_syv / h.b_syv
-        changes["s_T"][k] = h.a_sT / h.b_sT
+        changes["s_x"][k] = h.a_sx / b.s_x
+        changes["s_yv"][k] = h.a_syv / b.s_yv
+        changes["s_T"][k] = h.a_sT / b.s_T
     return state.replace(**changes)
 
 

@@ -3,19 +3,32 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["StickHyperparameters"]
+__all__ = ["VAGUE_SCALE_PRIOR", "Rates", "StickHyperparameters", "rates"]
+
+# a Gamma(shape, rate) prior of omega and nu that is about log-uniform from 1e-12 to 1e12
+VAGUE_SCALE_PRIOR = (0.01, 1e-12)
 
 
 @dataclasses.dataclass(frozen=True)
 class StickHyperparameters:
-    """Hyperparameters Theta and lambda with the paper's defaults (docs/model.md section 8).
+    """Hyperparameters Theta and lambda (docs/model.md sections 2 and 8).
 
-    Gamma priors are given by shape ``a_*`` and rate ``b_*``. ``a_0T, b_0T`` are the root's
-    joint precision prior (default: ``a_sT, b_sT``). ``growth_prior`` is None (lambda fixed at
-    ``growth``) or a pair (shape, rate) of a Gamma prior on lambda.
+    Gamma priors are given by shape ``a_*`` and rate ``b_*`` (the paper's values). With
+    ``scale_prior`` (shape, rate) the model also learns two scales (docs/model.md section 8):
+    the length-type precisions s_yh, s_yv, s_T and the root's s_0T have rates
+    ``b * omega``, the noise precision s_x has rate ``b_sx * nu``, and omega and nu each
+    have that Gamma prior (``VAGUE_SCALE_PRIOR`` is about log-uniform over 24 orders of
+    magnitude). The default, ``scale_prior=None``, fixes omega = nu = 1: the paper's model,
+    whose priors assume data in units where sticks are about 0.6 long (the readers' default
+    normalisation; :meth:`paper`).
+
+    ``a_0T, b_0T`` are the root's joint precision prior (default: ``a_sT, b_sT``).
+    ``growth_prior`` is None (lambda fixed at ``growth``) or a pair (shape, rate) of a Gamma
+    prior on lambda.
     """
 
     a_sx: float = 10.0
@@ -32,6 +45,18 @@ class StickHyperparameters:
     kappa_nd: float = 1.0
     growth: float = 1.0
     growth_prior: tuple[float, float] | None = None
+    scale_prior: tuple[float, float] | None = None
+
+    @classmethod
+    def paper(cls, **overrides) -> StickHyperparameters:
+        """The paper's model: its hyperparameters with the scales fixed (omega = nu = 1), for
+        data brought to its units (``MarkerData.from_raw(raw, scale="auto")``)."""
+        return cls(**{"scale_prior": None, **overrides})
+
+    @property
+    def learns_scale(self) -> bool:
+        """Whether omega and nu are learned (else fixed at 1)."""
+        return self.scale_prior is not None
 
     def __post_init__(self):
         if self.a_0T is None:
@@ -58,3 +83,27 @@ class StickHyperparameters:
                 raise ValueError("growth_prior must be None or a (shape, rate) pair of positive "
                                  f"numbers, got {self.growth_prior!r}")
             object.__setattr__(self, "growth_prior", (float(gp[0]), float(gp[1])))
+        if self.scale_prior is not None:
+            sp = tuple(self.scale_prior)
+            if len(sp) != 2 or not all(np.isfinite(v) and v > 0 for v in sp):
+                raise ValueError("scale_prior must be None or a (shape, rate) pair of positive "
+                                 f"numbers, got {self.scale_prior!r}")
+            object.__setattr__(self, "scale_prior", (float(sp[0]), float(sp[1])))
+
+
+class Rates(NamedTuple):
+    """The Gamma rates of a state's precisions: the hyperparameters' ``b_*`` times the
+    state's scales (docs/model.md section 8)."""
+
+    s_x: float
+    s_yh: float
+    s_yv: float
+    s_T: float
+    root_T: float
+
+
+def rates(hyper: StickHyperparameters, state) -> Rates:
+    """The rates of ``state``'s precisions: ``b_sx nu`` and the length-type ``b omega``."""
+    omega, nu = state.omega, state.nu
+    return Rates(hyper.b_sx * nu, hyper.b_syh * omega, hyper.b_syv * omega, hyper.b_sT * omega,
+                 hyper.b_0T * omega)

@@ -38,6 +38,7 @@ from .moves import (
     LocalPositions,
     NoisePrecisions,
     Rotations,
+    Scales,
     Translations,
     VerticalPrecisions,
 )
@@ -70,6 +71,7 @@ class StickFigureModel:
 
     node_fields = ("s_x", "s_yh", "s_yv", "s_T", "T", "theta")
     datum_fields = ("y", "x_missing")
+    scalar_fields = ("growth", "omega", "nu")
     state_class = StickState
     n_dims = 2
 
@@ -163,16 +165,18 @@ class StickFigureModel:
             "s_yh": Block("s_yh", "slice", elements=U.s_yh_elements,
                           log_conditional=bind(s_yh_log_conditional), get=U.s_yh_get,
                           set=U.s_yh_set, width=0.5),
+            "scales": Block("scales", "conjugate", update=bind(U.update_scales)),
             "growth": Block("growth", "kernel", update=bind(U.update_growth)),
             "x_missing": Block("x_missing", "conjugate", update=bind(U.update_missing)),
         }
 
     def parameter_moves(self) -> list:
         """Every parameter move for a fixed tree, in the paper's order (section 3.2.4):
-        local positions, translations, rotations, precisions, lengths, lambda (imputed
-        observations first in ``missing="impute"`` mode)."""
+        local positions, translations, rotations, precisions, lengths, the scales (when
+        learned), lambda (imputed observations first in ``missing="impute"`` mode)."""
+        scales = [Scales()] if self.hyper.learns_scale else []
         out = [LocalPositions(), Translations(), Rotations(), NoisePrecisions(),
-               VerticalPrecisions(), JointPrecisions(), LengthPrecisions(),
+               VerticalPrecisions(), JointPrecisions(), LengthPrecisions(), *scales,
                Growth()]
         return [Impute(), *out] if self.missing == "impute" else out
 
@@ -209,9 +213,11 @@ class StickFigureModel:
 
     # -- simulation and starting states -----------------------------------------------------
     def sample_prior(self, n_markers: int, n_frames: int, rng: np.random.Generator, *,
-                     tree=None, mask=None) -> tuple[StickState, MarkerData]:
-        """Draw (state, data) from the joint (``tree`` fixes the tree, ``mask`` the gaps)."""
-        return simulate.sample_prior(self, n_markers, n_frames, rng, tree=tree, mask=mask)
+                     tree=None, mask=None, scales=None) -> tuple[StickState, MarkerData]:
+        """Draw (state, data) from the joint (``tree`` fixes the tree, ``scales`` the
+        scales, ``mask`` the gaps)."""
+        return simulate.sample_prior(self, n_markers, n_frames, rng, tree=tree, mask=mask,
+                                     scales=scales)
 
     def sample_data(self, state, rng, data: MarkerData | None = None,
                     latents: bool = True) -> tuple[StickState, MarkerData]:

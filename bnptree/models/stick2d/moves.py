@@ -20,6 +20,7 @@ __all__ = [
     "LocalPositions",
     "NoisePrecisions",
     "Rotations",
+    "Scales",
     "Translations",
     "VerticalPrecisions",
 ]
@@ -83,6 +84,13 @@ class JointPrecisions(NamedBlock):
     """s_T,k | the children's joints: Gamma (docs/model.md section 4), the root included."""
 
     block_name = "s_T"
+
+
+@register("scales")
+class Scales(NamedBlock):
+    """The learned scales omega and nu: Gamma conditionals (docs/model.md section 8)."""
+
+    block_name = "scales"
 
 
 @register("impute")

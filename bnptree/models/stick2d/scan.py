@@ -10,6 +10,7 @@ import numpy as np
 
 from ...core.distributions import gamma_logpdf, normal_logpdf, vonmises_logpdf, vonmises_sample
 from .conditionals import s_T_conditional, s_yh_laplace, s_yh_terms
+from .hyper import rates
 from .likelihood import observations, y_conditional
 from .state import rotate, stick_lengths
 
@@ -157,6 +158,7 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
     integrated out); the split-merge move redraws the latents after an accepted proposal.
     """
     h = model.hyper
+    prior_rate = rates(h, state)  # the scans leave the scales unchanged
     logq = 0.0
     F = state.theta.shape[1]
     # one working copy of the fields the scan changes, updated in place
@@ -190,9 +192,9 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
         res = X[members] - rotate(state.theta[node], ym[:, None, :]) - state.T[node]
         ss_x = np.sum(M[members] * (np.sum(res**2, -1) + np.sum(ysd**2, -1)[:, None]))
         shapes_rates = {
-            "s_x": (h.a_sx + Fi[members].sum(), h.b_sx + 0.5 * ss_x),
+            "s_x": (h.a_sx + Fi[members].sum(), prior_rate.s_x + 0.5 * ss_x),
             "s_yv": (h.a_syv + 0.5 * members.size,
-                     h.b_syv + 0.5 * np.sum(ym[:, 1] ** 2 + ysd[:, 1] ** 2)),
+                     prior_rate.s_yv + 0.5 * np.sum(ym[:, 1] ** 2 + ysd[:, 1] ** 2)),
         }
         for field in ("s_x", "s_yv"):
             shape, rate = shapes_rates[field]
@@ -203,7 +205,7 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
         # s_yh (the length): Laplace in log s_yh with the expected y statistics
         terms = s_yh_terms(state, node, ym[:, 0].sum(),
                             np.sum(ym[:, 0] ** 2 + ysd[:, 0] ** 2))
-        mode, sd = s_yh_laplace(model, terms, math.log(state.s_yh[node]))
+        mode, sd = s_yh_laplace(model, state, terms, math.log(state.s_yh[node]))
         u = (math.log(target.s_yh[node]) if target is not None
              else mode + sd * rng.standard_normal())
         logq += float(normal_logpdf(u, mode, sd**-2)) - u  # density of s_yh = e^u

@@ -9,19 +9,21 @@ from ...core.markers import MarkerData
 from ...core.prior import TreePrior
 from ...engine.nodes import draw_nodes_in_tree_order
 from .fits import fit_sticks
+from .hyper import rates
 from .likelihood import initial_imputation, require_2d, sample_latents
 from .state import StickState, rotate, stick_lengths
 
-__all__ = ["init_state", "sample_data", "sample_prior"]
+__all__ = ["init_state", "initial_scales", "sample_data", "sample_prior"]
 
 
 # -- simulation -----------------------------------------------------------------------
 def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator, *,
-                 tree=None, mask=None) -> tuple[StickState, MarkerData]:
-    """Draw (state, data) from the joint: tree, node parameters in tree order, y, x.
+                 tree=None, mask=None, scales=None) -> tuple[StickState, MarkerData]:
+    """Draw (state, data) from the joint: tree, scales, node parameters in tree order, y, x.
 
-    ``tree=(parents, indicators)`` holds the tree fixed (the prior is then conditional on
-    it); ``mask`` (I, F) marks which entries are observed (default: all).
+    ``tree=(parents, indicators)`` holds the tree fixed and ``scales=(omega, nu)`` the
+    scales (the prior is then conditional on them); ``mask`` (I, F) marks which entries are
+    observed (default: all).
     """
     h = model.hyper
     I, F = int(n_markers), int(n_frames)
@@ -37,14 +39,20 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
         parents, indicators = _tree.validate(*tree)
         if indicators.size != I:
             raise ValueError(f"tree has {indicators.size} data, expected {I}")
+    if scales is not None:
+        omega, nu = (float(v) for v in scales)
+    elif h.learns_scale:
+        omega, nu = (float(v) for v in rng.gamma(h.scale_prior[0], 1.0 / h.scale_prior[1], 2))
+    else:
+        omega = nu = 1.0
     K = parents.size - 1
     nan = np.full(K + 1, np.nan)
     s_T = nan.copy()
-    s_T[0] = rng.gamma(h.a_0T, 1.0 / h.b_0T)
+    s_T[0] = rng.gamma(h.a_0T, 1.0 / rates(h, StickState.scales(omega, nu)).root_T)
     state = StickState(parents=parents, indicators=indicators, s_x=nan.copy(),
                        s_yh=nan.copy(), s_yv=nan.copy(), s_T=s_T,
                        T=np.zeros((K + 1, F, 2)), theta=np.zeros((K + 1, F)),
-                       y=np.zeros((I, 2)), growth=growth)
+                       y=np.zeros((I, 2)), growth=growth, omega=omega, nu=nu)
     state = draw_nodes_in_tree_order(model, state, rng)
     if mask is None:
         data = MarkerData(np.zeros((I, F, 2)), _checked=True)
@@ -85,17 +93,32 @@ def sample_data(model, state, rng, data: MarkerData | None = None,
     return state, data
 
 
+def initial_scales(model, data: MarkerData) -> tuple[float, float]:
+    """Starting scales from the data: omega = nu = the mean squared distance of the markers
+    from each frame's centre (1 when the scales are fixed). Deterministic, and scales with
+    the data's units, so a chain on data in other units is the same chain rescaled."""
+    if not model.hyper.learns_scale:
+        return 1.0, 1.0
+    x = data.positions
+    r2 = float(np.nanmean(np.sum((x - np.nanmean(x, axis=0)) ** 2, axis=-1)))
+    r2 = r2 if r2 > 0 else 1.0
+    return r2, r2
+
+
 def init_state(model, data: MarkerData, rng, how: str = "single") -> StickState:
     """A starting state: ``"single"`` (one stick holding every marker, fitted to them)
-    or ``"prior"`` (tree and parameters from the prior, y from its conditional)."""
+    or ``"prior"`` (tree and parameters from the prior, y from its conditional), with the
+    scales from :func:`initial_scales`."""
     require_2d(data)
     x_missing = initial_imputation(model, data)
+    omega, nu = initial_scales(model, data)
     if how == "single":
         I = data.n_markers
         return fit_sticks(model, data, np.array([-1, 0]), np.ones(I, dtype=np.int64),
-                          x_missing=x_missing)
+                          x_missing=x_missing, omega=omega, nu=nu)
     if how == "prior":
-        state, _ = sample_prior(model, data.n_markers, data.n_frames, rng)
+        state, _ = sample_prior(model, data.n_markers, data.n_frames, rng,
+                                scales=(omega, nu))
         state = state.replace(x_missing=x_missing)
         return sample_latents(model, state, data, np.arange(data.n_markers), rng)
     raise ValueError(f"unknown init {how!r}; use 'single' or 'prior'")

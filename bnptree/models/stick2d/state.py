@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import NamedTuple
 
 import numpy as np
 
@@ -27,6 +28,9 @@ class StickState:
         Local marker positions.
     growth : float
         lambda.
+    omega, nu : float
+        The learned scales (docs/model.md section 8): the length-type precisions have Gamma
+        rates ``b omega``, the noise precision ``b_sx nu``; 1 in the paper's model.
     x_missing : (I, F, 2) float or None
         Imputed positions at unobserved entries (``missing="impute"``), zeros elsewhere.
     """
@@ -41,6 +45,8 @@ class StickState:
     theta: np.ndarray
     y: np.ndarray
     growth: float
+    omega: float = 1.0
+    nu: float = 1.0
     x_missing: np.ndarray | None = None
 
     @property
@@ -60,6 +66,11 @@ class StickState:
                               if isinstance(getattr(self, f.name), np.ndarray)
                               else getattr(self, f.name))
                      for f in dataclasses.fields(self)})
+
+    @staticmethod
+    def scales(omega: float = 1.0, nu: float = 1.0):
+        """Just the scales, where only they are needed (:func:`~.hyper.rates`)."""
+        return _Scales(omega, nu)
 
     def replace(self, **changes) -> StickState:
         """A new state with some fields replaced (the others shared)."""
@@ -89,3 +100,8 @@ def rotate_t(theta, v):
     """``R(theta)^T v``."""
     c, s = np.cos(theta), np.sin(theta)
     return np.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1]], axis=-1)
+
+
+class _Scales(NamedTuple):
+    omega: float
+    nu: float

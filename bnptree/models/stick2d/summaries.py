@@ -41,6 +41,8 @@ def statistics(model, state, data: MarkerData) -> dict[str, np.ndarray]:
         "root_children": np.array(float(np.sum(p[1:] == 0))),
         "largest_node": np.array(float(counts.max())),
         "growth": np.array(float(state.growth)),
+        "log_omega": np.array(np.log(state.omega)),
+        "log_nu": np.array(np.log(state.nu)),
         "s_T_root": np.array(float(state.s_T[0])),
         "s_x": state.s_x[c],
         "log_s_yh": np.log(state.s_yh[c]),
@@ -99,17 +101,20 @@ def continuous_fields(model, state) -> list[tuple[str, tuple, str]]:
     Precisions are exposed as logs, angles as ``"angle"``, the rest unchanged.
     """
     nodes = slice(1, None)
-    return [("s_x", (nodes,), "log"), ("s_yh", (nodes,), "log"),
-            ("s_yv", (nodes,), "log"), ("s_T", (slice(None),), "log"),
-            ("T", (nodes,), "identity"), ("theta", (nodes,), "angle"),
-            ("y", (slice(None),), "identity")]
+    fields = [("s_x", (nodes,), "log"), ("s_yh", (nodes,), "log"),
+              ("s_yv", (nodes,), "log"), ("s_T", (slice(None),), "log"),
+              ("T", (nodes,), "identity"), ("theta", (nodes,), "angle"),
+              ("y", (slice(None),), "identity")]
+    if model.hyper.learns_scale:
+        fields += [("omega", (), "log"), ("nu", (), "log")]
+    return fields
 
 
 def to_vector(model, state) -> np.ndarray:
     """Pack :meth:`continuous_fields` into one vector (logs of precisions)."""
     parts = []
     for field, idx, tr in continuous_fields(model, state):
-        v = np.asarray(getattr(state, field)[idx], dtype=float).ravel()
+        v = np.asarray(getattr(state, field), dtype=float)[idx].ravel()
         parts.append(np.log(v) if tr == "log" else v)
     return np.concatenate(parts)
 
@@ -118,7 +123,7 @@ def from_vector(model, state, vector) -> tuple[StickState, float]:
     """Unpack a vector into a state; returns it and the log Jacobian of the transform."""
     vector = np.asarray(vector, dtype=float)
     fields = continuous_fields(model, state)
-    need = sum(np.asarray(getattr(state, f)[idx]).size for f, idx, _ in fields)
+    need = sum(np.asarray(getattr(state, f))[idx].size for f, idx, _ in fields)
     if vector.shape != (need,):
         raise ValueError(f"vector has {vector.size} entries, the state needs {need}")
     changes, pos, logjac = {}, 0, 0.0
@@ -132,4 +137,6 @@ def from_vector(model, state, vector) -> tuple[StickState, float]:
             v = np.exp(v)
         arr[idx] = v
         changes[field] = arr
+    # scalar fields (the scales) come back as floats
+    changes = {f: (float(v) if np.ndim(v) == 0 else v) for f, v in changes.items()}
     return state.replace(**changes), logjac

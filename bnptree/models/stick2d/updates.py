@@ -20,6 +20,7 @@ from .conditionals import (
     s_T_conditional,
     s_x_conditional,
     s_yv_conditional,
+    scales_conditional,
     theta_correction,
     theta_prior_terms,
     theta_proposal_terms,
@@ -141,6 +142,17 @@ def s_yh_set(state, k, u):
     s = np.array(state.s_yh)
     s[k] = np.exp(u)
     return state.replace(s_yh=s)
+
+
+def update_scales(model, state, data, rng):
+    """omega and nu from their Gamma conditionals (docs/model.md section 8); fixed at 1 in
+    the paper's model."""
+    if not model.hyper.learns_scale:
+        return state, 0, 0
+    shape_w, rate_w, shape_n, rate_n = scales_conditional(model, state)
+    omega = float(rng.gamma(shape_w, 1.0 / rate_w))
+    nu = float(rng.gamma(shape_n, 1.0 / rate_n))
+    return state.replace(omega=omega, nu=nu), 2, 2
 
 
 def update_growth(model, state, data, rng):
