@@ -2,47 +2,54 @@
 
 An exact implementation of Meeds, Ross, Zemel & Roweis (CVPR 2008); docs/model.md has the
 model and its corrections to the paper, docs/architecture.md the layout of the package.
+
+``import bnptree`` is cheap; the first use of any public name loads the whole public
+surface (every subpackage, and with it every built-in move's registration), so the command
+line's ``--help`` does not wait for numerical libraries.
 """
 
-from . import data, diagnostics, engine, models, moves, plot
-from .core.markers import MarkerData
-from .core.prior import TreePrior
-from .engine.kernel import Mixture, Repeat, Sequence, Sometimes
-from .engine.schedule import default_kernel, parameter_kernel
-from .models import (
-    GaussianTreeModel,
-    PointData,
-    StickFigureModel,
-    StickHyperparameters,
-    StickState,
-)
-from .sampling import Trace, load_trace, resume, sample
+import importlib
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "GaussianTreeModel",
-    "MarkerData",
-    "Mixture",
-    "PointData",
-    "Repeat",
-    "Sequence",
-    "Sometimes",
-    "StickFigureModel",
-    "StickHyperparameters",
-    "StickState",
-    "Trace",
-    "TreePrior",
-    "__version__",
-    "data",
-    "default_kernel",
-    "diagnostics",
-    "engine",
-    "load_trace",
-    "models",
-    "moves",
-    "parameter_kernel",
-    "plot",
-    "resume",
-    "sample",
-]
+_PUBLIC = {
+    "GaussianTreeModel": "bnptree.models",
+    "MarkerData": "bnptree.core.markers",
+    "Mixture": "bnptree.engine.kernel",
+    "PointData": "bnptree.models",
+    "Repeat": "bnptree.engine.kernel",
+    "Sequence": "bnptree.engine.kernel",
+    "Sometimes": "bnptree.engine.kernel",
+    "StickFigureModel": "bnptree.models",
+    "StickHyperparameters": "bnptree.models",
+    "StickState": "bnptree.models",
+    "Trace": "bnptree.sampling",
+    "TreePrior": "bnptree.core.prior",
+    "default_kernel": "bnptree.engine.schedule",
+    "load_trace": "bnptree.sampling",
+    "parameter_kernel": "bnptree.engine.schedule",
+    "resume": "bnptree.sampling",
+    "sample": "bnptree.sampling",
+}
+_SUBPACKAGES = ("core", "data", "diagnostics", "engine", "models", "moves", "plot", "sampling")
+
+__all__ = sorted([*_PUBLIC, *_SUBPACKAGES, "__version__"])
+
+
+def _load_all() -> None:
+    """Import every subpackage and bind the public names (once)."""
+    for sub in _SUBPACKAGES:
+        globals()[sub] = importlib.import_module(f"{__name__}.{sub}")
+    for name, module in _PUBLIC.items():
+        globals()[name] = getattr(importlib.import_module(module), name)
+
+
+def __getattr__(name):
+    if name in _PUBLIC or name in _SUBPACKAGES:
+        _load_all()
+        return globals()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return __all__

@@ -10,13 +10,12 @@ import numpy as np
 import bnptree
 from bnptree import Mixture, Repeat, Sequence, moves
 from bnptree.data import articulated_arm
+from bnptree.diagnostics import adjusted_rand_index
 
 
 @moves.register("jitter-growth")
 class JitterGrowth(moves.Move):
     """A user's move: a random-walk Metropolis update of lambda on the log scale."""
-
-    name = "jitter-growth"
 
     def __init__(self, scale: float = 0.3):
         self.scale = scale
@@ -49,8 +48,17 @@ def main(fast: bool = False) -> None:
     )
     trace = bnptree.sample(model, data, kernel=kernel, draws=5 if fast else 200,
                            tune=2 if fast else 100, chains=2, seed=0, progress=not fast)
-    print(trace)
-    print({k: round(v, 3) for k, v in trace.acceptance_rates().items()})
+    K = np.asarray(trace.posterior["n_sticks"]).ravel()
+    best = trace.map_state()
+    print(f"{trace}: posterior P(K = k): "
+          + ", ".join(f"{k}: {np.mean(K == k):.2f}" for k in np.unique(K)))
+    print(f"MAP tree: {best.n_nodes} sticks, adjusted Rand index against the true sticks "
+          f"{adjusted_rand_index(data.labels, best.indicators):.3f}")
+    lam = trace.posterior["growth"]
+    print(f"lambda: posterior mean {lam.mean():.2f}")
+    for name, (p, a) in trace.move_counts(invalid=False).items():
+        if p:
+            print(f"  {name:18s} accepted {a} of {p}")
 
 
 if __name__ == "__main__":

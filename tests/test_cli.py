@@ -51,14 +51,20 @@ def test_demo_fast_writes_trace_summary_and_figures(tmp_path):
     assert r.returncode == 0, r.stderr
     for f in ("summary.txt", "trace.nc", "trace/run.pkl", "figures/map_stick_figure.png",
               "figures/truth.png", "figures/diagnostics.png", "figures/predictive_density.png",
-              "figures/posterior_samples.png", "figures/map.gif"):
+              "figures/posterior_samples.png", "figures/map.gif", "figures/map_over_truth.png"):
         assert (out / f).exists(), f
     text = (out / "summary.txt").read_text()
     assert "posterior of the number of sticks" in text and "R-hat" in text
-    # one acceptance rate per move part, in one column, without the never-accepted picks
-    block = text.split("acceptance rates:\n")[1].split("\n\n")[0].splitlines()
+    # one line per move part, rates in one column, counts beside them, without the picks a
+    # move cannot propose; the Gibbs indicators as markers that changed node; a note on
+    # the structure moves' low rates
+    block = text.split("accepted of proposed\n")[1].split("\n\n")[0].splitlines()
+    moves = [line for line in block if "%" in line and not line.startswith(("  (", "   "))]
     assert "split-merge-neighbour.split" in text and "invalid" not in text
-    assert len({len(line) for line in block}) == 1, block
+    assert len({line.index("%") for line in moves}) == 1, block
+    assert any("indicators" in m and "markers that changed node" in m for m in moves), block
+    assert any(" of " in m and m.split()[0] == "rotations" for m in moves), block
+    assert any(line.startswith("  (structure moves are rarely accepted") for line in block)
     import bnptree
 
     trace = bnptree.load_trace(str(out / "trace"))

@@ -102,3 +102,23 @@ def test_global_centring_keeps_fixed_points_fixed():
     np.testing.assert_allclose(f.positions.mean(axis=0), 0.0, atol=1e-12)
     none = MarkerData.from_raw(raw, centre="none", scale=1.0)
     np.testing.assert_allclose(none.positions, raw)
+
+
+def test_errors_name_the_marker_by_its_name():
+    x = np.zeros((3, 4, 2))
+    x[1, 2, 0] = np.nan
+    with pytest.raises(ValueError, match=r"marker 1 \('elbow'\), frame 2: only some"):
+        MarkerData(x, names=["hip", "elbow", "hand"])
+    x = np.zeros((3, 4, 2))
+    x[2] = np.nan
+    with pytest.raises(ValueError, match=r"marker 2 \('hand'\) is never observed"):
+        MarkerData.from_raw(x, names=["hip", "elbow", "hand"])
+
+
+def test_csv_errors_give_the_line_and_the_marker(tmp_path):
+    from bnptree.data import load_csv
+
+    path = tmp_path / "bad.csv"
+    path.write_text("marker,frame,x,y\nhip,0,0,0\nhip,1,1,\nknee,0,2,2\nknee,1,3,3\n")
+    with pytest.raises(ValueError, match=r"line 3: marker 'hip', frame 1: x and y must"):
+        load_csv(str(path))

@@ -39,6 +39,15 @@ def test_diagnostics_figure():
     assert not [n for n in labels if n.endswith("invalid")], labels
     assert "split-merge.merge_invalid" in trace.acceptance_rates()
     assert "split-merge.merge_invalid" not in trace.acceptance_rates(invalid=False)
+    fig = plot.plot_diagnostics(trace)
+    # whole sticks on the K axis, labelled axes, counts beside the bars
+    ticks = fig.axes[0].get_yticks()
+    assert np.allclose(ticks, np.round(ticks)), ticks
+    assert fig.axes[0].get_ylabel() == "sticks" and "warm-up" in fig.axes[0].get_xlabel()
+    counts = trace.move_counts(invalid=False)
+    texts = [t.get_text() for t in fig.axes[2].texts]
+    p, a = counts["rotations"]
+    assert f"{a:,}/{p:,}" in texts
 
 
 def _short_trace(missing="marginalize", data=None):
@@ -98,3 +107,48 @@ def test_imputed_against_true_markers_and_the_animation(tmp_path):
     path = plot.animate(truth, data, str(tmp_path / "arm.gif"), fps=10)
     with Image.open(path) as im:
         assert im.n_frames == data.n_frames
+
+
+def test_fit_and_truth_colour_the_same_part_alike():
+    from bnptree.models.stick2d.figures import stick_colours
+
+    data, truth = articulated_arm()
+    # the same segmentation under other labels: stick k of the fit holds true stick perm[k]
+    perm = np.array([0, 3, 1, 4, 2])
+    fit = truth.replace(indicators=perm[truth.indicators],
+                        parents=np.array([-1, 3, 4, 0, 1]))
+    want = stick_colours(truth, data.labels)
+    got = stick_colours(fit, data.labels)
+    for true_k in range(1, 5):
+        fit_k = int(perm[true_k])
+        assert got[fit_k - 1] == want[true_k - 1]
+    # a stick with no true counterpart gets a colour of its own
+    extra = truth.replace(indicators=np.where(np.arange(32) == 0, 5, truth.indicators),
+                          parents=np.append(truth.parents, 4))
+    colours = stick_colours(extra, data.labels)
+    assert colours[4] not in colours[:4]
+
+
+def test_figures_pick_frames_and_draws_that_show_structure():
+    from bnptree.models.stick2d.figures import _panel_limits, structure_frames
+
+    data, _ = articulated_arm()
+    x = data.positions
+    spread = np.nanmean(np.sum((x - np.nanmean(x, axis=0)) ** 2, -1), axis=0)
+    frames = structure_frames(data, 3)
+    assert frames.size == 3 and np.all(spread[frames] >= np.median(spread))
+    # one scale for every panel, each centred on its frame's markers
+    limits = _panel_limits(data, frames)
+    widths = {round(hi - lo, 12) for (lo, hi), _ in limits}
+    assert len(widths) == 1
+    raw = data.to_original(data.positions)
+    for f, ((x0, x1), (y0, y1)) in zip(frames, limits, strict=True):
+        assert x0 < raw[:, f, 0].min() and raw[:, f, 0].max() < x1
+        assert y0 < raw[:, f, 1].min() and raw[:, f, 1].max() < y1
+    trace = _short_trace()
+    titles = [ax.get_title() for ax in plot.plot_posterior_samples(trace, n=3).axes]
+    draws = [int(t.split("draw ")[1].split(":")[0]) for t in titles]
+    assert min(draws) >= trace.n_draws // 2, titles
+    assert len({t.split(",")[0] for t in titles}) > 1, titles  # more than one chain
+    fig = plot.plot_predictive_density(trace, frames=[3])
+    assert any(ax.get_ylabel().startswith("log density") for ax in fig.axes)  # colour bar

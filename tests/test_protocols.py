@@ -87,6 +87,6 @@ def test_trace_names_the_coordinate_dimension_after_the_data():
     _, data = model.sample_prior(5, 3, np.random.default_rng(0))
     trace = bnptree.sample(model, data, kernel=bnptree.parameter_kernel(model), draws=2,
                            tune=0, chains=1, seed=0, progress=False)
-    groups = trace.to_xarray()
+    groups = trace.to_xarray(nodes=True)
     assert groups["posterior"]["node_T"].dims[-1] == "xy"
     assert groups["observed_data"]["positions"].dims == ("marker", "frame", "xy")

@@ -124,7 +124,7 @@ def test_arviz_export_groups_dims_and_dtypes(small, tmp_path):
     data = data.with_mask(np.pad(np.ones((5, 3), bool), ((0, 1), (0, 0)),
                                  constant_values=True) & (np.arange(3) != 1))
     trace = bnptree.sample(model, data, draws=30, tune=2, chains=2, seed=4, progress=False)
-    idata = trace.to_arviz()
+    idata = trace.to_arviz(nodes=True)
     major = int(az.__version__.split(".")[0])
     post = idata.posterior if major < 1 else idata["posterior"]
     stats = idata.sample_stats if major < 1 else idata["sample_stats"]
@@ -165,6 +165,26 @@ def test_arviz_export_groups_dims_and_dtypes(small, tmp_path):
     np.testing.assert_allclose(bpost["node_T"].values, post["node_T"].values, equal_nan=True)
 
 
+def test_default_arviz_export_summarises_without_warnings(small):
+    import warnings
+
+    import arviz as az
+
+    model, data = small
+    trace = bnptree.sample(model, data, draws=30, tune=2, chains=2, seed=4, progress=False)
+    idata = trace.to_arviz()
+    major = int(az.__version__.split(".")[0])
+    post = idata.posterior if major < 1 else idata["posterior"]
+    # the NaN-padded, label-dependent node arrays only on request
+    assert not [v for v in post.data_vars if v.startswith("node_")]
+    assert "n_sticks" in post and "marker_length" in post and "indicators" not in post
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        summ = az.summary(idata, var_names=[v for v in post.data_vars
+                                            if v not in ("n_sticks", "depth")])
+    assert len(summ) >= data.n_markers
+
+
 def test_map_state_and_exact_reconstruction(small):
     model, data = small
     trace = run(small)
@@ -203,3 +223,37 @@ def test_sample_on_the_arm_runs_and_exports():
     assert trace.posterior["marker_joint"].shape == (2, 20, 32, 33, 2)
     rates = trace.acceptance_rates()
     assert rates["rotations"] > 0.5 and rates["translations"] == 1.0
+
+
+def test_progress_in_a_log_is_a_few_plain_lines():
+    import io
+
+    from bnptree.sampling.progress import progress_bar
+
+    log = io.StringIO()
+    with progress_bar(200, "chain 0", stream=log) as bar:
+        for t in range(200):
+            bar.update(1)
+            bar.set_postfix_str(f"K={t % 5}")
+    lines = log.getvalue().splitlines()
+    assert len(lines) == 10 and "\r" not in log.getvalue()
+    assert lines[0].startswith("chain 0: 20/200 (10%)") and "s left" in lines[0]
+    assert lines[-1].startswith("chain 0: 200/200 (100%)") and "about 0 s left" in lines[-1]
+    # a resumed run counts from where it stands
+    log = io.StringIO()
+    with progress_bar(100, "chain 1", stream=log, initial=50) as bar:
+        bar.update(50)
+    assert log.getvalue().splitlines()[-1].startswith("chain 1: 100/100")
+
+
+def test_sampling_with_progress_into_a_pipe(tmp_path):
+    script = ("import numpy as np, bnptree\n"
+              "m = bnptree.StickFigureModel()\n"
+              "_, d = m.sample_prior(5, 3, np.random.default_rng(0))\n"
+              "bnptree.sample(m, d, kernel=bnptree.parameter_kernel(m), draws=20, tune=0,"
+              " chains=1, seed=0, progress=True)\n")
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    progress = [ln for ln in r.stderr.splitlines() if ln.startswith("chain 0:")]
+    assert len(progress) == 10 and "\r" not in r.stderr

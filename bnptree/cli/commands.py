@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import sys
 
 import numpy as np
@@ -49,11 +50,23 @@ def _run(model, data, args, out: str, truth=None) -> int:
 
     if os.path.exists(os.path.join(out, "trace", "run.pkl")):
         raise UserError(f"{out} already holds a run; choose another --out")
+    model.init_state(data, np.random.default_rng(0))  # model and data fit together
+    created = not os.path.exists(out)
     os.makedirs(out, exist_ok=True)
     t0 = time.perf_counter()
-    trace = sample(model, data, kernel=model.default_kernel(), draws=args.draws, tune=args.tune,
-                   chains=args.chains, seed=args.seed, progress=args.progress,
-                   checkpoint=os.path.join(out, "trace"))
+    try:
+        trace = sample(model, data, kernel=model.default_kernel(), draws=args.draws,
+                       tune=args.tune, chains=args.chains, seed=args.seed,
+                       progress=args.progress, checkpoint=os.path.join(out, "trace"))
+    except KeyboardInterrupt:
+        print(f"the draws made so far are in {out}/trace; continue the run with "
+              f"bnptree.resume({os.path.join(out, 'trace')!r}, draws={args.draws})",
+              file=sys.stderr)
+        raise
+    except Exception:
+        if created:  # no half-made output folder
+            shutil.rmtree(out, ignore_errors=True)
+        raise
     text = write_outputs(trace, data, out, time.perf_counter() - t0, truth)
     print(text)
     print(f"wrote {out}/trace (checkpoint store), {out}/trace.nc (ArviZ), {out}/summary.txt "

@@ -17,7 +17,9 @@ class UserError(Exception):
 
 
 def write_outputs(trace, data, out: str, elapsed: float, truth=None) -> str:
-    """Write trace.nc, summary.txt and the figures of a finished run into ``out``."""
+    """Write trace.nc, summary.txt and the figures of a finished run into ``out`` (with a
+    known truth also the truth's stick figure, and the MAP drawn over it)."""
+    import matplotlib.pyplot as plt
 
     from .. import plot
 
@@ -29,8 +31,14 @@ def write_outputs(trace, data, out: str, elapsed: float, truth=None) -> str:
     write_figures(trace, os.path.join(out, "figures"), "all")
     if truth is not None:
         frames = np.linspace(0, data.n_frames - 1, 4).astype(int)
-        plot.plot_stick_figure(truth, data, frames, title="truth").savefig(
-            os.path.join(out, "figures", "truth.png"), dpi=110)
+        for fig, name in ((plot.plot_stick_figure(truth, data, frames, title="truth"),
+                           "truth.png"),
+                          (plot.plot_stick_figure(trace.map_state(), data, frames,
+                                                  title="maximum a posteriori (colour) over "
+                                                  "the truth (dashed)", overlay=truth),
+                           "map_over_truth.png")):
+            fig.savefig(os.path.join(out, "figures", name), dpi=110)
+            plt.close(fig)
     return text
 
 

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import argparse
-
-import numpy as np
+import math
 
 from ..data.registry import formats
 from ..models.registry import MARKER_MODELS
@@ -14,15 +13,22 @@ from .outputs import PLOT_KINDS
 __all__ = ["build_parser"]
 
 
+def _int_at_least(minimum: int, what: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if v < minimum:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return v
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return v
+    parse.__name__ = what  # argparse names the type in its messages
+    return parse
+
+
+_positive_int = _int_at_least(1, "a positive integer")
+_non_negative_int = _int_at_least(0, "a non-negative integer")
 
 
 def _positive_float(text: str) -> float:
@@ -30,7 +36,7 @@ def _positive_float(text: str) -> float:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (v > 0 and np.isfinite(v)):
+    if not (v > 0 and math.isfinite(v)):
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return v
 
@@ -39,15 +45,32 @@ def _add_run_options(p, out: str, draws: int) -> None:
     """The sampling options that demo and fit share."""
     p.add_argument("--out", default=out, help="output directory")
     p.add_argument("--draws", type=_positive_int, default=draws, help="kept draws per chain")
-    p.add_argument("--tune", type=int, default=300, help="warm-up draws per chain")
+    p.add_argument("--tune", type=_non_negative_int, default=300, help="warm-up draws per chain")
     p.add_argument("--chains", type=_positive_int, default=4, help="number of chains")
-    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--seed", type=_non_negative_int, default=0, help="random seed")
     p.add_argument("--no-progress", dest="progress", action="store_false",
                    help="do not show progress bars")
 
 
+class _DefaultsFormatter(argparse.HelpFormatter):
+    """Help that ends each option with its default, where it has a meaningful one."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        flag = isinstance(action, argparse._StoreTrueAction | argparse._StoreFalseAction)
+        if (action.default in (None, argparse.SUPPRESS) or flag or "default" in text
+                or not action.option_strings):
+            return text
+        return text + " (default: %(default)s)"
+
+
 class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line (no usage block) and exit status 2."""
+    """An argument parser whose errors are one line (no usage block) and exit status 2, and
+    whose help shows every option's default."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _DefaultsFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
@@ -59,6 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Stick-figure models learned from motion data with a nonparametric "
         "Bayesian prior over trees.",
     )
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"bnptree {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
@@ -71,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--markers", "-I", type=_positive_int, default=32, help="number of data I")
     p.add_argument("--growth", "-l", type=_positive_float, default=1.0, help="lambda")
     p.add_argument("--draws", "-n", type=_positive_int, default=10000, help="number of trees")
-    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--seed", type=_non_negative_int, default=0, help="random seed")
     p.add_argument("--no-progress", dest="progress", action="store_false",
                    help="do not show a progress bar")
     p.set_defaults(func=commands.cmd_prior)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 __all__ = ["summary_text"]
@@ -33,7 +35,8 @@ def summary_text(trace) -> str:
     def walk(k, depth):
         for c in ch[k]:
             extra = f", {about[c]}" if about[c] else ""
-            lines.append(f"  {'  ' * depth}- stick {c}: {counts_k[c]} markers{extra}")
+            n = counts_k[c]
+            lines.append(f"  {'  ' * depth}- stick {c}: {n} marker{'s' if n != 1 else ''}{extra}")
             walk(c, depth + 1)
 
     lines.append("  root")
@@ -42,11 +45,8 @@ def summary_text(trace) -> str:
     if labels is not None:
         lines.append(f"adjusted Rand index of the MAP segmentation against the labels: "
                      f"{adjusted_rand_index(labels, best.indicators):.3f}")
-    lines += ["", "acceptance rates:"]
-    rates = {n: r for n, r in trace.acceptance_rates(invalid=False).items() if np.isfinite(r)}
-    width = max([24, *map(len, rates)])
-    for n, r in rates.items():
-        lines.append(f"  {n:{width}s} {r:6.3f}")
+    lines += ["", "moves (after warm-up, all chains): accepted of proposed"]
+    lines += _move_lines(trace.move_counts(invalid=False))
     if trace.n_chains > 1 and trace.n_draws >= 4:
         idata = trace.to_arviz()
         major = int(az.__version__.split(".")[0])
@@ -74,3 +74,26 @@ def _rhat_text(r: float) -> str:
     if np.isnan(r):
         return "   nan"
     return " >1000" if r > 1000 else f"{r:6.3f}"
+
+
+STRUCTURE_MOVES = ("split-merge", "subtree", "reversal")
+
+
+def _move_lines(counts: dict) -> list[str]:
+    """One line per move: accepted of proposed and the rate; the Gibbs indicators as the
+    share of marker visits that changed node; and what low structure-move rates mean."""
+    counts = {n: pa for n, pa in counts.items() if pa[0] > 0}
+    width = max([24, *map(len, counts)])
+    out = []
+    for n, (p, a) in counts.items():
+        if n == "indicators":
+            what = f"markers that changed node: {a:,} of {p:,} visits"
+        else:
+            what = f"{a:,} of {p:,}"
+        out.append(f"  {n:{width}s} {100 * a / p:6.2f}%  {what}")
+    if any(n.startswith(STRUCTURE_MOVES) for n in counts):
+        note = ("(structure moves are rarely accepted once the chains have found a good tree: at "
+                "equilibrium most proposals to change it are rejected; parameter moves are Gibbs "
+                "draws or nearly, so their rates are near 100%)")
+        out += textwrap.wrap(note, 88, initial_indent="  ", subsequent_indent="   ")
+    return out

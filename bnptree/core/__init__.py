@@ -1,8 +1,20 @@
 """The bottom layer: trees as arrays, the tree prior, distributions, the marker data every
-layer shares, and argument checks. Nothing here imports another bnptree layer."""
+layer shares, and argument checks. Nothing here imports another bnptree layer.
 
-from . import distributions, tree
-from .markers import MarkerData
-from .prior import TreePrior
+Its modules are imported on first use (``bnptree.core.tree`` and the others), so that
+``MarkerData`` does not wait for scipy."""
 
-__all__ = ["MarkerData", "TreePrior", "distributions", "tree"]
+import importlib
+
+_MODULES = ("checks", "distributions", "markers", "prior", "tree")
+_NAMES = {"MarkerData": "markers", "TreePrior": "prior"}
+
+__all__ = sorted([*_MODULES, *_NAMES])
+
+
+def __getattr__(name):
+    if name in _MODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    if name in _NAMES:
+        return getattr(importlib.import_module(f"{__name__}.{_NAMES[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -54,7 +54,7 @@ class MarkerData:
                  labels=None, offset=None, scale: float = 1.0, _checked: bool = False):
         x = np.array(positions, dtype=float)
         if not _checked:
-            _validate_positions(x)
+            _validate_positions(x, names)
         self.positions = x
         self.positions.setflags(write=False)
         I, F, D = x.shape
@@ -105,7 +105,7 @@ class MarkerData:
         its scales, docs/model.md section 8).
         """
         x = np.array(raw, dtype=float)
-        _validate_positions(x)
+        _validate_positions(x, kwargs.get("names"))
         F, D = x.shape[1], x.shape[2]
         if isinstance(centre, bool):  # True / False: per frame / not at all
             centre = "frame" if centre else "none"
@@ -190,7 +190,13 @@ class MarkerData:
                 f"scale={self.scale:g})")
 
 
-def _validate_positions(x: np.ndarray) -> None:
+def _marker(i, names) -> str:
+    """How an error names marker i: its index, and its name when it has one."""
+    i = int(i)
+    return f"marker {i} ({names[i]!r})" if names is not None and i < len(names) else f"marker {i}"
+
+
+def _validate_positions(x: np.ndarray, names=None) -> None:
     if x.ndim != 3 or x.shape[2] not in (2, 3):
         raise ValueError("positions must have shape (markers, frames, 2) or (markers, frames, 3), "
                          f"got {x.shape}")
@@ -202,13 +208,13 @@ def _validate_positions(x: np.ndarray) -> None:
     inf = np.argwhere(np.isinf(x))
     if inf.size:
         i, f, _ = inf[0]
-        raise ValueError(f"marker {i}, frame {f}: position is infinite")
+        raise ValueError(f"{_marker(i, names)}, frame {f}: position is infinite")
     nan = np.isnan(x)
     half = np.argwhere(nan.any(axis=-1) & ~nan.all(axis=-1))
     if half.size:
         i, f = half[0]
-        raise ValueError(f"marker {i}, frame {f}: only some coordinates are missing "
+        raise ValueError(f"{_marker(i, names)}, frame {f}: only some coordinates are missing "
                          "(an unobserved entry must be a whole coordinate tuple)")
     never = np.flatnonzero(np.all(np.isnan(x[..., 0]), axis=1))
     if never.size:
-        raise ValueError(f"marker {int(never[0])} is never observed")
+        raise ValueError(f"{_marker(never[0], names)} is never observed")

@@ -97,6 +97,9 @@ def load_csv(path, normalize: bool = True, frame_rate=None, centre: str = "frame
         if f < 0:
             raise ValueError(f"{path}, line {n}: negative frame {f}")
         m = row["marker"]
+        if np.isnan(x) != np.isnan(y) or np.isinf(x) or np.isinf(y):
+            raise ValueError(f"{path}, line {n}: marker {m!r}, frame {f}: x and y must both be "
+                             "numbers, or both empty for an unobserved entry")
         if m not in index:
             index[m] = len(names)
             names.append(m)

@@ -69,8 +69,7 @@ def _run_chain(job: _ChainJob):
     builder = RecordBuilder(job.chain, model)
     parts = []
     with progress_bar(job.total, f"chain {job.chain}", enabled=job.progress,
-                      position=job.chain) as bar:
-        bar.update(job.start)
+                      position=job.chain, initial=job.start) as bar:
         for t in range(job.start, job.total):
             state, info = kernel.step(state, model, data, rng)
             lp = model.log_joint(state, data)
@@ -78,9 +77,7 @@ def _run_chain(job: _ChainJob):
             builder.add(state, lp, loglik, info, warmup=t < job.tune)
             bar.update(1)
             if job.progress and (t % 10 == 0 or t + 1 == job.total):
-                acc = " ".join(f"{n}={a / p:.2f}" for n, (p, a) in (info.counts.items()
-                               if info is not None else []) if p and "." not in n)
-                bar.set_postfix_str(f"K={state.parents.size - 1} lp={lp:.1f} {acc}")
+                bar.set_postfix_str(f"K={state.parents.size - 1} lp={lp:.1f}")
             if job.checkpoint and ((t + 1) % job.every == 0 or t + 1 == job.total):
                 rec = builder.build(rng.bit_generator.state)
                 rec.save(segment_path(job.checkpoint, job.chain, t + 1))

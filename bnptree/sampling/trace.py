@@ -7,6 +7,8 @@ dimension. ``Trace.to_arviz()`` returns ``arviz.InferenceData`` under ArviZ 0.x 
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ..core import tree as _tree
@@ -140,6 +142,23 @@ class Trace:
             self._compute()
         return self._summary[1]
 
+    def move_counts(self, invalid: bool = True) -> dict:
+        """``{move: (proposed, accepted)}`` summed over the post-warm-up draws of all chains
+        (``invalid=False``: without the picks a move could not propose). For the Gibbs
+        indicators, proposed counts marker visits and accepted the markers that changed
+        node."""
+        out = {}
+        st = self.sample_stats
+        for k in st:
+            if k.startswith("proposed_"):
+                n = k[len("proposed_"):]
+                if not invalid and n.endswith("invalid"):
+                    continue
+                prop = int(st[k].sum())
+                acc = int(round(float(np.nansum(st[f"accept_{n}"] * st[k]))))
+                out[n] = (prop, acc)
+        return out
+
     def acceptance_rates(self, invalid: bool = True) -> dict:
         """Overall acceptance rate of every move (post-warm-up draws, all chains).
 
@@ -174,8 +193,16 @@ class Trace:
                 dims[k] = [f"{k}_dim{j}" for j in range(v.ndim - 2)]
         return dims
 
-    def to_xarray(self) -> dict:
-        """The groups as ``xarray.Dataset`` objects (posterior, sample_stats, observed_data)."""
+    def to_xarray(self, nodes: bool = False) -> dict:
+        """The groups as ``xarray.Dataset`` objects (posterior, sample_stats, observed_data).
+
+        The posterior holds what is comparable across draws: the number of sticks and the
+        depth, and the scalars and per-marker summaries in which every entry varies (an entry
+        that never changes has no R-hat or ESS). ``nodes=True`` adds everything else: what
+        is labelled by node, whose labels differ between draws (the ``indicators`` and the
+        ``node_*`` arrays, padded with NaN), and the constant entries. So
+        ``az.summary(trace.to_arviz())`` summarises what it can, without warnings.
+        """
         import xarray as xr
 
         C, D = self.n_chains, self.n_draws
@@ -190,23 +217,37 @@ class Trace:
         # (marker, frame, coordinate) or (marker, coordinate); the data name the coordinate
         obs_dims = ("marker", "frame")[: pos.ndim - 1] + (self.data.coordinate_dim,)
         obs = xr.Dataset({"positions": (obs_dims, pos)})
-        return {"posterior": ds(self.posterior, dims),
+        def summarisable(k, v):
+            if k in ("n_sticks", "depth"):
+                return True
+            if k == "indicators" or k.startswith("node_"):
+                return False
+            v = np.asarray(v, dtype=float)
+            return bool(np.all(np.nanmax(v, axis=(0, 1)) > np.nanmin(v, axis=(0, 1))))
+
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN entries
+            posterior = {k: v for k, v in self.posterior.items()
+                         if nodes or summarisable(k, v)}
+        return {"posterior": ds(posterior, dims),
                 "sample_stats": ds(self.sample_stats, {}), "observed_data": obs}
 
-    def to_arviz(self):
-        """``arviz.InferenceData`` (ArviZ 0.x) or ``xarray.DataTree`` (ArviZ 1.x)."""
+    def to_arviz(self, nodes: bool = False):
+        """``arviz.InferenceData`` (ArviZ 0.x) or ``xarray.DataTree`` (ArviZ 1.x); see
+        :meth:`to_xarray` for ``nodes``."""
         import arviz as az
 
-        groups = self.to_xarray()
+        groups = self.to_xarray(nodes=nodes)
         if int(az.__version__.split(".")[0]) >= 1:
             import xarray as xr
 
             return xr.DataTree.from_dict(groups)
         return az.InferenceData(**groups)
 
-    def to_netcdf(self, path: str) -> str:
-        """Write the ArviZ export to a netCDF file; read it back with :func:`read_netcdf`."""
-        self.to_arviz().to_netcdf(path)
+    def to_netcdf(self, path: str, nodes: bool = True) -> str:
+        """Write the ArviZ export (with the node arrays by default) to a netCDF file; read it
+        back with :func:`read_netcdf`."""
+        self.to_arviz(nodes=nodes).to_netcdf(path)
         return path
 
     def __repr__(self) -> str:

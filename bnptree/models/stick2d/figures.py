@@ -12,8 +12,8 @@ import numpy as np
 from ...core import tree as _tree
 from .state import stick_lengths
 
-__all__ = ["animate", "plot_imputed", "plot_posterior_samples",
-           "plot_predictive_density", "plot_stick_figure", "predictive_log_density"]
+__all__ = ["animate", "plot_imputed", "plot_posterior_samples", "plot_predictive_density",
+           "plot_stick_figure", "predictive_log_density", "stick_colours", "structure_frames"]
 
 MARKERS = "os^vD<>ph*"
 
@@ -25,62 +25,143 @@ def _colours(n: int):
     return [cmap(k % cmap.N) for k in range(n)]
 
 
-def plot_stick_figure(state, data, frames=None, ncols: int = 4, title: str | None = None):
+def stick_colours(state, labels=None):
+    """A colour per stick (index k - 1 for stick k). With ``labels`` (a ground-truth group
+    per marker, 1..G), each stick takes the colour of the group it is matched to (Hungarian
+    matching on the number of shared markers), so a fit and the truth colour the same part
+    alike; sticks left unmatched take the colours after the groups'."""
+    K = state.parents.size - 1
+    if labels is None or K == 0:
+        return _colours(K)
+    from scipy.optimize import linear_sum_assignment
+
+    groups = np.unique(labels)
+    overlap = np.array([[np.sum((state.indicators == k) & (labels == g)) for g in groups]
+                        for k in range(1, K + 1)])
+    rows, cols = linear_sum_assignment(-overlap)
+    index = np.full(K, -1)
+    index[rows] = cols
+    spare = iter(range(groups.size, groups.size + K))
+    index = [int(i) if i >= 0 else next(spare) for i in index]
+    palette = _colours(max(index) + 1)
+    return [palette[i] for i in index]
+
+
+def _panel_limits(data, frames, pad: float = 0.3):
+    """Square axis limits (original units) for each of ``frames``: centred on that frame's
+    markers, with one half-width for all of them (the largest half-extent of the markers,
+    plus ``pad`` of it for the sticks' ends), so every panel has the same scale and a stick
+    far from the data cannot stretch it."""
+    x = data.to_original(data.positions)[:, np.atleast_1d(frames)]
+    lo, hi = np.nanmin(x, axis=0), np.nanmax(x, axis=0)  # (n, 2)
+    centre = (lo + hi) / 2
+    half = (1 + pad) * max(float(np.max(hi - lo)) / 2, 1e-12)
+    return [((c[0] - half, c[0] + half), (c[1] - half, c[1] + half)) for c in centre]
+
+
+def _frame_axes(ax, limits):
+    """Equal aspect within ``limits`` (a pair of (low, high)), few ticks."""
+    from matplotlib.ticker import MaxNLocator
+
+    (x0, x1), (y0, y1) = limits
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal", adjustable="box")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(MaxNLocator(4))
+    ax.tick_params(labelsize=7)
+
+
+def plot_stick_figure(state, data, frames=None, ncols: int = 4, title: str | None = None,
+                      overlay=None):
     """Stick figures at chosen frames (paper Fig. 2).
 
-    Markers are coloured and shaped by stick; each stick is drawn from its joint to its
-    distal end, with a circle at the distal end whose radius is the standard deviation of its
-    children's joints (``1 / sqrt(s_T)``): the translation uncertainty.
+    Markers are coloured and shaped by stick (matched to ``data.labels`` when the data have
+    them, :func:`stick_colours`); each stick is drawn from its joint to its distal end, with
+    a circle at the distal end whose radius is the standard deviation of its children's
+    joints (``1 / sqrt(s_T)``). ``overlay`` (e.g. the true state) is drawn under it in thin
+    dashed grey. The axes hold the markers; they are in the data's original units.
     """
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
     F = data.n_frames
     frames = np.linspace(0, F - 1, min(F, 4)).astype(int) if frames is None else np.atleast_1d(
         frames)
     ncols = min(ncols, frames.size)
     nrows = int(np.ceil(frames.size / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols, 3.2 * nrows), squeeze=False)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.4 * ncols, 3.4 * nrows + 0.5),
+                             squeeze=False)
     K = state.parents.size - 1
-    colours = _colours(K)
-    for ax, f in zip(axes.ravel(), frames, strict=False):
+    colours = stick_colours(state, data.labels)
+    limits = _panel_limits(data, frames)
+    for ax, f, lim in zip(axes.ravel(), frames, limits, strict=False):
+        if overlay is not None:
+            _draw_sticks(ax, overlay, data, int(f), ["0.55"] * overlay.parents.size,
+                         lw=1.2, ls="--", circles=False)
         _draw_state(ax, state, data, int(f), colours)
-        ax.set_title(f"frame {f}")
+        _frame_axes(ax, lim)
+        ax.set_title(f"frame {f}", fontsize=9)
     for ax in axes.ravel()[frames.size:]:
         ax.axis("off")
+    handles = [Line2D([], [], color="0.2", lw=2.5, label="stick: joint to distal end"),
+               Line2D([], [], color="0.2", marker="o", ls="", mfc="none", ms=9,
+                      label="circle: sd of its children's joints")]
+    if overlay is not None:
+        handles.append(Line2D([], [], color="0.55", ls="--", label="overlay (truth)"))
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=7,
+               frameon=False)
     fig.suptitle(title or f"{K} sticks, depth {_tree.tree_depth(state.parents)}")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     return fig
+
+
+def _draw_sticks(ax, state, data, f: int, colours, lw=2.5, ls="-", circles=True):
+    """One state's sticks at frame f (original units)."""
+    import matplotlib.pyplot as plt
+
+    L = stick_lengths(state.s_yh)
+    for k in range(1, state.parents.size):
+        start = state.T[k, f]
+        end = start + L[k] * np.array([np.cos(state.theta[k, f]), np.sin(state.theta[k, f])])
+        seg = np.stack([start, end]) * data.scale + data.offset[f]
+        ax.plot(seg[:, 0], seg[:, 1], ls, color=colours[k - 1], lw=lw, alpha=0.85)
+        if circles:
+            radius = data.scale / np.sqrt(state.s_T[k])
+            ax.add_patch(plt.Circle(seg[1], radius, fill=False, color=colours[k - 1], lw=1))
 
 
 def _draw_state(ax, state, data, f: int, colours=None, markers: bool = True):
     """Draw one state's sticks (joint to distal end), joint circles and markers at frame f."""
-    import matplotlib.pyplot as plt
-
     K = state.parents.size - 1
-    colours = colours or _colours(K)
-    L = stick_lengths(state.s_yh)[1:]
+    colours = colours or stick_colours(state, data.labels)
     x = data.to_original(data.positions)
-    for k in range(1, K + 1):
-        if markers:
+    if markers:
+        for k in range(1, K + 1):
             members = state.indicators == k
             ax.scatter(x[members, f, 0], x[members, f, 1], s=18, color=colours[k - 1],
                        marker=MARKERS[(k - 1) % len(MARKERS)], label=f"stick {k}")
-        start = state.T[k, f]
-        end = start + L[k - 1] * np.array([np.cos(state.theta[k, f]),
-                                           np.sin(state.theta[k, f])])
-        seg = np.stack([start, end]) * data.scale + data.offset[f]
-        ax.plot(seg[:, 0], seg[:, 1], "-", color=colours[k - 1], lw=2.5, alpha=0.8)
-        radius = data.scale / np.sqrt(state.s_T[k])
-        ax.add_patch(plt.Circle(seg[1], radius, fill=False, color=colours[k - 1], lw=1))
-    ax.set_aspect("equal")
+    _draw_sticks(ax, state, data, f, colours)
 
 
-def _pooled_draws(trace, n: int | None):
-    """(chain, draw) pairs spread evenly over all chains' kept draws (all when n is None)."""
-    pairs = [(c, d) for c in range(trace.n_chains) for d in range(trace.n_draws)]
+def _pooled_draws(trace, n: int | None, late: bool = False):
+    """(chain, draw) pairs spread evenly over all chains' kept draws (all when n is None);
+    ``late``: only from the second half of each chain, spread over chains and time."""
+    first = trace.n_draws // 2 if late else 0
+    pairs = [(c, d) for d in range(first, trace.n_draws) for c in range(trace.n_chains)]
     if n is None or n >= len(pairs):
         return pairs
     return [pairs[i] for i in np.linspace(0, len(pairs) - 1, n).astype(int)]
+
+
+def structure_frames(data, n: int = 3) -> np.ndarray:
+    """``n`` frames that show the figure's structure: the frames where the markers are most
+    spread out (largest mean squared distance from the frame's centre), chosen from the
+    more spread half of the frames and spaced over time."""
+    x = data.positions
+    spread = np.nanmean(np.sum((x - np.nanmean(x, axis=0)) ** 2, axis=-1), axis=0)
+    wide = np.sort(np.argsort(spread)[::-1][: max(n, (data.n_frames + 1) // 2)])
+    return wide[np.linspace(0, wide.size - 1, min(n, wide.size)).astype(int)]
 
 
 def predictive_log_density(trace, frame: int, grid: int = 80, n_draws: int | None = 50,
@@ -126,41 +207,53 @@ def predictive_log_density(trace, frame: int, grid: int = 80, n_draws: int | Non
 
 def plot_predictive_density(trace, frames=None, grid: int = 80, n_draws: int | None = 50,
                             levels: int = 12):
-    """Filled contours of the averaged predictive log-density at chosen frames, with the
-    observed markers on top (paper Fig. 2 bottom right, Figs. 6 and 7 bottom rows)."""
+    """Filled contours of the averaged predictive log-density at chosen frames (default:
+    :func:`structure_frames`, where the figure is most spread out), with the markers on top
+    coloured by their stick in the maximum a posteriori draw, and a colour bar (paper Fig. 2
+    bottom right, Figs. 6 and 7 bottom rows)."""
     import matplotlib.pyplot as plt
 
     data = trace.data
-    frames = (np.linspace(0, data.n_frames - 1, 3).astype(int) if frames is None
-              else np.atleast_1d(frames))
-    fig, axes = plt.subplots(1, frames.size, figsize=(3.6 * frames.size, 3.4), squeeze=False)
+    frames = structure_frames(data, 3) if frames is None else np.atleast_1d(frames)
+    fig, axes = plt.subplots(1, frames.size, figsize=(3.6 * frames.size + 0.8, 3.6),
+                             squeeze=False)
     x = data.to_original(data.positions)
+    best = trace.map_state()
+    colours = np.array(stick_colours(best, data.labels))[best.indicators - 1]
+    filled = None
     for ax, f in zip(axes[0], frames, strict=True):
         xs, ys, logd = predictive_log_density(trace, int(f), grid, n_draws)
         top = logd.max()
-        ax.contourf(xs, ys, logd, levels=np.linspace(top - 12, top, levels), cmap="viridis",
-                    extend="min")
-        ax.scatter(x[:, f, 0], x[:, f, 1], s=8, color="white", edgecolor="k", lw=0.4)
-        ax.set_title(f"frame {f}")
-        ax.set_aspect("equal")
-    fig.suptitle("predictive log-density, averaged over posterior draws")
-    fig.tight_layout()
+        filled = ax.contourf(xs, ys, logd, levels=np.linspace(top - 12, top, levels),
+                             cmap="Greys", extend="min")
+        ax.scatter(x[:, f, 0], x[:, f, 1], s=14, c=colours, edgecolor="k", lw=0.3)
+        _frame_axes(ax, ((xs[0], xs[-1]), (ys[0], ys[-1])))
+        ax.set_title(f"frame {f}", fontsize=9)
+    bar = fig.colorbar(filled, ax=list(axes[0]), shrink=0.85)
+    bar.set_label("log density of a marker (per squared data unit)", fontsize=8)
+    fig.suptitle("predictive density, averaged over posterior draws; markers by MAP stick",
+                 fontsize=10)
     return fig
 
 
 def plot_posterior_samples(trace, frame: int | None = None, n: int = 3):
-    """``n`` posterior draws side by side at one frame (paper Figs. 6 and 7, top rows)."""
+    """``n`` posterior draws side by side at one frame (default: the frame where the figure
+    is most spread out), drawn from the second half of the chains and spread over chains
+    and time (paper Figs. 6 and 7, top rows)."""
     import matplotlib.pyplot as plt
 
     data = trace.data
-    frame = data.n_frames // 2 if frame is None else int(frame)
-    draws = _pooled_draws(trace, n)
-    fig, axes = plt.subplots(1, len(draws), figsize=(3.4 * len(draws), 3.4), squeeze=False)
+    frame = int(structure_frames(data, 1)[0]) if frame is None else int(frame)
+    draws = _pooled_draws(trace, n, late=True)
+    fig, axes = plt.subplots(1, len(draws), figsize=(3.4 * len(draws), 3.6), squeeze=False)
+    limits = _panel_limits(data, [frame])[0]
     for ax, (c, d) in zip(axes[0], draws, strict=True):
         st = trace.state(c, d)
         _draw_state(ax, st, data, frame)
-        ax.set_title(f"chain {c}, draw {d}: {st.parents.size - 1} sticks", fontsize=9)
-    fig.suptitle(f"posterior samples at frame {frame}")
+        _frame_axes(ax, limits)
+        k = st.parents.size - 1
+        ax.set_title(f"chain {c}, draw {d}: {k} stick{'s' if k != 1 else ''}", fontsize=9)
+    fig.suptitle(f"posterior samples at frame {frame}", fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -209,26 +302,25 @@ def plot_imputed(trace, truth, frames=None, bar=None):
 
 
 def animate(state, data, path: str, fps: int = 8):
-    """Write an animated GIF of a state's stick figure over all frames; returns ``path``."""
+    """Write an animated GIF of a state's stick figure over all frames; returns ``path``.
+
+    Each frame's axes follow the figure (centred on that frame's markers) at one scale for
+    the whole motion, so the figure keeps its size as it moves."""
     import matplotlib.pyplot as plt
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    x = data.to_original(data.positions)
-    lo, hi = np.nanmin(x, axis=(0, 1)), np.nanmax(x, axis=(0, 1))
-    pad = 0.1 * np.max(hi - lo)
+    limits = _panel_limits(data, np.arange(data.n_frames))
     fig, ax = plt.subplots(figsize=(4, 4))
-    colours = _colours(state.parents.size - 1)
+    colours = stick_colours(state, data.labels)
 
     def frame(f):
         ax.clear()
         _draw_state(ax, state, data, int(f), colours)
-        ax.set_xlim(lo[0] - pad, hi[0] + pad)
-        ax.set_ylim(lo[1] - pad, hi[1] + pad)
-        ax.set_title(f"frame {f}")
+        _frame_axes(ax, limits[int(f)])
+        ax.set_title(f"frame {f}", fontsize=9)
         return []
 
     anim = FuncAnimation(fig, frame, frames=data.n_frames, blit=False)
     anim.save(path, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return path
-

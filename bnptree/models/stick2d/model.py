@@ -71,7 +71,6 @@ class StickFigureModel:
 
     node_fields = ("s_x", "s_yh", "s_yv", "s_T", "T", "theta")
     datum_fields = ("y", "x_missing")
-    scalar_fields = ("growth", "omega", "nu")
     state_class = StickState
     n_dims = 2
 
@@ -90,6 +89,11 @@ class StickFigureModel:
 
     def __repr__(self) -> str:
         return f"StickFigureModel({self.hyper!r}, missing={self.missing!r})"
+
+    @property
+    def scalar_fields(self) -> tuple[str, ...]:
+        """lambda, and the scales when they are learned."""
+        return ("growth", "omega", "nu") if self.hyper.learns_scale else ("growth",)
 
     def tree_prior(self, state=None) -> TreePrior:
         """The tree prior at the state's lambda (default: the hyperparameter's)."""
