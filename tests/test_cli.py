@@ -145,3 +145,45 @@ def test_fit_lists_models_and_formats_from_their_registries(arm_file):
     r = run("fit", str(arm_file), "--option", "plane=xz")
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "format 'npz' has no option 'plane'; its options: normalize, centre, scale" in r.stderr
+
+
+def test_parser_validates_numbers_and_shows_defaults_and_version():
+    for args, words in ((("demo", "--tune", "-1"), "non-negative integer"),
+                        (("demo", "--seed", "-3"), "non-negative integer"),
+                        (("demo", "--chains", "0"), "positive integer")):
+        r = run(*args)
+        assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
+    r = run("demo", "--help")
+    assert "(default: 300)" in r.stdout and "(default: bnptree-demo)" in r.stdout
+    r = run("--version")
+    assert r.returncode == 0 and r.stdout.startswith("bnptree ")
+
+
+def test_help_does_not_load_the_numerical_stack():
+    # --help builds the parser only: bnptree, its data readers' registry and the model
+    # names import scipy, matplotlib and arviz only when a command needs them
+    code = ("import sys, bnptree.cli; bnptree.cli.build_parser(); "
+            "print(sorted(m for m in ('scipy', 'matplotlib', 'arviz', 'xarray') "
+            "if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "[]", r.stdout
+
+
+def test_a_failed_fit_leaves_no_output_folder(tmp_path):
+    import numpy as np
+
+    path = tmp_path / "walk3d.npz"
+    np.savez(path, positions=np.random.default_rng(0).normal(size=(6, 4, 3)))
+    out = tmp_path / "out"
+    r = run("fit", str(path), "--out", str(out), "--no-progress")
+    assert r.returncode == 2 and "needs 2-D marker data" in r.stderr
+    assert not out.exists()
+
+
+def test_summary_counts_read_as_english():
+    from bnptree.cli.summary import plural
+
+    assert plural(1, "marker") == "1 marker" and plural(3, "marker") == "3 markers"
+    assert plural(0, "stick") == "0 sticks"

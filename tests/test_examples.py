@@ -27,7 +27,22 @@ def _toy_model(out):
     assert abs(float(mean) - int(true)) < 1.0, out
 
 
-CHECKS = {"custom_move.py": _custom_move, "toy_model.py": _toy_model}
+def _custom_schedule(out):
+    # what was learned, and no counts of picks a move cannot propose
+    assert "posterior P(K = k)" in out and "adjusted Rand index" in out, out
+    assert "invalid" not in out, out
+
+
+def _tree_clustering(out):
+    # a hierarchy: nodes under nodes, and both levels of the truth recovered
+    assert "\n  - node" in out, out
+    for level in ("six subgroups", "two groups"):
+        ari = float(re.search(rf"against the {level}: ([\d.]+)", out).group(1))
+        assert ari > 0.9, out
+
+
+CHECKS = {"custom_move.py": _custom_move, "toy_model.py": _toy_model,
+          "custom_schedule.py": _custom_schedule, "tree_clustering.py": _tree_clustering}
 
 
 @pytest.mark.parametrize("script", sorted(f for f in os.listdir(EXAMPLES) if f.endswith(".py")))
@@ -39,7 +54,7 @@ def test_example_runs(script):
     CHECKS.get(script, lambda out: None)(r.stdout)
 
 
-@pytest.mark.parametrize("script", sorted(CHECKS))
+@pytest.mark.parametrize("script", ["custom_move.py", "toy_model.py"])
 def test_recipe_examples_stay_short(script):
     with open(os.path.join(EXAMPLES, script)) as fh:
         assert len(fh.readlines()) < 100, script

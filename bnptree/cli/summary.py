@@ -35,8 +35,7 @@ def summary_text(trace) -> str:
     def walk(k, depth):
         for c in ch[k]:
             extra = f", {about[c]}" if about[c] else ""
-            n = counts_k[c]
-            lines.append(f"  {'  ' * depth}- stick {c}: {n} marker{'s' if n != 1 else ''}{extra}")
+            lines.append(f"  {'  ' * depth}- stick {c}: {plural(counts_k[c], 'marker')}{extra}")
             walk(c, depth + 1)
 
     lines.append("  root")
@@ -97,3 +96,8 @@ def _move_lines(counts: dict) -> list[str]:
                 "draws or nearly, so their rates are near 100%)")
         out += textwrap.wrap(note, 88, initial_indent="  ", subsequent_indent="   ")
     return out
+
+
+def plural(n: int, word: str) -> str:
+    """``"1 marker"``, ``"2 markers"``."""
+    return f"{n} {word}{'' if n == 1 else 's'}"
