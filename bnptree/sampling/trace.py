@@ -166,17 +166,8 @@ class Trace:
         (split-merge's ``.merge_invalid``, the neighbour split-merge's ``.invalid``), whose
         rate is 0 by construction.
         """
-        out = {}
-        st = self.sample_stats
-        for k in st:
-            if k.startswith("proposed_"):
-                n = k[len("proposed_"):]
-                if not invalid and n.endswith("invalid"):
-                    continue
-                prop = st[k].sum()
-                acc = np.nansum(st[f"accept_{n}"] * st[k])
-                out[n] = float(acc / prop) if prop else float("nan")
-        return out
+        return {n: a / p if p else float("nan")
+                for n, (p, a) in self.move_counts(invalid).items()}
 
     # -- ArviZ ----------------------------------------------------------------------------
     def _dims(self):
