@@ -8,8 +8,8 @@ first axis of length I; a field may be None in a state that does not use it), so
 can add, remove and relabel nodes (:mod:`bnptree.engine.nodes`) and record draws without
 knowing what they hold; ``scalar_fields`` names its scalars (``growth`` and any others).
 
-Every protocol is ``runtime_checkable``: a move asks ``isinstance(model, Flippable)``, never
-``hasattr(model, "flip_node")``.
+Every protocol is ``runtime_checkable``: a move asks ``isinstance(model, Flippable)`` rather
+than probing the model for attribute names.
 """
 
 from __future__ import annotations
