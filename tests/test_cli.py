@@ -139,7 +139,7 @@ def test_fit_lists_models_and_formats_from_their_registries(arm_file):
     r = run("fit", "--help")
     assert r.returncode == 0
     assert "--model {stick2d}" in r.stdout
-    for name in ("bvh", "c3d", "csv", "hopkins", "npz"):
+    for name in ("bvh", "c3d", "csv", "hopkins", "npz", "trc"):
         assert f"{name} (." in r.stdout, name
     # a reader option the format does not take names the format's options
     r = run("fit", str(arm_file), "--option", "plane=xz")

@@ -103,7 +103,7 @@ def test_dispatch_errors(tmp_path):
 def test_the_format_registry_lists_every_reader_and_checks_options(tmp_path):
     from bnptree.data import format_of, formats
 
-    assert set(formats()) == {"bvh", "c3d", "csv", "hopkins", "npz"}
+    assert set(formats()) == {"bvh", "c3d", "csv", "hopkins", "npz", "trc"}
     assert format_of("walk.BVH").name == "bvh" and format_of("x.mat").name == "hopkins"
     assert "normalize" in formats()["csv"].options()
     path = tmp_path / "arm.csv"

@@ -11,13 +11,14 @@ from .bvh import load_bvh, read_bvh
 from .c3d_io import load_c3d, write_c3d
 from .loaders import load_csv, load_hopkins, load_npz
 from .registry import Format, format_of, formats, load, reader
+from .trc import load_trc, read_trc
 
 _LAZY = {"articulated_arm": "synthetic", "bar_edges": "occlusion", "bar_mask": "occlusion",
          "occlude": "occlusion"}
 
 __all__ = ["Format", "articulated_arm", "bar_edges", "bar_mask", "format_of", "formats", "load",
-           "load_bvh", "load_c3d", "load_csv", "load_hopkins", "load_npz", "occlude", "read_bvh",
-           "reader", "write_c3d"]
+           "load_bvh", "load_c3d", "load_csv", "load_hopkins", "load_npz", "load_trc", "occlude",
+           "read_bvh", "read_trc", "reader", "write_c3d"]
 
 
 def __getattr__(name):

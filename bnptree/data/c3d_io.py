@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 
 from ..core.markers import MarkerData
+from .recording import drop_sparse, project, select_frames, strip_prefixes, view_matrix
 from .registry import reader
 
 __all__ = ["PLANES", "load_c3d", "write_c3d"]
@@ -50,23 +51,34 @@ def read_c3d_points(path):
 
 
 @reader("c3d", (".c3d",), "C3D optical motion capture (needs the c3d extra)")
-def load_c3d(path, plane: str = "xz", drop_empty: bool = True, normalize: bool = True,
-             centre: str = "frame", scale: float | str = "auto"):
-    """A C3D file as :class:`~bnptree.MarkerData`: marker labels kept as ``names``, gaps as
-    NaN, projected orthographically onto ``plane`` (two of x, y, z; default ``"xz"``: x
-    across, z up, the usual laboratory frame). Markers never observed are dropped (with
-    ``drop_empty``) or are an error. ``centre`` and ``scale`` go to
+def load_c3d(path, view="side", plane: str | None = None, start: int = 0,
+             stop: int | None = None, n_frames: int | None = 35, min_observed: float = 0.5,
+             drop_empty: bool = True, normalize: bool = True, centre: str = "frame",
+             scale: float | str = "auto"):
+    """A C3D file as :class:`~bnptree.MarkerData`: marker labels (without a subject prefix
+    such as ``liu:``) kept as ``names``, gaps as NaN; frames ``start`` to ``stop`` spread to
+    ``n_frames`` (None: all); seen from ``view`` (``"side"``, found from the data;
+    ``"front"``; ``"3d"`` keeps (I, F, 3); a 2 x 3 matrix; docs/data.md) or projected onto
+    ``plane`` (two of x, y, z, e.g. ``"xz"``). Markers observed in fewer than
+    ``min_observed`` of the frames are dropped with a warning; with ``drop_empty=False`` a
+    marker never observed is an error instead. ``centre`` and ``scale`` go to
     ``MarkerData.from_raw`` (default: each frame centred, for walks)."""
-    if plane not in PLANES:
+    if plane is not None and plane not in PLANES:
         raise ValueError(f"plane must be one of {', '.join(PLANES)}, got {plane!r}")
     xyz, names, rate = read_c3d_points(path)
-    raw = xyz[..., list(PLANES[plane])]
-    seen = ~np.all(np.isnan(raw[..., 0]), axis=1)
-    if drop_empty and not seen.all():
-        raw = raw[seen]
-        names = [n for n, s in zip(names, seen, strict=True) if s]
-    if raw.shape[0] == 0:
+    names = strip_prefixes(names)
+    xyz = xyz[:, select_frames(xyz.shape[1], start, stop, n_frames)]
+    seen = ~np.all(np.isnan(xyz[..., 0]), axis=1)
+    if not drop_empty and not seen.all():
+        raise ValueError(f"{path}: marker {names[int(np.argmin(seen))]!r} is never observed")
+    if not seen.any():
         raise ValueError(f"{path}: no marker is observed in any frame")
+    xyz, names = drop_sparse(xyz, names, path, min_observed)
+    if plane is not None:
+        raw = xyz[..., list(PLANES[plane])]
+    else:
+        P = view_matrix(xyz, view)
+        raw = xyz if P is None else project(xyz, P, path)
     if normalize:
         return MarkerData.from_raw(raw, names=names, frame_rate=rate, centre=centre,
                                    scale=scale)

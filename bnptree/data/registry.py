@@ -42,7 +42,10 @@ class Format:
                 raise ValueError(f"format {self.name!r} has no option {key!r}; its options: "
                                  f"{', '.join(valid) or 'none'}")
             default = valid[key].default
-            takes_str = "str" in str(valid[key].annotation)
+            annotation = str(valid[key].annotation)
+            takes_str = "str" in annotation
+            if value is None and "None" in annotation:
+                continue
             if isinstance(default, bool):
                 ok = isinstance(value, bool)
             elif isinstance(default, int | float):
