@@ -121,8 +121,37 @@ def cmd_bench(args) -> int:
 
 
 def cmd_summary(args) -> int:
-    print(summary_text(open_trace(args.trace)), end="")
+    trace = open_trace(args.trace)
+    text = summary_text(trace)
+    if args.labels is not None:
+        text += "\n" + labels_text(trace, args.labels)
+    print(text, end="")
     return 0
+
+
+def labels_text(trace, source: str) -> str:
+    """The scores of a trace against groups of markers: ``source`` is a file of
+    ``name,group`` lines, or ``auto`` (body parts from standard marker names, else the
+    data's labels)."""
+    from ..diagnostics import BODY_PARTS, LIMBS, body_parts, label_scores, read_groups
+
+    data = trace.data
+    if source == "auto":
+        parts = body_parts(data.names) if data.names is not None else None
+        if parts is not None and parts.any():
+            labels, groups, exclusive = parts, BODY_PARTS, LIMBS
+        elif data.labels is not None:
+            labels, groups, exclusive = data.labels, None, None
+        else:
+            raise UserError("--labels auto: the markers have no standard names and the data "
+                            "no labels; give a file of name,group lines")
+    else:
+        if data.names is None:
+            raise UserError("--labels FILE needs marker names in the data")
+        labels, groups = read_groups(source, data.names)
+        exclusive = None
+    return "scores against the groups (all chains, after warm-up):\n" + label_scores(
+        trace, labels, groups, exclusive).summary() + "\n"
 
 
 def cmd_plot(args) -> int:

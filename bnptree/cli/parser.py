@@ -144,6 +144,10 @@ def build_parser() -> argparse.ArgumentParser:
         "from ArviZ.",
     )
     s.add_argument("trace", help="the --out directory of fit/demo, or its trace/ folder")
+    s.add_argument("--labels", metavar="FILE|auto", default=None,
+                   help="also score the draws against groups of markers: a file of "
+                   "name,group lines, or 'auto' (body parts from standard marker names, "
+                   "else the data's labels)")
     s.set_defaults(func=commands.cmd_summary)
 
     pl = sub.add_parser(

@@ -3,14 +3,22 @@
 - :func:`batch_means_se`: Monte Carlo standard error of a chain's mean (batch means);
 - :func:`geweke_test`: the joint-distribution test of a move (docs/model.md section 9);
 - :func:`emcee_crosscheck`: a move schedule against emcee on a fixed tree;
-- :func:`adjusted_rand_index`, :func:`purity`: a segmentation against labels.
+- :func:`adjusted_rand_index`, :func:`purity`: a segmentation against labels;
+- :func:`label_scores`, :func:`body_parts`: a trace against groups of markers.
 """
 
 from .crosscheck import CrossCheckResult, emcee_crosscheck
 from .geweke import GewekeResult, batch_means_se, geweke_test
+from .labels import BODY_PARTS, LIMBS, LabelScores, body_parts, label_scores, read_groups
 from .scores import adjusted_rand_index, purity
 
 __all__ = [
+    "BODY_PARTS",
+    "LIMBS",
+    "LabelScores",
+    "body_parts",
+    "label_scores",
+    "read_groups",
     "CrossCheckResult",
     "GewekeResult",
     "adjusted_rand_index",
