@@ -43,16 +43,15 @@ class NeighbourNoChildAssignment(_NoChildAssignment, NeighbourSplitMerge):
     """The neighbour split-merge without the child-assignment probability."""
 
 
-class ScalesWithoutTheRoot(Scales):
-    """omega drawn as if the root's joint precision s_0T were not a length-type precision:
-    its shape a_0T and its rate term b_0T s_0T left out."""
+class ScalesCountingOneStick(Scales):
+    """omega drawn with a shape that counts the sticks' precisions once, not once per
+    stick (a_syh + a_syv + a_sT instead of K times that)."""
 
     def step(self, state, model, data, rng):
         h = model.hyper
         a0, b0 = h.scale_prior
-        K = state.parents.size - 1
-        shape = a0 + K * (h.a_syh + h.a_syv + h.a_sT)
+        shape = a0 + (h.a_syh + h.a_syv + h.a_sT) + h.a_0T
         rate = (b0 + h.b_syh * state.s_yh[1:].sum() + h.b_syv * state.s_yv[1:].sum()
-                + h.b_sT * state.s_T[1:].sum())
+                + h.b_sT * state.s_T[1:].sum() + h.b_0T * state.s_T[0])
         omega = float(rng.gamma(shape, 1.0 / rate))
         return state.replace(omega=omega), MoveInfo.single(self.name, 1, 1)

@@ -7,7 +7,7 @@ wrong variance) must fail the same test, which shows the test has power.
 
 import numpy as np
 import pytest
-from mutants import ScalesWithoutTheRoot, UncorrectedRotations
+from mutants import ScalesCountingOneStick, UncorrectedRotations
 
 from bnptree import Repeat, StickFigureModel, moves, parameter_kernel
 from bnptree.diagnostics import geweke_test
@@ -71,8 +71,8 @@ def test_rotation_without_the_I0_correction_fails():
 
 
 @pytest.mark.slow
-def test_scales_without_the_roots_precision_fail():
-    res = geweke_test(SCALED, Repeat(ScalesWithoutTheRoot(), 3), seed=2, tree=TREE, **RUN)
+def test_scales_counting_one_stick_fail():
+    res = geweke_test(SCALED, Repeat(ScalesCountingOneStick(), 3), seed=2, tree=TREE, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith(("log_omega", "s_T", "s_yv", "s_yh", "length"))
 
