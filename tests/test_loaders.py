@@ -118,7 +118,7 @@ def test_the_format_registry_lists_every_reader_and_checks_options(tmp_path):
     with pytest.raises(ValueError, match="centre must be 'global', 'frame' or 'none'"):
         load(str(path), centre="middle")
     # an option of the wrong type
-    with pytest.raises(ValueError, match="option 'normalize' takes a bool"):
+    with pytest.raises(ValueError, match="option .normalize. takes true or false"):
         load(str(path), normalize="no")
     with pytest.raises(ValueError, match="is a folder"):
         load(str(tmp_path))

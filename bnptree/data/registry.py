@@ -54,9 +54,10 @@ class Format:
             else:
                 ok = True  # None or a str default: the reader checks the value itself
             if not ok:
-                raise ValueError(f"format {self.name!r}: option {key!r} takes a "
-                                 f"{type(default).__name__} (default {default!r}), got "
-                                 f"{value!r}")
+                kind = {"bool": "true or false", "int": "an integer",
+                        "float": "a number"}[type(default).__name__]
+                raise ValueError(f"format {self.name!r}: option {key!r} takes {kind} "
+                                 f"(default {default!r}), got {value!r}")
 
 
 _FORMATS: dict[str, Format] = {}
