@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.markers import MarkerData
+from .recording import check_view, side_view
 from .registry import reader
 
 __all__ = ["BVH", "load_bvh", "read_bvh", "virtual_markers"]
@@ -182,25 +183,14 @@ def read_bvh(path) -> BVH:
 def _view_axes(view, pos: np.ndarray, up: int) -> np.ndarray:
     """The 2 x 3 orthographic projection of ``view``: 'side' (the direction of travel is
     horizontal), 'front' (perpendicular to it), or a given 2 x 3 matrix."""
+    view = check_view(view, ("side", "front"))
     if not isinstance(view, str):
-        P = np.asarray(view, dtype=float)
-        if P.shape != (2, 3):
-            raise ValueError(f"view must be 'side', 'front' or a 2 x 3 matrix, got shape "
-                             f"{P.shape}")
-        return P
-    if view not in ("side", "front"):
-        raise ValueError(f"view must be 'side', 'front' or a 2 x 3 matrix, got {view!r}")
+        return view
     ground = [a for a in range(3) if a != up]
     travel = pos[-1, 0, ground] - pos[0, 0, ground]
     if np.linalg.norm(travel) < 1e-9:
         travel = np.array([1.0, 0.0])
-    travel = travel / np.linalg.norm(travel)
-    if view == "front":
-        travel = np.array([-travel[1], travel[0]])
-    P = np.zeros((2, 3))
-    P[0, ground] = travel
-    P[1, up] = 1.0
-    return P
+    return side_view(travel / np.linalg.norm(travel), up, front=view == "front")
 
 
 # markers per bone like the CMU optical set (41 markers: 7 per arm incl. the finger, 7 per leg

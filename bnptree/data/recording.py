@@ -11,8 +11,8 @@ import warnings
 
 import numpy as np
 
-__all__ = ["VIEWS", "drop_sparse", "project", "select_frames", "strip_prefixes", "up_axis",
-           "view_matrix"]
+__all__ = ["VIEWS", "check_view", "drop_sparse", "project", "select_frames", "side_view",
+           "strip_prefixes", "up_axis", "view_matrix"]
 
 VIEWS = ("side", "front", "3d")
 
@@ -62,6 +62,32 @@ def up_axis(xyz) -> int:
     return int(np.argmax(extent))
 
 
+def check_view(view, names=VIEWS):
+    """A given 2 x 3 projection matrix as an array, or a view name from ``names``; a
+    ValueError otherwise."""
+    options = f"{', '.join(names)} or a 2 x 3 matrix"
+    if not isinstance(view, str):
+        P = np.asarray(view, dtype=float)
+        if P.shape != (2, 3):
+            raise ValueError(f"view must be {options}, got shape {P.shape}")
+        return P
+    if view not in names:
+        raise ValueError(f"view must be {options}, got {view!r}")
+    return view
+
+
+def side_view(travel, up: int, front: bool = False) -> np.ndarray:
+    """The 2 x 3 projection onto (the ground direction ``travel``, the vertical ``up``);
+    ``front`` looks along ``travel`` instead of across it."""
+    travel = np.asarray(travel, dtype=float)
+    if front:
+        travel = np.array([-travel[1], travel[0]])
+    P = np.zeros((2, 3))
+    P[0, [a for a in range(3) if a != up]] = travel
+    P[1, up] = 1.0
+    return P
+
+
 def view_matrix(xyz, view="side", up: int | None = None):
     """The 2 x 3 orthographic projection of a view (None for ``"3d"``).
 
@@ -71,15 +97,9 @@ def view_matrix(xyz, view="side", up: int | None = None):
     the vertical (``up``, default :func:`up_axis`) upwards; ``"front"`` looks along it; a
     2 x 3 matrix is used as given.
     """
+    view = check_view(view)
     if not isinstance(view, str):
-        P = np.asarray(view, dtype=float)
-        if P.shape != (2, 3):
-            raise ValueError(f"view must be one of {', '.join(VIEWS)} or a 2 x 3 matrix, got "
-                             f"shape {P.shape}")
-        return P
-    if view not in VIEWS:
-        raise ValueError(f"view must be one of {', '.join(VIEWS)} or a 2 x 3 matrix, got "
-                         f"{view!r}")
+        return view
     if view == "3d":
         return None
     up = up_axis(xyz) if up is None else int(up)
@@ -93,12 +113,7 @@ def view_matrix(xyz, view="side", up: int | None = None):
         spread = (xyz[..., ground] - centre).reshape(-1, 2)
         spread = spread[~np.isnan(spread[:, 0])]
         travel = np.linalg.svd(spread - spread.mean(axis=0), full_matrices=False)[2][1]
-    if view == "front":
-        travel = np.array([-travel[1], travel[0]])
-    P = np.zeros((2, 3))
-    P[0, ground] = travel
-    P[1, up] = 1.0
-    return P
+    return side_view(travel, up, front=view == "front")
 
 
 def project(xyz, P, path):
