@@ -1,4 +1,4 @@
-"""Distributions the model needs: von Mises (stable for kappa in [0, 1e8]), Gamma and Gaussian
+"""Distributions the model needs: von Mises (exact for every kappa >= 0), Gamma and Gaussian
 helpers, and a univariate slice sampler (Neal 2003).
 
 ``log I0(kappa)`` is always computed as ``log(i0e(kappa)) + kappa`` (docs/model.md section 2), which
@@ -11,6 +11,8 @@ from collections.abc import Callable
 
 import numpy as np
 from scipy.special import gammaln, i0e, i1e
+
+from . import vonmises as _vonmises
 
 __all__ = [
     "gamma_logpdf",
@@ -60,15 +62,11 @@ def vonmises_logpdf(theta, mu, kappa):
 def vonmises_sample(mu, kappa, rng: np.random.Generator, size=None) -> np.ndarray:
     """Draw from vM(mu, kappa), broadcasting ``mu`` and ``kappa``; result in [-pi, pi).
 
-    Uses numpy's Best-Fisher sampler, which is uniform below kappa = 1e-8 and switches to the
-    wrapped-normal limit above kappa = 1e6, so it is accurate over the whole range
-    (checked against the circular moments in the tests).
+    Best & Fisher's sampler as a compiled kernel (:mod:`bnptree.core.vonmises`), exact for
+    every kappa >= 0 (checked against scipy's distribution in the tests), the draws taken in
+    index order from ``rng``'s uniforms.
     """
-    k = _check_kappa(kappa)
-    mu = np.asarray(mu, dtype=float)
-    # numpy's sampler needs mu in a bounded range; draw around 0 and shift
-    draw = rng.vonmises(np.zeros(np.broadcast_shapes(mu.shape, k.shape)), k, size=size)
-    return wrap_angle(draw + mu)
+    return _vonmises.vonmises_sample(mu, _check_kappa(kappa), rng, size)
 
 
 def vonmises_product(mu1, kappa1, mu2, kappa2) -> tuple[np.ndarray, np.ndarray]:

@@ -9,6 +9,7 @@ from ...core.distributions import LOG_2PI, gamma_logpdf, log_i0, vonmises_sample
 from ...core.prior import TreePrior
 from ...engine.nodes import NodeArrays
 from .hyper import rates
+from .kernels import theta_chain
 from .state import stick_lengths
 
 __all__ = [
@@ -53,21 +54,21 @@ def sample_base(model, state, parents, rng) -> NodeArrays:
 
 def sample_theta_chain(model, theta_parent, rng) -> np.ndarray:
     """theta_k1 ~ vM(theta_rho1, kappa_rho), then frame by frame the normalised product
-    of eq. (5) (docs/model.md section 2), vectorised over the B nodes. The draws are those of
-    ``vonmises_sample`` (numpy's sampler around 0, shifted and wrapped), inlined because
-    this loop is the hot path of the Gibbs auxiliaries."""
+    of eq. (5) (docs/model.md section 2), for B nodes: the compiled
+    :func:`.kernels.theta_chain`, or with ``backend="numpy"`` its oracle, vectorised over
+    the nodes (the same draws: frames outer, nodes inner)."""
     h = model.hyper
+    theta_parent = np.ascontiguousarray(theta_parent, dtype=float)
+    if model.backend == "numba":
+        return theta_chain(theta_parent, float(h.kappa_rho), float(h.kappa_nd), rng)
     B, F = theta_parent.shape
     th = np.empty((B, F))
-    zeros = np.zeros(B)
-    two_pi = 2.0 * np.pi
     th[:, 0] = vonmises_sample(theta_parent[:, 0], h.kappa_rho, rng)
     cos_p, sin_p = h.kappa_rho * np.cos(theta_parent), h.kappa_rho * np.sin(theta_parent)
     for f in range(1, F):
         c = h.kappa_nd * np.cos(th[:, f - 1]) + cos_p[:, f]
         s = h.kappa_nd * np.sin(th[:, f - 1]) + sin_p[:, f]
-        draw = rng.vonmises(zeros, np.hypot(c, s))
-        th[:, f] = np.mod(draw + np.arctan2(s, c) + np.pi, two_pi) - np.pi
+        th[:, f] = vonmises_sample(np.arctan2(s, c), np.hypot(c, s), rng)
     return th
 
 

@@ -13,6 +13,7 @@ from ...core import tree as _tree
 from ...core.distributions import log_i0
 from .base import joint_means
 from .hyper import rates
+from .kernels import align_nodes
 from .likelihood import observations
 from .scan import theta_prior_terms_node, theta_T_marginal_terms, y_conditional_node
 from .state import StickState, rotate, rotate_t, stick_lengths
@@ -156,11 +157,23 @@ def align_rotations(model, state, data, nodes, half_width: float = 0.5,
     proposal, :func:`~bnptree.models.stick_updates.theta_T_marginal_terms`, affine in y, so
     three evaluations give the whole grid); it sets theta to that von Mises' mean at the
     best d, y turned with it. Deterministic: it depends on nothing but the launch state and
-    the data.
+    the data. With ``backend="numba"`` it runs as :func:`.kernels.align_nodes` (the same
+    arithmetic).
     """
-    state = state.replace(theta=np.array(state.theta), y=np.array(state.y))
+    state = state.replace(theta=np.array(state.theta, dtype=float),
+                          y=np.array(state.y, dtype=float))
     X, M, Fi = observations(model, state, data)
     d = np.linspace(-half_width, half_width, n_grid)
+    if model.backend == "numba":
+        h = model.hyper
+        align_nodes(*(np.ascontiguousarray(v, dtype=float) for v in (X, M, Fi)),
+                    *(np.ascontiguousarray(v, dtype=np.int64)
+                      for v in (state.parents, state.indicators)),
+                    state.theta, *(np.ascontiguousarray(getattr(state, f), dtype=float)
+                                   for f in ("T", "s_x", "s_yh", "s_yv", "s_T")),
+                    state.y, np.ascontiguousarray(nodes, dtype=np.int64),
+                    float(h.kappa_rho), float(h.kappa_nd), d)
+        return state
     cos, sin = np.cos(d)[:, None], np.sin(d)[:, None]
     for k in nodes:
         k = int(k)

@@ -1,0 +1,459 @@
+"""Compiled kernels of the stick model's hot loops (numba). Each takes arrays and scalars
+and draws from the caller's ``numpy.random.Generator``, in the same order as the numpy
+function it replaces, which stays as its test oracle:
+
+- :func:`theta_chain` for :func:`.base.sample_theta_chain` (eqs. 4-5, docs/model.md section 2);
+- :func:`align_nodes` for :func:`.fits.align_rotations` (the launch refinement);
+- :func:`scan_nodes` for the numpy body of :func:`.scan.param_scan` (docs/model.md section 6):
+  per node, y's conditional means, theta with T integrated out, T from its y-marginal
+  Gaussian, the Gamma and Laplace proposals of the precisions and s_T's exact conditional.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ...core.special import LOG_2PI, gamma_logpdf1, log_i0_1, normal_logpdf1, vonmises_logpdf1
+from ...core.vonmises import vonmises_draw
+
+__all__ = ["align_nodes", "laplace_log_length", "scan_nodes", "theta_chain"]
+
+_TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True)
+def _wrap(v):
+    v = v + math.pi
+    return v - _TWO_PI * math.floor(v / _TWO_PI) - math.pi
+
+
+@njit(cache=True)
+def theta_chain(theta_parent, kappa_rho, kappa_nd, rng):
+    """theta_k1 ~ vM(theta_rho1, kappa_rho), then frame by frame the normalised product of
+    eq. (5), for B nodes (rows of ``theta_parent``); frames outer, nodes inner."""
+    B, F = theta_parent.shape
+    th = np.empty((B, F))
+    for b in range(B):
+        th[b, 0] = _wrap(vonmises_draw(rng, kappa_rho) + theta_parent[b, 0])
+    for f in range(1, F):
+        for b in range(B):
+            c = kappa_nd * math.cos(th[b, f - 1]) + kappa_rho * math.cos(theta_parent[b, f])
+            s = kappa_nd * math.sin(th[b, f - 1]) + kappa_rho * math.sin(theta_parent[b, f])
+            th[b, f] = _wrap(vonmises_draw(rng, math.hypot(c, s)) + math.atan2(s, c))
+    return th
+
+
+@njit(cache=True)
+def laplace_log_length(c, C, sy, sT, A, B, u0, max_iter):
+    """Newton's method for the mode of ``c u - C e^u + 3 sy e^{u/2} + 6 s_T A e^{-u/2}
+    - 18 s_T B e^{-u}`` from u0 (half-unit steps uphill where the curvature is not
+    negative); returns ``(mode, sd)`` as :func:`.conditionals.s_yh_laplace`."""
+    u = u0
+    for _ in range(max_iter):
+        eu, eh, emh, em = math.exp(u), math.exp(0.5 * u), math.exp(-0.5 * u), math.exp(-u)
+        grad = c - C * eu + 1.5 * sy * eh - 3.0 * sT * A * emh + 18.0 * sT * B * em
+        curv = -C * eu + 0.75 * sy * eh + 1.5 * sT * A * emh - 18.0 * sT * B * em
+        if curv >= 0:
+            step = math.copysign(0.5, grad)
+        else:
+            step = max(-1.0, min(1.0, -grad / curv))
+        u += step
+        if abs(step) < 1e-9:
+            break
+    eu, eh, emh, em = math.exp(u), math.exp(0.5 * u), math.exp(-0.5 * u), math.exp(-u)
+    curv = -C * eu + 0.75 * sy * eh + 1.5 * sT * A * emh - 18.0 * sT * B * em
+    return u, (1.0 / math.sqrt(-curv) if curv < 0 else 1.0)
+
+
+@njit(cache=True)
+def _length(s_yh, k):
+    return 0.0 if k == 0 else 6.0 / math.sqrt(s_yh[k])
+
+
+@njit(cache=True)
+def _y_conditional(X, M, Fi, theta, T, s_x, s_yh, s_yv, k, members, mean, sd):
+    """Mean and sd (n, 2) of y_i | x_i, phi_k for the markers ``members`` of node k."""
+    sx, py, pv = s_x[k], s_yh[k], s_yv[k]
+    F = theta.shape[1]
+    prior1 = 3.0 / math.sqrt(py)
+    for n in range(members.size):
+        i = members[n]
+        w1 = 0.0
+        w2 = 0.0
+        for f in range(F):
+            if M[i, f] != 0.0:
+                c, s = math.cos(theta[k, f]), math.sin(theta[k, f])
+                d1, d2 = X[i, f, 0] - T[k, f, 0], X[i, f, 1] - T[k, f, 1]
+                w1 += M[i, f] * (c * d1 + s * d2)
+                w2 += M[i, f] * (-s * d1 + c * d2)
+        P1 = py + sx * Fi[i]
+        P2 = pv + sx * Fi[i]
+        mean[n, 0] = (py * prior1 + sx * w1) / P1
+        mean[n, 1] = (sx * w2) / P2
+        sd[n, 0] = 1.0 / math.sqrt(P1)
+        sd[n, 1] = 1.0 / math.sqrt(P2)
+
+
+@njit(cache=True)
+def _theta_terms(X, M, parents, theta, T, s_x, s_yh, s_T, y, k, members, kids, a, b):
+    """(a, b) (F,) of the von Mises in theta_kf with T_kf integrated out, y fixed
+    (:func:`.scan.theta_T_marginal_terms`)."""
+    F = theta.shape[1]
+    rho = parents[k]
+    L_rho, L_k = _length(s_yh, rho), _length(s_yh, k)
+    sx, sT, s_rho = s_x[k], s_T[k], s_T[rho]
+    nk = kids.size
+    for f in range(F):
+        e1 = L_rho * math.cos(theta[rho, f]) + T[rho, f, 0]
+        e2 = L_rho * math.sin(theta[rho, f]) + T[rho, f, 1]
+        n_f = 0.0
+        xs1 = 0.0
+        xs2 = 0.0
+        B1 = 0.0
+        B2 = 0.0
+        dot_xy = 0.0
+        cross_xy = 0.0
+        for n in range(members.size):
+            i = members[n]
+            m = M[i, f]
+            if m != 0.0:
+                x1, x2 = X[i, f, 0] * m, X[i, f, 1] * m
+                n_f += m
+                xs1 += x1
+                xs2 += x2
+                B1 += m * y[i, 0]
+                B2 += m * y[i, 1]
+                dot_xy += x1 * y[i, 0] + x2 * y[i, 1]
+                cross_xy += x2 * y[i, 0] - x1 * y[i, 1]
+        tc1 = 0.0
+        tc2 = 0.0
+        for j in range(nk):
+            tc1 += T[kids[j], f, 0]
+            tc2 += T[kids[j], f, 1]
+        P = sx * n_f + s_rho + nk * sT
+        A01 = sx * xs1 + s_rho * e1 + sT * tc1
+        A02 = sx * xs2 + s_rho * e2 + sT * tc2
+        Bv1 = sx * B1 + nk * sT * L_k
+        Bv2 = sx * B2
+        a[f] = sx * dot_xy + sT * tc1 * L_k - (A01 * Bv1 + A02 * Bv2) / P
+        b[f] = sx * cross_xy + sT * tc2 * L_k - (A02 * Bv1 - A01 * Bv2) / P
+
+
+@njit(cache=True)
+def _T_canonical(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, kids):
+    """``(h, Lam)`` of T_k's Gaussian given the rest with y integrated out
+    (:func:`.scan.T_marginal_canonical`)."""
+    F = theta.shape[1]
+    n2 = 2 * F
+    rho = parents[k]
+    L_rho, L_k = _length(s_yh, rho), _length(s_yh, k)
+    s_rho, sT, sx = s_T[rho], s_T[k], s_x[k]
+    nk = kids.size
+    Lam = np.zeros((n2, n2))
+    h = np.empty(n2)
+    cos = np.empty(F)
+    sin = np.empty(F)
+    for f in range(F):
+        cos[f], sin[f] = math.cos(theta[k, f]), math.sin(theta[k, f])
+        h[2 * f] = s_rho * (L_rho * math.cos(theta[rho, f]) + T[rho, f, 0])
+        h[2 * f + 1] = s_rho * (L_rho * math.sin(theta[rho, f]) + T[rho, f, 1])
+        d = s_rho + nk * sT
+        for j in range(nk):
+            h[2 * f] += sT * (T[kids[j], f, 0] - L_k * cos[f])
+            h[2 * f + 1] += sT * (T[kids[j], f, 1] - L_k * sin[f])
+        Lam[2 * f, 2 * f] = d
+        Lam[2 * f + 1, 2 * f + 1] = d
+    n = members.size
+    if n == 0:
+        return h, Lam
+    prec = (s_yh[k], s_yv[k])
+    half = 0.5 * L_k
+    mC = np.empty((2, n, F))  # m_nf C_nd
+    u = np.zeros((n, 2))
+    for a in range(n):
+        i = members[a]
+        for f in range(F):
+            m = M[i, f]
+            Lam[2 * f, 2 * f] += sx * m
+            Lam[2 * f + 1, 2 * f + 1] += sx * m
+            r1 = (X[i, f, 0] - half * cos[f]) * m
+            r2 = (X[i, f, 1] - half * sin[f]) * m
+            u[a, 0] += cos[f] * r1 + sin[f] * r2
+            u[a, 1] += -sin[f] * r1 + cos[f] * r2
+            h[2 * f] += sx * r1
+            h[2 * f + 1] += sx * r2
+        for d in range(2):
+            C = 1.0 / (prec[d] + sx * Fi[i])
+            for f in range(F):
+                mC[d, a, f] = M[i, f] * C
+    sx2 = sx * sx
+    for d in range(2):
+        # R_f[:, d]: column d of the rotation, (cos, sin) or (-sin, cos)
+        for f in range(F):
+            rf0 = cos[f] if d == 0 else -sin[f]
+            rf1 = sin[f] if d == 0 else cos[f]
+            hv = 0.0
+            for a in range(n):
+                hv += mC[d, a, f] * u[a, d]
+            h[2 * f] -= sx2 * rf0 * hv
+            h[2 * f + 1] -= sx2 * rf1 * hv
+            for g in range(F):
+                G = 0.0
+                for a in range(n):
+                    G += mC[d, a, f] * M[members[a], g]
+                if G == 0.0:
+                    continue
+                rg0 = cos[g] if d == 0 else -sin[g]
+                rg1 = sin[g] if d == 0 else cos[g]
+                w = sx2 * G
+                Lam[2 * f, 2 * g] -= w * rf0 * rg0
+                Lam[2 * f, 2 * g + 1] -= w * rf0 * rg1
+                Lam[2 * f + 1, 2 * g] -= w * rf1 * rg0
+                Lam[2 * f + 1, 2 * g + 1] -= w * rf1 * rg1
+    return h, Lam
+
+
+@njit(cache=True)
+def _mvn_draw(h, Lam, rng, has_target, value):
+    """Draw from N(Lam^{-1} h, Lam^{-1}) (or take ``value`` (2F,)); ``(draw, log density)``.
+    One Cholesky factorisation Lam = L L^T and triangular solves."""
+    n = h.size
+    L = np.linalg.cholesky(Lam)
+    w = np.empty(n)  # L w = h
+    for i in range(n):
+        s = h[i]
+        for j in range(i):
+            s -= L[i, j] * w[j]
+        w[i] = s / L[i, i]
+    mean = np.empty(n)  # L^T mean = w
+    for i in range(n - 1, -1, -1):
+        s = w[i]
+        for j in range(i + 1, n):
+            s -= L[j, i] * mean[j]
+        mean[i] = s / L[i, i]
+    v = np.empty(n)
+    if has_target:
+        for i in range(n):
+            v[i] = value[i]
+    else:
+        z = np.empty(n)
+        for i in range(n):
+            z[i] = rng.standard_normal()
+        for i in range(n - 1, -1, -1):  # L^T e = z
+            s = z[i]
+            for j in range(i + 1, n):
+                s -= L[j, i] * v[j]
+            v[i] = s / L[i, i]
+        for i in range(n):
+            v[i] += mean[i]
+    quad = 0.0
+    logdet = 0.0
+    for i in range(n):  # |L^T (v - mean)|^2
+        s = 0.0
+        for j in range(i, n):
+            s += L[j, i] * (v[j] - mean[j])
+        quad += s * s
+        logdet += math.log(L[i, i])
+    return v, logdet - 0.5 * n * LOG_2PI - 0.5 * quad
+
+
+@njit(cache=True)
+def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y, nodes,
+               kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T,
+               b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target, t_theta, t_T, t_s_x,
+               t_s_yh, t_s_yv, t_s_T):
+    """One parameter scan of ``nodes`` in order (:func:`.scan.param_scan`), changing the
+    state arrays in place; returns log q. With ``has_target`` the ``t_*`` arrays are the
+    target's values, taken instead of drawn."""
+    F = theta.shape[1]
+    logq = 0.0
+    a = np.empty(F)
+    b = np.empty(F)
+    for node in nodes:
+        members = np.flatnonzero(indicators == node)
+        kids = np.flatnonzero(parents == node)
+        n = members.size
+        ym = np.empty((n, 2))
+        ysd = np.empty((n, 2))
+        if n:
+            _y_conditional(X, M, Fi, theta, T, s_x, s_yh, s_yv, node, members, ym, ysd)
+            for j in range(n):
+                y[members[j], 0] = ym[j, 0]
+                y[members[j], 1] = ym[j, 1]
+        _theta_terms(X, M, parents, theta, T, s_x, s_yh, s_T, y, node, members, kids, a, b)
+        rho = parents[node]
+        for fpar in range(2):
+            for f in range(fpar, F, 2):
+                a1 = kappa_rho * math.cos(theta[rho, f])
+                b1 = kappa_rho * math.sin(theta[rho, f])
+                for j in range(kids.size):
+                    a1 += kappa_rho * math.cos(theta[kids[j], f])
+                    b1 += kappa_rho * math.sin(theta[kids[j], f])
+                if f > 0:
+                    a1 += kappa_nd * math.cos(theta[node, f - 1])
+                    b1 += kappa_nd * math.sin(theta[node, f - 1])
+                if f < F - 1:
+                    a1 += kappa_nd * math.cos(theta[node, f + 1])
+                    b1 += kappa_nd * math.sin(theta[node, f + 1])
+                aa, bb = a[f] + a1, b[f] + b1
+                mu, kap = math.atan2(bb, aa), math.hypot(aa, bb)
+                if has_target:
+                    th = t_theta[node, f]
+                else:
+                    th = _wrap(vonmises_draw(rng, kap) + mu)
+                logq += vonmises_logpdf1(th, mu, kap)
+                theta[node, f] = th
+        # T given theta, y integrated out
+        hT, Lam = _T_canonical(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, node,
+                               members, kids)
+        Tk, lq = _mvn_draw(hT, Lam, rng, has_target, t_T[node].ravel())
+        logq += lq
+        for f in range(F):
+            T[node, f, 0] = Tk[2 * f]
+            T[node, f, 1] = Tk[2 * f + 1]
+        # precisions: Gamma proposals with the expected statistics under y | x, phi
+        _y_conditional(X, M, Fi, theta, T, s_x, s_yh, s_yv, node, members, ym, ysd)
+        ss_x = 0.0
+        n_obs = 0.0
+        ss_v = 0.0
+        sy = 0.0
+        syy = 0.0
+        for j in range(n):
+            i = members[j]
+            var = ysd[j, 0] ** 2 + ysd[j, 1] ** 2
+            for f in range(F):
+                m = M[i, f]
+                if m != 0.0:
+                    c, s = math.cos(theta[node, f]), math.sin(theta[node, f])
+                    r1 = X[i, f, 0] - (c * ym[j, 0] - s * ym[j, 1]) - T[node, f, 0]
+                    r2 = X[i, f, 1] - (s * ym[j, 0] + c * ym[j, 1]) - T[node, f, 1]
+                    ss_x += m * (r1 * r1 + r2 * r2 + var)
+            n_obs += Fi[i]
+            ss_v += ym[j, 1] ** 2 + ysd[j, 1] ** 2
+            sy += ym[j, 0]
+            syy += ym[j, 0] ** 2 + ysd[j, 0] ** 2
+        shape, rate = a_sx + n_obs, b_sx + 0.5 * ss_x
+        v = t_s_x[node] if has_target else rng.gamma(shape, 1.0 / rate)
+        logq += gamma_logpdf1(v, shape, rate)
+        s_x[node] = v
+        shape, rate = a_syv + 0.5 * n, b_syv + 0.5 * ss_v
+        v = t_s_yv[node] if has_target else rng.gamma(shape, 1.0 / rate)
+        logq += gamma_logpdf1(v, shape, rate)
+        s_yv[node] = v
+        # s_yh (the length): Laplace in log s_yh with the expected y statistics
+        A = 0.0
+        for j in range(kids.size):
+            for f in range(F):
+                A += ((T[kids[j], f, 0] - T[node, f, 0]) * math.cos(theta[node, f])
+                      + (T[kids[j], f, 1] - T[node, f, 1]) * math.sin(theta[node, f]))
+        B = float(kids.size * F)
+        mode, sd = laplace_log_length(a_syh + 0.5 * n, b_syh + 0.5 * syy, sy, s_T[node], A, B,
+                                      math.log(s_yh[node]), 50)
+        u = math.log(t_s_yh[node]) if has_target else mode + sd * rng.standard_normal()
+        logq += normal_logpdf1(u, mode, sd ** -2) - u
+        s_yh[node] = math.exp(u)
+        # s_T from its exact conditional, given the length just drawn
+        L_k = _length(s_yh, node)
+        sq = 0.0
+        for j in range(kids.size):
+            for f in range(F):
+                if node == 0:
+                    e1 = 0.0
+                    e2 = 0.0
+                else:
+                    e1 = T[node, f, 0] + L_k * math.cos(theta[node, f])
+                    e2 = T[node, f, 1] + L_k * math.sin(theta[node, f])
+                d1, d2 = T[kids[j], f, 0] - e1, T[kids[j], f, 1] - e2
+                sq += d1 * d1 + d2 * d2
+        if node == 0:
+            shape, rate = a_0T + kids.size * F, b_0T + 0.5 * sq
+        else:
+            shape, rate = a_sT + kids.size * F, b_sT + 0.5 * sq
+        v = t_s_T[node] if has_target else rng.gamma(shape, 1.0 / rate)
+        logq += gamma_logpdf1(v, shape, rate)
+        s_T[node] = v
+    return logq
+
+
+@njit(cache=True)
+def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y, nodes,
+                kappa_rho, kappa_nd, d):
+    """:func:`.fits.align_rotations` on the state arrays (theta and y changed in place):
+    for each node, the common turn d (a grid) that maximises the y prior plus theta's
+    von Mises log normalisers with T integrated out, and theta at that von Mises' mean."""
+    F = theta.shape[1]
+    G = d.size
+    work = y.copy()
+    a_terms = np.empty((3, F))
+    b_terms = np.empty((3, F))
+    for node in nodes:
+        members = np.flatnonzero(indicators == node)
+        n = members.size
+        if n == 0:
+            continue
+        kids = np.flatnonzero(parents == node)
+        y0 = np.empty((n, 2))
+        sd = np.empty((n, 2))
+        _y_conditional(X, M, Fi, theta, T, s_x, s_yh, s_yv, node, members, y0, sd)
+        # theta's (a, b) are affine in y: their values at y0, at (y2, -y1) and at 0
+        for basis in range(3):
+            for j in range(n):
+                i = members[j]
+                if basis == 0:
+                    work[i, 0], work[i, 1] = y0[j, 0], y0[j, 1]
+                elif basis == 1:
+                    work[i, 0], work[i, 1] = y0[j, 1], -y0[j, 0]
+                else:
+                    work[i, 0], work[i, 1] = 0.0, 0.0
+            _theta_terms(X, M, parents, theta, T, s_x, s_yh, s_T, work, node, members, kids,
+                         a_terms[basis], b_terms[basis])
+        rho = parents[node]
+        a1 = np.empty(F)
+        b1 = np.empty(F)
+        for f in range(F):
+            a1[f] = kappa_rho * math.cos(theta[rho, f])
+            b1[f] = kappa_rho * math.sin(theta[rho, f])
+            for j in range(kids.size):
+                a1[f] += kappa_rho * math.cos(theta[kids[j], f])
+                b1[f] += kappa_rho * math.sin(theta[kids[j], f])
+            if f > 0:
+                a1[f] += kappa_nd * math.cos(theta[node, f - 1])
+                b1[f] += kappa_nd * math.sin(theta[node, f - 1])
+            if f < F - 1:
+                a1[f] += kappa_nd * math.cos(theta[node, f + 1])
+                b1[f] += kappa_nd * math.sin(theta[node, f + 1])
+        half = 3.0 / math.sqrt(s_yh[node])
+        best = -math.inf
+        g_best = 0
+        for g in range(G):
+            c, s = math.cos(d[g]), math.sin(d[g])
+            score = 0.0
+            for f in range(F):
+                aa = a_terms[2, f] + a1[f] + c * (a_terms[0, f] - a_terms[2, f]) + s * (
+                    a_terms[1, f] - a_terms[2, f])
+                bb = b_terms[2, f] + b1[f] + c * (b_terms[0, f] - b_terms[2, f]) + s * (
+                    b_terms[1, f] - b_terms[2, f])
+                score += log_i0_1(math.hypot(aa, bb))
+            for j in range(n):
+                y1 = c * y0[j, 0] + s * y0[j, 1]
+                y2 = c * y0[j, 1] - s * y0[j, 0]
+                score -= 0.5 * s_yh[node] * (y1 - half) ** 2 + 0.5 * s_yv[node] * y2 * y2
+            if score > best:
+                best = score
+                g_best = g
+        c, s = math.cos(d[g_best]), math.sin(d[g_best])
+        for f in range(F):
+            aa = a_terms[2, f] + a1[f] + c * (a_terms[0, f] - a_terms[2, f]) + s * (
+                a_terms[1, f] - a_terms[2, f])
+            bb = b_terms[2, f] + b1[f] + c * (b_terms[0, f] - b_terms[2, f]) + s * (
+                b_terms[1, f] - b_terms[2, f])
+            theta[node, f] = math.atan2(bb, aa)
+        for j in range(n):
+            i = members[j]
+            y1 = c * y0[j, 0] + s * y0[j, 1]
+            y2 = c * y0[j, 1] - s * y0[j, 0]
+            y[i, 0], y[i, 1] = y1, y2
+            work[i, 0], work[i, 1] = y1, y2

@@ -1,0 +1,163 @@
+"""Compiled kernels against their oracles: the von Mises sampler against scipy's
+distribution (with a planted mutant it must reject), the stick model's theta chain and
+parameter scan against the numpy code they replace (the same draws from the same seed, to
+rounding), and the special functions against scipy."""
+
+import math
+
+import numpy as np
+import pytest
+from numba import njit
+from scipy import special, stats
+
+import bnptree
+from bnptree.core import special as nbspecial
+from bnptree.core.vonmises import vonmises_sample
+from bnptree.data import articulated_arm, occlude
+from bnptree.models.stick2d import base, scan
+from bnptree.models.stick2d.fits import fit_sticks
+
+
+# -- the von Mises sampler ---------------------------------------------------------------
+def _ks_pvalue(draws, mu, kappa):
+    d = np.mod(draws - mu + np.pi, 2 * np.pi) - np.pi
+    if kappa > 1e4:  # the normal limit, O(1/kappa) away at these kappas
+        return stats.kstest(np.sqrt(kappa) * d, "norm").pvalue
+    return stats.kstest(d, stats.vonmises(kappa).cdf).pvalue
+
+
+@pytest.mark.parametrize("kappa", [0.0, 1e-9, 1e-3, 0.5, 2.0, 40.0, 1e4, 1e8, 1e12])
+def test_vonmises_kernel_matches_the_distribution(kappa):
+    rng = np.random.default_rng(11)
+    draws = vonmises_sample(-2.9, kappa, rng, size=40_000)
+    assert np.all((draws >= -np.pi) & (draws < np.pi))
+    assert _ks_pvalue(draws, -2.9, kappa) > 1e-4
+
+
+@njit
+def _squeeze_only(rng, kappa, n):
+    """A planted mutant: Best & Fisher's sampler accepting on the quick squeeze test only."""
+    out = np.empty(n)
+    r = 1.0 + math.sqrt(1.0 + 4.0 * kappa * kappa)
+    rho = (r - math.sqrt(2.0 * r)) / (2.0 * kappa)
+    s = (1.0 + rho * rho) / (2.0 * rho)
+    for j in range(n):
+        while True:
+            Z = math.cos(math.pi * rng.random())
+            W = (1.0 + s * Z) / (s + Z)
+            Y = kappa * (s - W)
+            if Y * (2.0 - Y) - rng.random() >= 0.0:
+                break
+        out[j] = -math.acos(W) if rng.random() < 0.5 else math.acos(W)
+    return out
+
+
+@pytest.mark.parametrize("kappa", [0.5, 2.0, 40.0])
+def test_vonmises_test_rejects_a_planted_mutant(kappa):
+    draws = _squeeze_only(np.random.default_rng(11), kappa, 40_000)
+    assert _ks_pvalue(draws, 0.0, kappa) < 1e-6
+
+
+def test_vonmises_broadcasts_and_draws_in_index_order():
+    mu = np.array([[0.0, 1.0, -3.0], [2.0, 0.5, 3.1]])
+    kappa = np.array([0.0, 3.0, 1e7])
+    a = vonmises_sample(mu, kappa, np.random.default_rng(4))
+    rng = np.random.default_rng(4)
+    k = np.broadcast_to(kappa, mu.shape).ravel()
+    flat = [vonmises_sample(m, kk, rng) for m, kk in zip(mu.ravel(), k, strict=True)]
+    assert a.shape == mu.shape
+    np.testing.assert_array_equal(a.ravel(), flat)
+    assert vonmises_sample(0.0, 1.0, np.random.default_rng(0), size=(2, 5)).shape == (2, 5)
+
+
+def test_special_functions_are_scipys():
+    @njit
+    def values(x):
+        out = np.empty((4, x.size))
+        for n in range(x.size):
+            out[0, n] = nbspecial.i0e1(x[n])
+            out[1, n] = nbspecial.gammaln1(x[n] + 0.5)
+            out[2, n] = nbspecial.log_i0_1(x[n])
+            out[3, n] = nbspecial.gamma_logpdf1(x[n] + 0.1, 2.5, 3.0)
+        return out
+
+    x = np.array([0.0, 1e-6, 0.3, 2.0, 50.0, 1e5, 1e9])
+    got = values(x)
+    np.testing.assert_array_equal(got[0], special.i0e(x))
+    np.testing.assert_array_equal(got[1], special.gammaln(x + 0.5))
+    np.testing.assert_allclose(got[2], np.log(special.i0e(x)) + x, rtol=1e-15)
+    np.testing.assert_allclose(got[3], stats.gamma.logpdf(x + 0.1, 2.5, scale=1 / 3.0),
+                               rtol=1e-12)
+
+
+# -- the stick model's kernels against their numpy oracles -------------------------------
+def _models(**kw):
+    return (bnptree.StickFigureModel(backend="numba", **kw),
+            bnptree.StickFigureModel(backend="numpy", **kw))
+
+
+def test_theta_chain_kernel_is_its_oracle():
+    fast, slow = _models(kappa_nd=3.0, kappa_rho=0.7)
+    parent = np.random.default_rng(0).uniform(-np.pi, np.pi, (6, 25))
+    a = base.sample_theta_chain(fast, parent, np.random.default_rng(5))
+    b = base.sample_theta_chain(slow, parent, np.random.default_rng(5))
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+def _scan_cases():
+    """(model pair, state, data, nodes): the arm at its rigid fit, the occluded arm (gaps
+    integrated out, and imputed), and a prior draw of a branching tree, an odd number of
+    frames and a one-marker node."""
+    data, truth = articulated_arm(seed=0)
+    cases = []
+    for missing, d in (("marginalize", data), ("marginalize", occlude(data, 0.2)),
+                       ("impute", occlude(data, 0.2))):
+        fast, slow = _models(missing=missing)
+        state = fit_sticks(fast, d, truth.parents, truth.indicators)
+        if missing == "impute":
+            state = state.replace(x_missing=fast.initial_imputation(d))
+        cases.append((fast, slow, state, d, np.array([1, 2, 3, 4])))
+    fast, slow = _models()
+    rng = np.random.default_rng(3)
+    tree = (np.array([-1, 0, 1, 1, 0, 4]), np.array([1, 1, 2, 2, 2, 3, 3, 4, 5, 5, 5, 5]))
+    state, d = fast.sample_prior(12, 9, rng, tree=tree)  # node 4: one marker, one child
+    cases.append((fast, slow, state, d, np.array([4, 1, 5, 3, 2])))
+    return cases
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_param_scan_kernel_is_its_oracle(case):
+    fast, slow, state, data, nodes = _scan_cases()[case]
+    a, la = scan.param_scan(fast, state, data, nodes, None, np.random.default_rng(case))
+    b, lb = scan.param_scan(slow, state, data, nodes, None, np.random.default_rng(case))
+    assert la == pytest.approx(lb, rel=1e-11, abs=1e-9)
+    for f in ("theta", "T", "s_x", "s_yh", "s_yv", "s_T", "y"):
+        x, y = getattr(a, f)[1:] if f != "y" else a.y, getattr(b, f)[1:] if f != "y" else b.y
+        np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-11, err_msg=f)
+    # with a target: nothing drawn, the same density of reaching it
+    ta = scan.param_scan(fast, state, data, nodes, None, None, target=a)[1]
+    tb = scan.param_scan(slow, state, data, nodes, None, np.random.default_rng(9), target=a)[1]
+    assert ta == pytest.approx(la, rel=1e-11)
+    assert tb == pytest.approx(la, rel=1e-11)
+    # the input state is left as it was
+    c = scan.param_scan(fast, state, data, nodes, None, np.random.default_rng(case))[0]
+    np.testing.assert_array_equal(c.theta, a.theta)
+
+
+def test_backend_is_checked():
+    with pytest.raises(ValueError, match="backend must be one of"):
+        bnptree.StickFigureModel(backend="cuda")
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_align_rotations_kernel_is_its_oracle(case):
+    from bnptree.models.stick2d.fits import align_rotations
+
+    fast, slow, state, data, nodes = _scan_cases()[case]
+    # from a scanned state (y off its conditional mean, angles off their best turn)
+    state = scan.param_scan(slow, state, data, nodes, None, np.random.default_rng(case))[0]
+    a = align_rotations(fast, state, data, nodes)
+    b = align_rotations(slow, state, data, nodes)
+    np.testing.assert_allclose(a.theta, b.theta, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(a.y, b.y, rtol=0, atol=1e-10)
+    assert np.abs(a.theta - state.theta).max() > 1e-6  # it did turn something
