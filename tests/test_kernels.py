@@ -11,6 +11,7 @@ from numba import njit
 from scipy import special, stats
 
 import bnptree
+from bnptree.core import backend
 from bnptree.core import special as nbspecial
 from bnptree.core.vonmises import vonmises_sample
 from bnptree.data import articulated_arm, occlude
@@ -91,73 +92,138 @@ def test_special_functions_are_scipys():
 
 
 # -- the stick model's kernels against their numpy oracles -------------------------------
-def _models(**kw):
-    return (bnptree.StickFigureModel(backend="numba", **kw),
-            bnptree.StickFigureModel(backend="numpy", **kw))
+def _both(fn, *args, **kw):
+    """``fn`` under the compiled backend, then under the numpy one."""
+    out = fn(*args, **kw)
+    with backend.use("numpy"):
+        return out, fn(*args, **kw)
 
 
 def test_theta_chain_kernel_is_its_oracle():
-    fast, slow = _models(kappa_nd=3.0, kappa_rho=0.7)
+    model = bnptree.StickFigureModel(kappa_nd=3.0, kappa_rho=0.7)
     parent = np.random.default_rng(0).uniform(-np.pi, np.pi, (6, 25))
-    a = base.sample_theta_chain(fast, parent, np.random.default_rng(5))
-    b = base.sample_theta_chain(slow, parent, np.random.default_rng(5))
+    a, b = _both(lambda: base.sample_theta_chain(model, parent, np.random.default_rng(5)))
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
 
 
 def _scan_cases():
-    """(model pair, state, data, nodes): the arm at its rigid fit, the occluded arm (gaps
+    """(model, state, data, nodes): the arm at its rigid fit, the occluded arm (gaps
     integrated out, and imputed), and a prior draw of a branching tree, an odd number of
     frames and a one-marker node."""
     data, truth = articulated_arm(seed=0)
     cases = []
     for missing, d in (("marginalize", data), ("marginalize", occlude(data, 0.2)),
                        ("impute", occlude(data, 0.2))):
-        fast, slow = _models(missing=missing)
-        state = fit_sticks(fast, d, truth.parents, truth.indicators)
+        model = bnptree.StickFigureModel(missing=missing)
+        state = fit_sticks(model, d, truth.parents, truth.indicators)
         if missing == "impute":
-            state = state.replace(x_missing=fast.initial_imputation(d))
-        cases.append((fast, slow, state, d, np.array([1, 2, 3, 4])))
-    fast, slow = _models()
+            state = state.replace(x_missing=model.initial_imputation(d))
+        cases.append((model, state, d, np.array([1, 2, 3, 4])))
+    model = bnptree.StickFigureModel()
     rng = np.random.default_rng(3)
     tree = (np.array([-1, 0, 1, 1, 0, 4]), np.array([1, 1, 2, 2, 2, 3, 3, 4, 5, 5, 5, 5]))
-    state, d = fast.sample_prior(12, 9, rng, tree=tree)  # node 4: one marker, one child
-    cases.append((fast, slow, state, d, np.array([4, 1, 5, 3, 2])))
+    state, d = model.sample_prior(12, 9, rng, tree=tree)  # node 4: one marker, one child
+    cases.append((model, state, d, np.array([4, 1, 5, 3, 2])))
     return cases
 
 
 @pytest.mark.parametrize("case", range(4))
 def test_param_scan_kernel_is_its_oracle(case):
-    fast, slow, state, data, nodes = _scan_cases()[case]
-    a, la = scan.param_scan(fast, state, data, nodes, None, np.random.default_rng(case))
-    b, lb = scan.param_scan(slow, state, data, nodes, None, np.random.default_rng(case))
+    model, state, data, nodes = _scan_cases()[case]
+    (a, la), (b, lb) = _both(lambda: scan.param_scan(model, state, data, nodes, None,
+                                                     np.random.default_rng(case)))
     assert la == pytest.approx(lb, rel=1e-11, abs=1e-9)
     for f in ("theta", "T", "s_x", "s_yh", "s_yv", "s_T", "y"):
         x, y = getattr(a, f)[1:] if f != "y" else a.y, getattr(b, f)[1:] if f != "y" else b.y
         np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-11, err_msg=f)
     # with a target: nothing drawn, the same density of reaching it
-    ta = scan.param_scan(fast, state, data, nodes, None, None, target=a)[1]
-    tb = scan.param_scan(slow, state, data, nodes, None, np.random.default_rng(9), target=a)[1]
+    ta, tb = _both(lambda: scan.param_scan(model, state, data, nodes, None, None,
+                                           target=a)[1])
     assert ta == pytest.approx(la, rel=1e-11)
     assert tb == pytest.approx(la, rel=1e-11)
     # the input state is left as it was
-    c = scan.param_scan(fast, state, data, nodes, None, np.random.default_rng(case))[0]
+    c = scan.param_scan(model, state, data, nodes, None, np.random.default_rng(case))[0]
     np.testing.assert_array_equal(c.theta, a.theta)
 
 
-def test_backend_is_checked():
+def test_backend_is_checked_and_restored():
     with pytest.raises(ValueError, match="backend must be one of"):
-        bnptree.StickFigureModel(backend="cuda")
+        with backend.use("cuda"):
+            pass
+    with backend.use("numpy"):
+        assert not backend.compiled()
+    assert backend.get() == "numba"
 
 
 @pytest.mark.parametrize("case", range(4))
 def test_align_rotations_kernel_is_its_oracle(case):
     from bnptree.models.stick2d.fits import align_rotations
 
-    fast, slow, state, data, nodes = _scan_cases()[case]
+    model, state, data, nodes = _scan_cases()[case]
     # from a scanned state (y off its conditional mean, angles off their best turn)
-    state = scan.param_scan(slow, state, data, nodes, None, np.random.default_rng(case))[0]
-    a = align_rotations(fast, state, data, nodes)
-    b = align_rotations(slow, state, data, nodes)
+    state = scan.param_scan(model, state, data, nodes, None, np.random.default_rng(case))[0]
+    a, b = _both(align_rotations, model, state, data, nodes)
     np.testing.assert_allclose(a.theta, b.theta, rtol=0, atol=1e-10)
     np.testing.assert_allclose(a.y, b.y, rtol=0, atol=1e-10)
     assert np.abs(a.theta - state.theta).max() > 1e-6  # it did turn something
+
+
+# -- the engine's kernels ----------------------------------------------------------------
+@pytest.mark.parametrize("seed", range(3))
+def test_allocation_kernel_is_its_oracle(seed):
+    from bnptree.engine.restricted import Restriction, restricted_scan
+
+    rng = np.random.default_rng(seed)
+    model = bnptree.StickFigureModel()
+    tree = (np.array([-1, 0, 1, 1, 3]), rng.permutation(np.arange(20) % 4 + 1))
+    state, data = model.sample_prior(20, 6, rng, tree=tree)
+    c = state.indicators
+    anchors = np.array([np.flatnonzero(c == k)[0] for k in (2, 3, 4)])
+    free = np.setdiff1d(np.flatnonzero(np.isin(c, (2, 3, 4))), anchors)
+    rx = Restriction(nodes=(2, 3, 4), free=free, anchors=anchors)
+    scrambled = np.array(c)
+    scrambled[free] = rng.permutation(c[free])  # start the free data off their nodes
+    state = state.replace(indicators=scrambled)
+    (a, la), (b, lb) = _both(lambda: restricted_scan(model, state, data, rx,
+                                                     np.random.default_rng(seed)))
+    np.testing.assert_array_equal(a.indicators, b.indicators)
+    assert la == pytest.approx(lb, rel=1e-11)
+    assert np.any(a.indicators != state.indicators)
+    ta, tb = _both(lambda: restricted_scan(model, state, data, rx, None, target=a)[1])
+    assert ta == pytest.approx(la, rel=1e-11) and tb == pytest.approx(la, rel=1e-11)
+
+
+def test_reduced_weights_kernel_is_its_oracle():
+    from bnptree.core.prior import TreePrior
+
+    rng = np.random.default_rng(0)
+    prior = TreePrior(1.7)
+    for _ in range(20):
+        K = int(rng.integers(1, 9))
+        parents = np.array([-1] + [int(rng.integers(k)) for k in range(1, K + 1)])
+        perm = np.concatenate([[0], 1 + rng.permutation(K)])  # labels not in tree order
+        inv = np.argsort(perm)
+        parents = np.where(parents[inv] < 0, -1, perm[np.maximum(parents[inv], 0)])
+        counts = rng.integers(1, 5, K + 1)
+        alive = rng.random(K + 1) < 0.8
+        alive[0] = True
+        leaves = np.setdiff1d(np.arange(1, K + 1), parents)
+        alive[np.setdiff1d(np.arange(1, K + 1), leaves)] = True  # only leaves may be dead
+        counts[~alive] = 0
+        a, b = _both(prior.reduced_weights, parents, counts, alive)
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_allclose(x, y, rtol=1e-13, atol=0)
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_rotations_kernel_is_its_oracle(case):
+    from bnptree.models.stick2d.moves import Rotations
+
+    model, state, data, nodes = _scan_cases()[case]
+    state = scan.param_scan(model, state, data, nodes, None, np.random.default_rng(case))[0]
+    (a, ia), (b, ib) = _both(lambda: Rotations().step(state, model, data,
+                                                      np.random.default_rng(case)))
+    np.testing.assert_allclose(a.theta, b.theta, rtol=0, atol=1e-12)
+    assert ia.counts == ib.counts
+    proposed, accepted = ia.counts["rotations"]
+    assert 0 < accepted <= proposed

@@ -6,7 +6,8 @@ Its modules are imported on first use (``bnptree.core.tree`` and the others), so
 
 import importlib
 
-_MODULES = ("checks", "distributions", "markers", "prior", "tree")
+_MODULES = ("backend", "checks", "distributions", "markers", "prior", "special", "tree",
+            "vonmises")
 _NAMES = {"MarkerData": "markers", "TreePrior": "prior"}
 
 __all__ = sorted([*_MODULES, *_NAMES])

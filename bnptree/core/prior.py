@@ -12,11 +12,14 @@ exact ratios of that density for moving one datum (docs/model.md section 1, "Con
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.special import gammaln
 
+from . import backend
 from . import tree as _tree
 
 __all__ = ["GibbsWeights", "TreePrior", "growth_log_posterior"]
@@ -160,9 +163,12 @@ class TreePrior:
         leaves that get weight zero (``-inf``) both ways and do not count in K. Every live
         non-root node must have a count >= 1.
         """
-        p = np.asarray(parents, dtype=np.int64)
-        counts = np.asarray(counts, dtype=np.int64)
-        alive = np.ones(p.size, dtype=bool) if alive is None else np.asarray(alive, bool)
+        p = np.ascontiguousarray(parents, dtype=np.int64)
+        counts = np.ascontiguousarray(counts, dtype=np.int64)
+        alive = (np.ones(p.size, dtype=bool) if alive is None
+                 else np.ascontiguousarray(alive, dtype=bool))
+        if backend.compiled():
+            return _reduced_weights(p, counts, alive, math.log(self.growth))
         live = np.flatnonzero(alive)
         K = live.size - 1
         anc = _tree.ancestor_matrix(p)  # cached per tree: the sweep's hot path
@@ -259,3 +265,41 @@ def _check_rng(rng) -> None:
         raise ValueError(
             f"rng must be a numpy.random.Generator (np.random.default_rng(seed)), got {type(rng)!r}"
         )
+
+
+@njit(cache=True)
+def _reduced_weights(parents, counts, alive, log_growth):
+    """:meth:`TreePrior.reduced_weights` as a compiled kernel (the numpy body is its
+    oracle): subtree counts and path factors by walking each node's path to the root."""
+    K1 = parents.size
+    N = np.zeros(K1)
+    total = 0.0
+    n_live = 0
+    for k in range(K1):
+        total += counts[k]
+        n_live += alive[k]
+        j = k
+        while j > 0:
+            N[j] += counts[k]
+            j = parents[j]
+    step = np.zeros(K1)
+    for k in range(1, K1):
+        if N[k] > 0:
+            step[k] = math.log(N[k]) - math.log1p(N[k])
+    logA = np.zeros(K1)
+    for k in range(1, K1):
+        j = k
+        while j > 0:
+            logA[k] += step[j]
+            j = parents[j]
+    existing = np.full(K1, -np.inf)
+    new = np.full(K1, -np.inf)
+    log_new = log_growth - math.log(n_live)  # n_live = K + 1
+    for k in range(K1):
+        if not alive[k]:
+            continue
+        new[k] = log_new + logA[k]
+        if k > 0:
+            existing[k] = (math.log(counts[k] + 1.0) + math.log(N[k]) - math.log1p(N[k])
+                           + logA[parents[k]])
+    return existing, new

@@ -23,7 +23,9 @@ import math
 import numpy as np
 from scipy.special import logsumexp
 
+from ..core import backend
 from ..core import tree as _tree
+from .allocation import allocate
 from .nodes import add_nodes, keep_nodes, node_params
 from .protocols import LaunchRefinable, LaunchVariants, SplitMergeable
 
@@ -149,26 +151,43 @@ def restricted_scan(model, state, data, rx: Restriction, rng, target=None):
     if len(nodes) > 1 and S.size:
         params = node_params(model, state, nodes)
         lik = model.log_lik_table(state, data, params, markers=S)  # (|S|, len(nodes))
-        c = np.array(state.indicators)
-        group = GroupPrior(state.parents, _tree.node_counts(c, state.parents.size), nodes)
-        for n, i in enumerate(S):
-            group.remove(c[i])
-            w = [wk + lik[n, m] for m, wk in enumerate(group.log_weights())]
-            norm = np.logaddexp.reduce(w)  # stable even where one choice has p ~ 0
-            if target is not None:
-                choice = nodes.index(int(target.indicators[i]))
-            else:
-                u, choice, cum = rng.random(), 0, math.exp(w[0] - norm)
-                while choice < len(nodes) - 1 and u >= cum:
-                    choice += 1
-                    cum += math.exp(w[choice] - norm)
-            logq += float(w[choice] - norm)
-            c[i] = nodes[choice]
-            group.add(c[i])
+        c = np.array(state.indicators, dtype=np.int64)
+        counts = _tree.node_counts(c, state.parents.size).astype(np.int64)
+        target_c = None if target is None else np.asarray(target.indicators, dtype=np.int64)
+        if backend.compiled():
+            logq = allocate(np.ascontiguousarray(lik, dtype=float), S, c,
+                            np.array(nodes, dtype=np.int64),
+                            np.ascontiguousarray(state.parents, dtype=np.int64), counts,
+                            backend.generator(rng),
+                            target is not None, c if target is None else target_c)
+        else:
+            logq = _allocate_numpy(lik, S, c, nodes, state.parents, counts, rng, target_c)
         state = state.replace(indicators=c)
     order = parent_first(state.parents, nodes)
     state, lq = model.param_scan(state, data, order, rx.touched(), rng, target=target)
     return state, logq + lq
+
+
+def _allocate_numpy(lik, S, c, nodes, parents, counts, rng, target_c) -> float:
+    """The oracle of :func:`.allocation.allocate`: the data S, in order, among ``nodes``
+    with :class:`GroupPrior`'s weights (``c`` changed in place); returns log q."""
+    logq = 0.0
+    group = GroupPrior(parents, counts, nodes)
+    for n, i in enumerate(S):
+        group.remove(c[i])
+        w = [wk + lik[n, m] for m, wk in enumerate(group.log_weights())]
+        norm = np.logaddexp.reduce(w)  # stable even where one choice has p ~ 0
+        if target_c is not None:
+            choice = nodes.index(int(target_c[i]))
+        else:
+            u, choice, cum = rng.random(), 0, math.exp(w[0] - norm)
+            while choice < len(nodes) - 1 and u >= cum:
+                choice += 1
+                cum += math.exp(w[choice] - norm)
+        logq += float(w[choice] - norm)
+        c[i] = nodes[choice]
+        group.add(c[i])
+    return logq
 
 
 def _sq_distance(data, S, k):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core import backend
 from ...core.distributions import LOG_2PI, gamma_logpdf, log_i0, vonmises_sample
 from ...core.prior import TreePrior
 from ...engine.nodes import NodeArrays
@@ -55,11 +56,11 @@ def sample_base(model, state, parents, rng) -> NodeArrays:
 def sample_theta_chain(model, theta_parent, rng) -> np.ndarray:
     """theta_k1 ~ vM(theta_rho1, kappa_rho), then frame by frame the normalised product
     of eq. (5) (docs/model.md section 2), for B nodes: the compiled
-    :func:`.kernels.theta_chain`, or with ``backend="numpy"`` its oracle, vectorised over
+    :func:`.kernels.theta_chain`, or under the numpy backend its oracle, vectorised over
     the nodes (the same draws: frames outer, nodes inner)."""
     h = model.hyper
     theta_parent = np.ascontiguousarray(theta_parent, dtype=float)
-    if model.backend == "numba":
+    if backend.compiled():
         return theta_chain(theta_parent, float(h.kappa_rho), float(h.kappa_nd), rng)
     B, F = theta_parent.shape
     th = np.empty((B, F))

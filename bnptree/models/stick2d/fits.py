@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core import backend
 from ...core import tree as _tree
 from ...core.distributions import log_i0
 from .base import joint_means
@@ -157,14 +158,14 @@ def align_rotations(model, state, data, nodes, half_width: float = 0.5,
     proposal, :func:`~bnptree.models.stick_updates.theta_T_marginal_terms`, affine in y, so
     three evaluations give the whole grid); it sets theta to that von Mises' mean at the
     best d, y turned with it. Deterministic: it depends on nothing but the launch state and
-    the data. With ``backend="numba"`` it runs as :func:`.kernels.align_nodes` (the same
+    the data. With the compiled backend it runs as :func:`.kernels.align_nodes` (the same
     arithmetic).
     """
     state = state.replace(theta=np.array(state.theta, dtype=float),
                           y=np.array(state.y, dtype=float))
     X, M, Fi = observations(model, state, data)
     d = np.linspace(-half_width, half_width, n_grid)
-    if model.backend == "numba":
+    if backend.compiled():
         h = model.hyper
         align_nodes(*(np.ascontiguousarray(v, dtype=float) for v in (X, M, Fi)),
                     *(np.ascontiguousarray(v, dtype=np.int64)

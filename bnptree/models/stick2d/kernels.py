@@ -4,6 +4,7 @@ function it replaces, which stays as its test oracle:
 
 - :func:`theta_chain` for :func:`.base.sample_theta_chain` (eqs. 4-5, docs/model.md section 2);
 - :func:`align_nodes` for :func:`.fits.align_rotations` (the launch refinement);
+- :func:`rotations` for :func:`.updates.update_theta` (the Rotations move, exact g);
 - :func:`scan_nodes` for the numpy body of :func:`.scan.param_scan` (docs/model.md section 6):
   per node, y's conditional means, theta with T integrated out, T from its y-marginal
   Gaussian, the Gamma and Laplace proposals of the precisions and s_T's exact conditional.
@@ -19,7 +20,7 @@ from numba import njit
 from ...core.special import LOG_2PI, gamma_logpdf1, log_i0_1, normal_logpdf1, vonmises_logpdf1
 from ...core.vonmises import vonmises_draw
 
-__all__ = ["align_nodes", "laplace_log_length", "scan_nodes", "theta_chain"]
+__all__ = ["align_nodes", "laplace_log_length", "rotations", "scan_nodes", "theta_chain"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -457,3 +458,103 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
             y2 = c * y0[j, 1] - s * y0[j, 0]
             y[i, 0], y[i, 1] = y1, y2
             work[i, 0], work[i, 1] = y1, y2
+
+
+@njit(cache=True)
+def _correction(theta, parents, kids_of, n_kids, k, f, kappa_rho, kappa_nd):
+    """g(theta_kf) of docs/model.md section 4 (:func:`.conditionals.theta_correction`)."""
+    F = theta.shape[1]
+    g = 0.0
+    if f < F - 1:
+        rho = parents[k]
+        g -= log_i0_1(math.hypot(
+            kappa_nd * math.cos(theta[k, f]) + kappa_rho * math.cos(theta[rho, f + 1]),
+            kappa_nd * math.sin(theta[k, f]) + kappa_rho * math.sin(theta[rho, f + 1])))
+    if f > 0:
+        for j in range(n_kids[k]):
+            c = kids_of[k, j]
+            g -= log_i0_1(math.hypot(
+                kappa_nd * math.cos(theta[c, f - 1]) + kappa_rho * math.cos(theta[k, f]),
+                kappa_nd * math.sin(theta[c, f - 1]) + kappa_rho * math.sin(theta[k, f])))
+    return g
+
+
+@njit(cache=True)
+def rotations(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T, y, kappa_rho,
+              kappa_nd, rng):
+    """The Rotations move (:func:`.updates.update_theta` with the exact g): four blocks
+    (depth parity x frame parity) of von Mises proposals from eq. (19), each block's draws
+    then its uniforms in row-major order, accepted with min(1, exp(g(new) - g(old))).
+    Changes ``theta`` in place; returns (proposed, accepted)."""
+    K1, F = theta.shape
+    I = indicators.size
+    n_kids = np.zeros(K1, dtype=np.int64)
+    for k in range(1, K1):
+        n_kids[parents[k]] += 1
+    kids_of = np.zeros((K1, max(1, n_kids.max())), dtype=np.int64)
+    fill = np.zeros(K1, dtype=np.int64)
+    for k in range(1, K1):
+        p = parents[k]
+        kids_of[p, fill[p]] = k
+        fill[p] += 1
+    # the angle-free parts of eq. (20)-(21): data and child joints
+    a0 = np.zeros((K1, F))
+    b0 = np.zeros((K1, F))
+    for i in range(I):
+        k = indicators[i]
+        for f in range(F):
+            m = M[i, f]
+            if m != 0.0:
+                d1 = m * (X[i, f, 0] - T[k, f, 0])
+                d2 = m * (X[i, f, 1] - T[k, f, 1])
+                a0[k, f] += s_x[k] * (y[i, 0] * d1 + y[i, 1] * d2)
+                b0[k, f] += s_x[k] * (y[i, 0] * d2 - y[i, 1] * d1)
+    for k in range(1, K1):
+        w = s_T[k] * _length(s_yh, k)
+        for j in range(n_kids[k]):
+            c = kids_of[k, j]
+            for f in range(F):
+                a0[k, f] += w * (T[c, f, 0] - T[k, f, 0])
+                b0[k, f] += w * (T[c, f, 1] - T[k, f, 1])
+    n_prop = 0
+    n_acc = 0
+    prop = np.empty(K1 * F)
+    for dpar in (1, 0):
+        for fpar in range(2):
+            n = 0
+            for k in range(1, K1):
+                if depth[k] % 2 != dpar:
+                    continue
+                rho = parents[k]
+                for f in range(fpar, F, 2):
+                    a = a0[k, f] + kappa_rho * math.cos(theta[rho, f])
+                    b = b0[k, f] + kappa_rho * math.sin(theta[rho, f])
+                    for j in range(n_kids[k]):
+                        a += kappa_rho * math.cos(theta[kids_of[k, j], f])
+                        b += kappa_rho * math.sin(theta[kids_of[k, j], f])
+                    if f > 0:
+                        a += kappa_nd * math.cos(theta[k, f - 1])
+                        b += kappa_nd * math.sin(theta[k, f - 1])
+                    if f < F - 1:
+                        a += kappa_nd * math.cos(theta[k, f + 1])
+                        b += kappa_nd * math.sin(theta[k, f + 1])
+                    prop[n] = _wrap(vonmises_draw(rng, math.hypot(a, b)) + math.atan2(b, a))
+                    n += 1
+            n_prop += n
+            n = 0
+            for k in range(1, K1):
+                if depth[k] % 2 != dpar:
+                    continue
+                for f in range(fpar, F, 2):
+                    old = theta[k, f]
+                    g_old = _correction(theta, parents, kids_of, n_kids, k, f, kappa_rho,
+                                        kappa_nd)
+                    theta[k, f] = prop[n]
+                    g_new = _correction(theta, parents, kids_of, n_kids, k, f, kappa_rho,
+                                        kappa_nd)
+                    if math.log(rng.random()) < g_new - g_old:
+                        n_acc += 1
+                    else:
+                        theta[k, f] = old
+                    n += 1
+    return n_prop, n_acc

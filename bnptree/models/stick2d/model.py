@@ -44,10 +44,9 @@ from .moves import (
 )
 from .state import StickState
 
-__all__ = ["BACKENDS", "MISSING_MODES", "StickFigureModel"]
+__all__ = ["MISSING_MODES", "StickFigureModel"]
 
 MISSING_MODES = ("marginalize", "impute")
-BACKENDS = ("numba", "numpy")
 
 
 class StickFigureModel:
@@ -60,9 +59,6 @@ class StickFigureModel:
     missing : {"marginalize", "impute"}
         How unobserved entries are handled (docs/model.md section 3): integrated out
         exactly, or kept as state variables redrawn every sweep (the paper).
-    backend : {"numba", "numpy"}
-        Where the hot loops run: compiled kernels (:mod:`.kernels`), or the numpy code
-        they replace (their test oracle; the same draws up to rounding).
 
     Examples
     --------
@@ -79,7 +75,7 @@ class StickFigureModel:
     n_dims = 2
 
     def __init__(self, hyper: StickHyperparameters | None = None, missing: str = "marginalize",
-                 backend: str = "numba", **overrides):
+                 **overrides):
         if hyper is None:
             hyper = StickHyperparameters(**overrides)
         elif overrides:
@@ -88,15 +84,11 @@ class StickFigureModel:
             raise ValueError(f"hyper must be StickHyperparameters, got {type(hyper)!r}")
         if missing not in MISSING_MODES:
             raise ValueError(f"missing must be one of {MISSING_MODES}, got {missing!r}")
-        if backend not in BACKENDS:
-            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         self.hyper = hyper
         self.missing = missing
-        self.backend = backend
 
     def __repr__(self) -> str:
-        return (f"StickFigureModel({self.hyper!r}, missing={self.missing!r}, "
-                f"backend={self.backend!r})")
+        return f"StickFigureModel({self.hyper!r}, missing={self.missing!r})"
 
     @property
     def scalar_fields(self) -> tuple[str, ...]:

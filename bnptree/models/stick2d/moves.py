@@ -43,8 +43,11 @@ class Rotations(Move):
         return theta_correction(model, theta, parents)
 
     def step(self, state, model, data, rng):
+        # the exact g runs in the compiled kernel; an overridden g in the numpy code
+        exact = type(self).log_correction is Rotations.log_correction
         state, n_prop, n_acc = update_theta(model, state, data, rng,
-                                            log_correction=self.log_correction)
+                                            log_correction=None if exact
+                                            else self.log_correction)
         return state, MoveInfo.single(self.name, n_prop, n_acc)
 
     def __repr__(self) -> str:

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from ...core import backend
 from ...core.distributions import gamma_logpdf, normal_logpdf, vonmises_logpdf, vonmises_sample
 from .conditionals import s_T_conditional, s_yh_laplace, s_yh_terms
 from .hyper import rates
@@ -161,7 +162,7 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
     # one working copy of the fields the scan changes, updated in place
     state = state.replace(**{f: np.array(getattr(state, f), dtype=float) for f in _SCANNED})
     X, M, Fi = observations(model, state, data)
-    if model.backend == "numba":
+    if backend.compiled():
         h, r = model.hyper, rates(model.hyper, state)
         t = state if target is None else target
         logq = scan_nodes(
@@ -170,15 +171,11 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
             _int64(state.indicators), state.theta, state.T, state.s_x, state.s_yh,
             state.s_yv, state.s_T, state.y, _int64(nodes), h.kappa_rho, h.kappa_nd, h.a_sx,
             h.a_syh, h.a_syv, h.a_sT, h.a_0T, r.s_x, r.s_yh, r.s_yv, r.s_T, r.root_T,
-            _NO_DRAWS if rng is None else rng,
+            backend.generator(rng),
             target is not None, *(np.ascontiguousarray(getattr(t, f), dtype=float)
                                   for f in ("theta", "T", "s_x", "s_yh", "s_yv", "s_T")))
         return state, float(logq)
     return _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target)
-
-
-# stands in for the Generator when a target is given: nothing is drawn from it then
-_NO_DRAWS = np.random.default_rng(0)
 
 
 def _int64(a) -> np.ndarray:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core import backend
 from ...core import tree as _tree
 from ...core.distributions import vonmises_sample
 from ...core.prior import TreePrior
@@ -25,7 +26,8 @@ from .conditionals import (
     theta_prior_terms,
     theta_proposal_terms,
 )
-from .likelihood import sample_latents
+from .kernels import rotations
+from .likelihood import observations, sample_latents
 from .state import rotate
 
 __all__ = [
@@ -66,18 +68,34 @@ def update_T(model, state, data, rng):
     return state, n, n
 
 
-def update_theta(model, state, data, rng, log_correction=theta_correction):
+def update_theta(model, state, data, rng, log_correction=None):
     """theta_kf: eq. (19) as an independence proposal, MH-corrected by g (docs/model.md
     section 4).
 
     Four vectorised quarter-sweeps (depth parity x frame parity) whose sites are
     conditionally independent. ``log_correction(model, theta, parents)`` is g at every
-    (node, frame) (:func:`~bnptree.models.stick2d.conditionals.theta_correction`).
+    (node, frame), by default the exact
+    :func:`~bnptree.models.stick2d.conditionals.theta_correction`, which the compiled
+    backend runs as :func:`.kernels.rotations`.
     """
     p = state.parents
     K1, F = state.theta.shape
     if K1 == 1:
         return state, 0, 0
+    if log_correction is None:
+        if backend.compiled():
+            X, M, _ = observations(model, state, data)
+            theta = np.array(state.theta, dtype=float)
+            h = model.hyper
+            n_prop, n_acc = rotations(
+                *(np.ascontiguousarray(v, dtype=float) for v in (X, M)),
+                *(np.ascontiguousarray(v, dtype=np.int64)
+                  for v in (p, state.indicators, _tree.depths(p))),
+                theta, *(np.ascontiguousarray(getattr(state, f), dtype=float)
+                         for f in ("T", "s_x", "s_yh", "s_T", "y")),
+                float(h.kappa_rho), float(h.kappa_nd), rng)
+            return state.replace(theta=theta), int(n_prop), int(n_acc)
+        log_correction = theta_correction
     depth = _tree.depths(p)
     a0, b0 = theta_proposal_terms(model, state, data)
     theta = np.array(state.theta)

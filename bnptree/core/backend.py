@@ -1,0 +1,56 @@
+"""Where the hot loops run: compiled kernels (``"numba"``, the default) or the numpy code
+they replace (``"numpy"``), which stays as their test oracle and gives the same draws from
+the same seed up to rounding. Chosen per process by the environment variable
+``BNPTREE_BACKEND``, or for a block of code with :func:`use`."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import numpy as np
+
+__all__ = ["BACKENDS", "compiled", "generator", "get", "use"]
+
+BACKENDS = ("numba", "numpy")
+
+
+def _checked(name) -> str:
+    if name not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {name!r}")
+    return name
+
+
+_current = _checked(os.environ.get("BNPTREE_BACKEND", "numba"))
+
+
+def get() -> str:
+    """The backend in use."""
+    return _current
+
+
+def compiled() -> bool:
+    """True when the compiled kernels are in use."""
+    return _current == "numba"
+
+
+@contextmanager
+def use(name: str) -> Iterator[None]:
+    """Run a block with the given backend, restoring the previous one after it."""
+    global _current
+    previous, _current = _current, _checked(name)
+    try:
+        yield
+    finally:
+        _current = previous
+
+
+# stands in for the Generator of a kernel evaluating a density it is given (nothing is
+# drawn from it then: numba needs a Generator's type where the caller passed None)
+_NO_DRAWS = np.random.default_rng(0)
+
+
+def generator(rng):
+    """``rng`` for a kernel's Generator argument, with a stand-in for None."""
+    return _NO_DRAWS if rng is None else rng
