@@ -227,3 +227,20 @@ def test_rotations_kernel_is_its_oracle(case):
     assert ia.counts == ib.counts
     proposed, accepted = ia.counts["rotations"]
     assert 0 < accepted <= proposed
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_woodbury_kernels_are_their_oracles(case):
+    model, state, data, nodes = _scan_cases()[case]
+    a, b = _both(model.log_lik_table, state, data)
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9)
+    rng = np.random.default_rng(case)
+    I = state.indicators.size
+    drawn = model.sample_base(state, rng.integers(0, state.parents.size, I * 3), rng)
+    paired = {f: v.reshape((I, 3) + v.shape[1:]) for f, v in drawn.items()}
+    a, b = _both(model.log_lik_table, state, data, paired, paired=True)
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9)
+    markers = np.arange(0, I, 2)
+    sub = {f: v[markers] for f, v in paired.items()}
+    a, b = _both(model.log_lik_table, state, data, sub, markers=markers, paired=True)
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9)

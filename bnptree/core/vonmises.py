@@ -23,7 +23,8 @@ def vonmises_draw(rng, kappa):
     ``r = 1 + sqrt(1 + 4 kappa^2)``; with ``s = (1 + rho^2) / (2 rho) = 1 + delta`` a trial
     takes ``Z = cos(pi U)``, ``W = (1 + s Z) / (s + Z)`` and ``Y = kappa (s - W)``, accepts
     when ``Y (2 - Y) >= V`` or ``log(Y / V) + 1 - Y >= 0``, and returns ``+-arccos W``.
-    Below, rho, 1 - rho, delta, Y and 1 - W are each written in a form free of cancellation.
+    Below, rho, 1 - rho, delta, Y and 1 - W are each written in a form free of cancellation
+    (Z through t = tan(pi U / 2)).
     """
     if kappa == 0.0:
         return math.pi * (2.0 * rng.random() - 1.0)
@@ -36,14 +37,15 @@ def vonmises_draw(rng, kappa):
         one_minus_rho = (math.sqrt(2.0 * r) - 1.0 - 1.0 / (q + 2.0 * kappa)) / (2.0 * kappa)
     delta = one_minus_rho * one_minus_rho / (2.0 * rho)  # s - 1
     while True:
-        half = 0.5 * math.pi * rng.random()
-        sin2, cos2 = math.sin(half) ** 2, math.cos(half) ** 2  # (1 - Z) / 2, (1 + Z) / 2
-        s_plus_z = delta + 2.0 * cos2
+        t = math.tan(0.5 * math.pi * rng.random())
+        t2 = t * t
+        # with t = tan(pi U / 2): (1 - Z) / 2 = t^2 / (1 + t^2), (1 + Z) / 2 = 1 / (1 + t^2)
+        s_plus_z = delta + 2.0 / (1.0 + t2)
         Y = kappa * delta * (2.0 + delta) / s_plus_z
         V = rng.random()
         if Y * (2.0 - Y) - V >= 0.0 or math.log(Y / V) + 1.0 - Y >= 0.0:
             break
-    one_minus_w = 2.0 * delta * sin2 / s_plus_z
+    one_minus_w = 2.0 * delta * t2 / ((1.0 + t2) * s_plus_z)
     theta = 2.0 * math.asin(min(1.0, math.sqrt(0.5 * one_minus_w)))
     return -theta if rng.random() < 0.5 else theta
 

@@ -2,6 +2,8 @@
 and draws from the caller's ``numpy.random.Generator``, in the same order as the numpy
 function it replaces, which stays as its test oracle:
 
+- :func:`woodbury_table` and :func:`woodbury_paired` for the y-integrated likelihood
+  tables of :mod:`.likelihood` (docs/model.md section 3);
 - :func:`theta_chain` for :func:`.base.sample_theta_chain` (eqs. 4-5, docs/model.md section 2);
 - :func:`align_nodes` for :func:`.fits.align_rotations` (the launch refinement);
 - :func:`rotations` for :func:`.updates.update_theta` (the Rotations move, exact g);
@@ -20,7 +22,8 @@ from numba import njit
 from ...core.special import LOG_2PI, gamma_logpdf1, log_i0_1, normal_logpdf1, vonmises_logpdf1
 from ...core.vonmises import vonmises_draw
 
-__all__ = ["align_nodes", "laplace_log_length", "rotations", "scan_nodes", "theta_chain"]
+__all__ = ["align_nodes", "laplace_log_length", "rotations", "scan_nodes", "theta_chain",
+           "woodbury_paired", "woodbury_table"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -191,7 +194,11 @@ def _T_canonical(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, 
             for f in range(F):
                 mC[d, a, f] = M[i, f] * C
     sx2 = sx * sx
+    mm = np.empty((n, F))
+    for a in range(n):
+        mm[a] = M[members[a]]
     for d in range(2):
+        Gd = np.dot(mC[d].T.copy(), mm)  # (F, F): sum_n m_nf C_nd m_ng
         # R_f[:, d]: column d of the rotation, (cos, sin) or (-sin, cos)
         for f in range(F):
             rf0 = cos[f] if d == 0 else -sin[f]
@@ -202,9 +209,7 @@ def _T_canonical(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, 
             h[2 * f] -= sx2 * rf0 * hv
             h[2 * f + 1] -= sx2 * rf1 * hv
             for g in range(F):
-                G = 0.0
-                for a in range(n):
-                    G += mC[d, a, f] * M[members[a], g]
+                G = Gd[f, g]
                 if G == 0.0:
                     continue
                 rg0 = cos[g] if d == 0 else -sin[g]
@@ -558,3 +563,79 @@ def rotations(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T, y, kap
                         theta[k, f] = old
                     n += 1
     return n_prop, n_acc
+
+
+@njit(cache=True)
+def _woodbury_combine1(Fi, sx, syh, syv, sumsq, u1, u2):
+    sxF = sx * Fi
+    return (Fi * (math.log(sx) - LOG_2PI)
+            - 0.5 * (math.log1p(sxF / syh) + math.log1p(sxF / syv))
+            - 0.5 * sx * sumsq
+            + 0.5 * sx * sx * (u1 * u1 / (syh + sxF) + u2 * u2 / (syv + sxF)))
+
+
+@njit(cache=True)
+def woodbury_table(X, M, Fi, s_x, s_yh, s_yv, T, theta):
+    """docs/model.md section 3's marginal log likelihood of every marker (rows of X) under
+    every node-parameter set (B of them): (I, B) (:func:`.likelihood.woodbury_log_lik`)."""
+    I, F = M.shape
+    B = s_x.size
+    out = np.empty((I, B))
+    cos = np.empty(F)
+    sin = np.empty(F)
+    c1 = np.empty(F)
+    c2 = np.empty(F)
+    for b in range(B):
+        half = 3.0 / math.sqrt(s_yh[b])
+        for f in range(F):
+            cos[f], sin[f] = math.cos(theta[b, f]), math.sin(theta[b, f])
+            c1[f] = half * cos[f] + T[b, f, 0]
+            c2[f] = half * sin[f] + T[b, f, 1]
+        for i in range(I):
+            sumsq = 0.0
+            u1 = -Fi[i] * half
+            u2 = 0.0
+            for f in range(F):
+                m = M[i, f]
+                if m == 0.0:
+                    continue
+                x1, x2 = X[i, f, 0], X[i, f, 1]
+                d1, d2 = x1 - c1[f], x2 - c2[f]
+                sumsq += m * (d1 * d1 + d2 * d2)
+                t1 = x1 - m * T[b, f, 0]
+                t2 = x2 - m * T[b, f, 1]
+                u1 += cos[f] * t1 + sin[f] * t2
+                u2 += -sin[f] * t1 + cos[f] * t2
+            out[i, b] = _woodbury_combine1(Fi[i], s_x[b], s_yh[b], s_yv[b], sumsq, u1, u2)
+    return out
+
+
+@njit(cache=True)
+def woodbury_paired(X, M, Fi, s_x, s_yh, s_yv, T, theta):
+    """As :func:`woodbury_table`, marker n against its own B parameter sets (the leading
+    (n, B) axes of the parameters): (n, B) (:func:`.likelihood.woodbury_log_lik_paired`)."""
+    I, F = M.shape
+    B = s_x.shape[1]
+    out = np.empty((I, B))
+    for i in range(I):
+        for b in range(B):
+            half = 3.0 / math.sqrt(s_yh[i, b])
+            sumsq = 0.0
+            u1 = -Fi[i] * half
+            u2 = 0.0
+            for f in range(F):
+                m = M[i, f]
+                if m == 0.0:
+                    continue
+                cs, sn = math.cos(theta[i, b, f]), math.sin(theta[i, b, f])
+                x1, x2 = X[i, f, 0], X[i, f, 1]
+                d1 = x1 - half * cs - T[i, b, f, 0]
+                d2 = x2 - half * sn - T[i, b, f, 1]
+                sumsq += m * (d1 * d1 + d2 * d2)
+                t1 = x1 - m * T[i, b, f, 0]
+                t2 = x2 - m * T[i, b, f, 1]
+                u1 += cs * t1 + sn * t2
+                u2 += -sn * t1 + cs * t2
+            out[i, b] = _woodbury_combine1(Fi[i], s_x[i, b], s_yh[i, b], s_yv[i, b], sumsq,
+                                           u1, u2)
+    return out

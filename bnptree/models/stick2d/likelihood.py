@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core import backend
 from ...core.distributions import LOG_2PI
 from ...core.markers import MarkerData
 from ...engine.nodes import NodeArrays
+from .kernels import woodbury_paired, woodbury_table
 from .state import rotate, rotate_t, stick_lengths
 
 __all__ = [
@@ -127,6 +129,10 @@ def _unpack(params: NodeArrays):
     return tuple(np.asarray(params[f], dtype=float) for f in ("s_x", "s_yh", "s_yv", "T", "theta"))
 
 
+def _contiguous(*arrays):
+    return tuple(np.ascontiguousarray(a, dtype=float) for a in arrays)
+
+
 def _woodbury_combine(Fi, s_x, s_yh, s_yv, sumsq, u1, u2):
     """The closed form of docs/model.md section 3 from the frame sums (all broadcast to (n, B))."""
     sxF = s_x * Fi
@@ -141,9 +147,11 @@ def woodbury_log_lik(X, M, Fi, params: NodeArrays) -> np.ndarray:
 
     X (I, F, 2) with zeros where unobserved, M (I, F) mask, Fi (I,) observed counts; params
     hold B node-parameter sets. Every sum over frames is a matrix product, so the cost is
-    O(I B F).
+    O(I B F). The compiled backend runs it as :func:`.kernels.woodbury_table`.
     """
     s_x, s_yh, s_yv, T, th = _unpack(params)
+    if backend.compiled():
+        return woodbury_table(*_contiguous(X, M, Fi, s_x, s_yh, s_yv, T, th))
     half = 3.0 / np.sqrt(s_yh)  # l / 2
     cos, sin = np.cos(th), np.sin(th)
     c1 = half[:, None] * cos + T[..., 0]  # centre R L/2 + T, (B, F)
@@ -161,8 +169,11 @@ def woodbury_log_lik(X, M, Fi, params: NodeArrays) -> np.ndarray:
 
 def woodbury_log_lik_paired(X, M, Fi, params: NodeArrays) -> np.ndarray:
     """As :func:`woodbury_log_lik`, but marker n is scored only against ``params[n]``:
-    params have leading shape (n, B) and the result is (n, B)."""
+    params have leading shape (n, B) and the result is (n, B)
+    (:func:`.kernels.woodbury_paired` under the compiled backend)."""
     s_x, s_yh, s_yv, T, th = _unpack(params)
+    if backend.compiled():
+        return woodbury_paired(*_contiguous(X, M, Fi, s_x, s_yh, s_yv, T, th))
     half = 3.0 / np.sqrt(s_yh)
     cos, sin = np.cos(th), np.sin(th)
     c1 = half[..., None] * cos + T[..., 0]  # (n, B, F)
