@@ -14,6 +14,7 @@ import pytest
 import bnptree
 from bnptree import StickFigureModel, parameter_kernel
 from bnptree.data import articulated_arm
+from bnptree.engine.move import Move, MoveInfo
 
 
 @pytest.fixture(scope="module")
@@ -53,6 +54,32 @@ def test_same_seed_same_trace_whatever_the_executor(small):
     assert not np.array_equal(t1.records[0].scalar["lp"], t4.records[0].scalar["lp"])
     # chains differ from each other
     assert not np.array_equal(t1.records[0].scalar["lp"], t1.records[1].scalar["lp"])
+
+
+class _BlasThreads(Move):
+    """Records the BLAS thread limit it runs under."""
+
+    name = "blas-threads"
+    seen: list = []
+
+    def step(self, state, model, data, rng):
+        from threadpoolctl import threadpool_info
+
+        self.seen.append(max(p["num_threads"] for p in threadpool_info()
+                             if p["user_api"] == "blas"))
+        return state, MoveInfo.single(self.name, 1, 1)
+
+
+def test_chains_run_with_one_blas_thread_by_default(small):
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        run(small, kernel=_BlasThreads(), chains=1, draws=2, tune=0)
+        assert set(_BlasThreads.seen) == {1}
+        _BlasThreads.seen.clear()
+        run(small, kernel=_BlasThreads(), chains=1, draws=2, tune=0, blas_threads=None)
+        assert set(_BlasThreads.seen) == {2}  # left as it was
+    _BlasThreads.seen.clear()
 
 
 @pytest.mark.slow
@@ -209,6 +236,7 @@ def test_init_options(small):
     (dict(draws=0), "draws"), (dict(chains=0), "chains"), (dict(tune=-1), "tune"),
     (dict(kernel=42), "not a move"), (dict(init="random"), "init"),
     (dict(executor="pool"), "Executor"), (dict(checkpoint_every=0), "checkpoint_every"),
+    (dict(blas_threads=0), "blas_threads"),
 ])
 def test_bad_arguments_raise(small, kw, message):
     with pytest.raises(ValueError, match=message):

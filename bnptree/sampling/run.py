@@ -9,12 +9,14 @@ of processes runs the chains, and after an interrupted run is resumed from its c
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import dataclasses
 import multiprocessing
 import os
 
 import numpy as np
 
+from ..core import backend
 from ..core.checks import check_int
 from ..engine.kernel import as_move
 from ..engine.protocols import Observations, TreeModel
@@ -46,6 +48,7 @@ class _ChainJob:
     checkpoint: str | None
     every: int
     progress: bool
+    blas_threads: int | None = 1
 
 
 def _initial_state(model, data, init, rng):
@@ -68,8 +71,9 @@ def _run_chain(job: _ChainJob):
         state = _initial_state(model, data, job.init, rng)
     builder = RecordBuilder(job.chain, model)
     parts = []
-    with progress_bar(job.total, f"chain {job.chain}", enabled=job.progress,
-                      position=job.chain, initial=job.start) as bar:
+    with _blas_limit(job.blas_threads), progress_bar(
+            job.total, f"chain {job.chain}", enabled=job.progress, position=job.chain,
+            initial=job.start) as bar:
         for t in range(job.start, job.total):
             state, info = kernel.step(state, model, data, rng)
             lp = model.log_joint(state, data)
@@ -87,6 +91,27 @@ def _run_chain(job: _ChainJob):
     return ChainRecord.concat(parts) if parts else None
 
 
+def _blas_limit(threads):
+    """At most ``threads`` BLAS threads while a chain runs (None: the library's setting).
+    The sampler's matrices are small, and threads of several chains contend for the cores."""
+    if threads is None:
+        return contextlib.nullcontext()
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=threads, user_api="blas")
+
+
+def _warm_up(job) -> None:
+    """One sweep of ``job``'s kernel from its start, on a scratch Generator, before the
+    workers fork: it compiles the kernels (or loads them from numba's on-disk cache) once,
+    and every worker inherits them. The chains' own generators are not touched."""
+    rng = np.random.default_rng(0)
+    state = job.state if job.state is not None else _initial_state(job.model, job.data,
+                                                                   job.init, rng)
+    with _blas_limit(job.blas_threads):
+        job.kernel.step(state, job.model, job.data, rng)
+
+
 def _run(jobs, executor, cores):
     if executor is not None:
         if not isinstance(executor, cf.Executor):
@@ -101,13 +126,16 @@ def _run(jobs, executor, cores):
     # executor built on another start method to avoid fork.
     ctx = (multiprocessing.get_context("fork")
            if "fork" in multiprocessing.get_all_start_methods() else None)
+    if ctx is not None and backend.compiled():
+        _warm_up(jobs[0])
     with cf.ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
         return list(pool.map(_run_chain, jobs))
 
 
 def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chains: int = 4,
            seed=None, init="single", progress: bool = True, checkpoint: str | None = None,
-           executor=None, cores: int | None = None, checkpoint_every: int = 50) -> Trace:
+           executor=None, cores: int | None = None, checkpoint_every: int = 50,
+           blas_threads: int | None = 1) -> Trace:
     """Run MCMC chains and return a :class:`~bnptree.trace.Trace`.
 
     Parameters
@@ -135,6 +163,9 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
     executor : concurrent.futures.Executor, optional
         Runs the chains (e.g. ``dask.distributed.Client.get_executor()``); default: a process
         pool of ``cores`` processes (all chains in parallel), or in-process for one chain.
+    blas_threads : int or None
+        BLAS threads per chain while it runs (threadpoolctl; docs/performance.md); None
+        leaves them as the BLAS library set them.
 
     Examples
     --------
@@ -152,6 +183,8 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
     every = check_int("checkpoint_every", checkpoint_every)
     if cores is not None:
         cores = check_int("cores", cores)
+    if blas_threads is not None:
+        blas_threads = check_int("blas_threads", blas_threads)
     if not isinstance(model, TreeModel):
         raise ValueError(f"{type(model).__name__} does not implement the TreeModel protocol "
                          "(docs/models.md lists what a model provides)")
@@ -178,22 +211,26 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
     jobs = [_ChainJob(chain=c, model=model, data=data, kernel=kernel, total=tune + draws,
                       tune=tune, start=0, state=None, init=init,
                       rng_state=np.random.default_rng(children[c]).bit_generator.state,
-                      checkpoint=checkpoint, every=every, progress=progress)
+                      checkpoint=checkpoint, every=every, progress=progress,
+                      blas_threads=blas_threads)
             for c in range(chains)]
     records = _run(jobs, executor, cores)
     return Trace(records, model, data, model.state_class, settings)
 
 
 def resume(path: str, draws: int, *, progress: bool = True, executor=None,
-           cores: int | None = None) -> Trace:
+           cores: int | None = None, blas_threads: int | None = 1) -> Trace:
     """Continue the run stored at ``path`` until every chain has ``draws`` kept draws.
 
     The result equals, bit for bit, an uninterrupted run of ``draws`` draws with the same
-    seed. Chains that already have that many draws are left as they are.
+    seed. Chains that already have that many draws are left as they are. ``executor``,
+    ``cores`` and ``blas_threads`` are as in :func:`sample`.
     """
     import importlib
 
     draws = check_int("draws", draws)
+    if blas_threads is not None:
+        blas_threads = check_int("blas_threads", blas_threads)
     run = read_run(path)
     st = run["settings"]
     module, name = run["state_class"]
@@ -215,7 +252,7 @@ def resume(path: str, draws: int, *, progress: bool = True, executor=None,
                               kernel=run["kernel"], total=max(total, done), tune=st["tune"],
                               start=done, state=state, init=run["init"], rng_state=rng_state,
                               checkpoint=path, every=st["checkpoint_every"],
-                              progress=progress))
+                              progress=progress, blas_threads=blas_threads))
     todo = [j for j in jobs if j.start < j.total]
     new = dict(zip([j.chain for j in todo], _run(todo, executor, cores), strict=True))
     records = []
