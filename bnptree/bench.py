@@ -2,13 +2,16 @@
 
     bnptree bench [--quick]        (or: python benchmarks/run.py [--quick])
 
-Sections: the machine and library versions; time per call of every move of the default
-kernel and of a full sweep on the arm (I = 32, F = 33) and at giraffe size (a model draw with
-I = 58, F = 30 and 10 sticks); full-sweep time over a scaling series in I x F (and its fitted
-exponent) and in K; on the arm from the single-node start, the median over seeds of the
-seconds until the true 4-stick chain is first reached, and ESS per second of lp and n_sticks
-(ArviZ); the peak memory of the largest case. ``--quick`` runs a small version of every
-section in well under a minute (CI runs it as a smoke test, not as a timed test).
+Sections: the machine, library versions and BLAS threads; every compiled kernel beside the
+numpy code it replaced (its oracle), timed in the same run, with the ratio; time per call of
+every move of the default kernel and of a full sweep, compiled and numpy, on the arm
+(I = 32, F = 33) and at giraffe size (a model draw with I = 58, F = 30 and 10 sticks);
+full-sweep time over a scaling series in I x F (and its fitted exponent) and in K; the
+kernels' compile cost (a fresh process with an empty and with a warm on-disk cache); on
+the arm from the single-node start, the median over seeds of the seconds until the true
+4-stick chain is first reached, and ESS per second of lp and n_sticks (ArviZ); the peak
+memory of the largest case. ``--quick`` runs a small version of every section in well under
+a minute (CI runs it as a smoke test, not as a timed test).
 """
 
 import os
@@ -38,16 +41,35 @@ def time_call(fn, repeat, budget=None):
 
 def header():
     import arviz
+    import numba
     import scipy
+    import threadpoolctl
 
     import bnptree
 
     print(f"cores: {os.cpu_count()}  python {sys.version.split()[0]}  numpy {np.__version__}  "
-          f"scipy {scipy.__version__}  arviz {arviz.__version__}  bnptree {bnptree.__version__}")
+          f"scipy {scipy.__version__}  numba {numba.__version__}  arviz {arviz.__version__}  "
+          f"threadpoolctl {threadpoolctl.__version__}  bnptree {bnptree.__version__}")
     threads = {v: os.environ[v] for v in BLAS_THREADS if v in os.environ}
+    blas = sorted({(p["internal_api"], p["num_threads"])
+                   for p in threadpoolctl.threadpool_info() if p["user_api"] == "blas"})
     print("BLAS threads: " + (", ".join(f"{k}={v}" for k, v in threads.items()) or
-                              "library default (set OPENBLAS_NUM_THREADS=1 to compare; "
-                              "docs/performance.md)"))
+                              "no variable set") + "; in use: "
+          + ", ".join(f"{api} {n}" for api, n in blas)
+          + " (bnptree.sample runs each chain with 1; docs/performance.md)")
+
+
+def side_by_side(label, fn, repeat, budget=None, width=34, numpy_fn=None):
+    """Time ``fn`` under the compiled and the numpy backend (or ``numpy_fn``, the numpy
+    code it replaced); print both and the ratio."""
+    from .core import backend
+
+    fast = 1e3 * time_call(fn, repeat, budget)
+    with backend.use("numpy"):
+        slow = 1e3 * time_call(fn if numpy_fn is None else numpy_fn, max(2, repeat // 4),
+                               budget)
+    print(f"  {label:{width}s} {fast:10.3f} {slow:10.3f} {slow / fast:7.1f}x")
+    return fast, slow
 
 
 def chain_tree(I, K):
@@ -77,32 +99,107 @@ def per_move_table(label, model, data, state, repeat, rng):
     def call(move):
         return lambda: move.step(state, model, data, rng)
 
+    print(f"\n{label}: per move (ms per call)")
+    print(f"  {'move':34s} {'compiled':>10s} {'numpy':>10s} {'ratio':>8s}")
     for move in kernel.moves:
-        name, note = move.name, ""
+        name = move.name
         if isinstance(move, bnptree.Sometimes):  # timed per call of the move it runs
-            note = f"   (per call; runs on {move.probability:.0%} of the sweeps)"
+            name = (move.move.name.replace("split-merge-", "")
+                    + (f" s={move.move.n_scans}" if isinstance(move.move, SplitMergeBase)
+                       else "") + f" ({move.probability:.0%} of sweeps)")
             move = move.move
-            name = move.name.replace("split-merge-", "") + (
-                f" s={move.n_scans}" if isinstance(move, SplitMergeBase) else "")
-        ms = 1e3 * time_call(call(move), repeat)
-        print(f"  {label:24s} {name:16s} {ms:10.2f}{note}")
-    # the neighbour split-merge with other launch lengths, not part of the full sweep below
-    for n_scans in (3, 10):
-        move = bnptree.moves.NeighbourSplitMerge(n_scans=n_scans)
-        print(f"  {label:24s} {'neighbour s=' + str(n_scans):16s} "
-              f"{1e3 * time_call(call(move), repeat):10.2f}   (per call, not in the kernel)")
-    ms = 1e3 * time_call(call(kernel), repeat)
-    print(f"  {label:24s} {'full sweep':16s} {ms:10.2f}   (K = {state.n_nodes})")
-    return ms
+        side_by_side(name, call(move), repeat)
+    side_by_side("every parameter move together", call(bnptree.parameter_kernel(model)),
+                 repeat)
+    fast, slow = side_by_side(f"full sweep (K = {state.n_nodes})", call(kernel), repeat)
+    print(f"  full default sweeps per second: {1e3 / fast:.0f} compiled, "
+          f"{1e3 / slow:.0f} numpy")
+    return fast
 
 
-def sweep_ms(model, I, F, K, repeat, rng, budget):
+def kernel_table(model, data, state, repeat, rng):
+    """Each compiled kernel against its oracle, on the arm's state."""
+    from .core.prior import TreePrior
+    from .core.vonmises import vonmises_sample
+    from .engine.restricted import Restriction, restricted_scan
+    from .models.stick2d import base, scan
+    from .models.stick2d.fits import align_rotations
+    from .models.stick2d.moves import Rotations
+
+    print("\nkernels on the arm (ms per call)")
+    print(f"  {'kernel':34s} {'compiled':>10s} {'numpy':>10s} {'ratio':>8s}")
+    nodes = np.arange(1, state.n_nodes)
+    B = 10 * state.n_nodes
+    parent = state.theta[rng.integers(0, state.n_nodes, 32 * B)]
+    kappa = np.full(10_000, 5.0)
+    side_by_side("von Mises, 10^4 draws (numpy's own)", lambda: vonmises_sample(0.0, kappa, rng),
+                 repeat, numpy_fn=lambda: rng.vonmises(0.0, kappa))
+    side_by_side(f"theta chains (B = {32 * B}, F = {data.n_frames})",
+                 lambda: base.sample_theta_chain(model, parent, rng), repeat)
+    side_by_side("likelihood table (I x K)", lambda: model.log_lik_table(state, data),
+                 repeat)
+    drawn = model.sample_base(state, rng.integers(0, state.n_nodes, 10 * data.n_markers), rng)
+    paired = {f: v.reshape((data.n_markers, 10) + v.shape[1:]) for f, v in drawn.items()}
+    side_by_side("likelihood table, paired (I x 10)",
+                 lambda: model.log_lik_table(state, data, paired, paired=True), repeat)
+    counts = np.bincount(state.indicators, minlength=state.n_nodes)
+    side_by_side("exact tree weights", lambda: TreePrior(1.0).reduced_weights(
+        state.parents, counts), repeat)
+    side_by_side(f"parameter scan ({nodes.size} nodes)",
+                 lambda: scan.param_scan(model, state, data, nodes, None, rng), repeat)
+    side_by_side(f"launch alignment ({nodes.size} nodes)",
+                 lambda: align_rotations(model, state, data, nodes), repeat)
+    pair = (int(nodes[0]), int(nodes[1]))
+    owned = np.flatnonzero(np.isin(state.indicators, pair))
+    anchors = np.array([np.flatnonzero(state.indicators == k)[0] for k in pair])
+    rx = Restriction(nodes=pair, free=np.setdiff1d(owned, anchors), anchors=anchors)
+    side_by_side(f"restricted scan (2 nodes, {rx.free.size} free)",
+                 lambda: restricted_scan(model, state, data, rx, rng), repeat)
+    side_by_side("rotations move", lambda: Rotations().step(state, model, data, rng), repeat)
+
+
+def compile_cost(quick: bool) -> None:
+    """Import and first full sweep in a fresh process: with an empty on-disk cache
+    (compiling every kernel), then with the cache it left."""
+    import subprocess
+    import tempfile
+
+    code = ("import time; t0 = time.perf_counter(); import numpy as np, bnptree; "
+            "from bnptree.data import articulated_arm; d, _ = articulated_arm(); "
+            "m = bnptree.StickFigureModel(); r = np.random.default_rng(0); "
+            "s = m.init_state(d, r, 'single'); k = bnptree.default_kernel(m); "
+            "t1 = time.perf_counter(); [k.step(s, m, d, r) for _ in range(3)]; "
+            "t2 = time.perf_counter(); k.step(s, m, d, r); t3 = time.perf_counter(); "
+            "print(t1 - t0, t2 - t1 - 2 * (t3 - t2))")
+    print("\ncompile cost (a fresh process; seconds)")
+    with tempfile.TemporaryDirectory() as cache:
+        runs = ([("warm cache", {})] if quick else
+                [("empty cache", {"NUMBA_CACHE_DIR": cache}),
+                 ("warm cache", {"NUMBA_CACHE_DIR": cache})])
+        for label, extra in runs:
+            out = subprocess.run([sys.executable, "-c", code], env=dict(os.environ, **extra),
+                                 capture_output=True, text=True, check=True).stdout.split()
+            print(f"  {label:12s} import {float(out[0]):6.2f}   first sweep beyond a "
+                  f"steady one {float(out[1]):6.2f}")
+    print("  (bnptree.sample compiles or loads once in the parent before its worker "
+          "processes fork)")
+
+
+def sweep_ms(model, I, F, K, repeat, rng, budget, compare=False):
+    """ms per full default sweep on a model draw of a K-stick chain (with ``compare``, also
+    under the numpy backend: ``(compiled, numpy)``)."""
     import bnptree
+
+    from .core import backend
 
     state, data = model.sample_prior(I, F, rng, tree=chain_tree(I, K))
     state = warmed_state(model, data, (state.parents, state.indicators), rng, 2)
     kernel = bnptree.default_kernel(model)
-    return 1e3 * time_call(lambda: kernel.step(state, model, data, rng), repeat, budget)
+    fast = 1e3 * time_call(lambda: kernel.step(state, model, data, rng), repeat, budget)
+    if not compare:
+        return fast
+    with backend.use("numpy"):
+        return fast, 1e3 * time_call(lambda: kernel.step(state, model, data, rng), 2, budget)
 
 
 def time_to_structure(model, data, truth, seed, max_sweeps, max_seconds):
@@ -135,15 +232,14 @@ def main(quick: bool = False) -> None:
     rng = np.random.default_rng(0)
     repeat = 3 if quick else 20
 
-    print("\nper move (ms per call)")
-    print(f"  {'problem':24s} {'move':16s} {'ms/call':>10s}")
     data, truth = articulated_arm()
     state = warmed_state(model, data, (truth.parents, truth.indicators), rng, 5)
-    per_move_table("arm (I=32, F=33)", model, data, state, repeat, rng)
+    kernel_table(model, data, state, repeat, rng)
+    per_move_table("arm (I = 32, F = 33)", model, data, state, repeat, rng)
     if not quick:
         g_state, g_data = model.sample_prior(58, 30, rng, tree=chain_tree(58, 10))
         g_state = warmed_state(model, g_data, (g_state.parents, g_state.indicators), rng, 3)
-        per_move_table("giraffe size (I=58,F=30)", model, g_data, g_state, repeat, rng)
+        per_move_table("giraffe size (I = 58, F = 30)", model, g_data, g_state, repeat, rng)
 
     print("\nfull sweep against I x F (chain of 4 sticks)")
     sizes_I = [32, 64] if quick else [32, 128, 512, 2000]
@@ -154,6 +250,10 @@ def main(quick: bool = False) -> None:
             ms = sweep_ms(model, I, F, 4, 2 if quick else 5, rng, 20.0)
             rows.append((I, F, ms))
             print(f"  I = {I:5d}  F = {F:4d}  I*F = {I * F:7d}  {ms:10.2f} ms")
+    fast, slow = sweep_ms(model, max(sizes_I), max(sizes_F), 4, 2 if quick else 5, rng,
+                          20.0, compare=True)
+    print(f"  I = {max(sizes_I)}, F = {max(sizes_F)} again: compiled {fast:.1f} ms, numpy "
+          f"{slow:.1f} ms, {slow / fast:.1f}x")
     IF = np.array([r[0] * r[1] for r in rows], dtype=float)
     T = np.array([r[2] for r in rows])
     slope = np.polyfit(np.log(IF), np.log(T), 1)[0]
@@ -167,8 +267,10 @@ def main(quick: bool = False) -> None:
     print(f"  fitted exponent of sweep time in K: "
           f"{np.polyfit(np.log(Ks), np.log(tk), 1)[0]:.2f}")
 
+    compile_cost(quick)
+
     print("\narm from the single-node start")
-    seeds = [0] if quick else [0, 1, 2, 3, 4]
+    seeds = [0] if quick else list(range(12))
     reached = [time_to_structure(model, data, truth, s, 30 if quick else 600,
                                  10 if quick else 60) for s in seeds]
     secs = np.array([r[0] for r in reached])

@@ -244,3 +244,30 @@ def test_woodbury_kernels_are_their_oracles(case):
     sub = {f: v[markers] for f, v in paired.items()}
     a, b = _both(model.log_lik_table, state, data, sub, markers=markers, paired=True)
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9)
+
+
+def _dispatchers():
+    from numba.core.registry import CPUDispatcher
+
+    import bnptree.core.prior
+    import bnptree.core.vonmises
+    import bnptree.engine.allocation
+    import bnptree.models.stick2d.kernels
+
+    mods = (bnptree.core.prior, bnptree.core.vonmises, bnptree.engine.allocation,
+            bnptree.models.stick2d.kernels)
+    return {f"{m.__name__}.{k}": f for m in mods for k, f in vars(m).items()
+            if isinstance(f, CPUDispatcher)}
+
+
+@pytest.mark.parametrize("missing", ["marginalize", "impute"])
+def test_warm_up_compiles_what_a_run_uses(missing):
+    model = bnptree.StickFigureModel(missing=missing)
+    model.warm_up()
+    before = {k: len(f.signatures) for k, f in _dispatchers().items()}
+    assert before["bnptree.models.stick2d.kernels.scan_nodes"] >= 1
+    data, _ = articulated_arm(seed=0)
+    bnptree.sample(model, occlude(data, 0.2), draws=4, tune=2, chains=1, seed=3,
+                   progress=False)
+    after = {k: len(f.signatures) for k, f in _dispatchers().items()}
+    assert after == before  # no kernel compiled a new variant during the run

@@ -11,7 +11,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["BACKENDS", "compiled", "generator", "get", "use"]
+__all__ = ["BACKENDS", "compiled", "frozen", "generator", "get", "use"]
 
 BACKENDS = ("numba", "numpy")
 
@@ -54,3 +54,12 @@ _NO_DRAWS = np.random.default_rng(0)
 def generator(rng):
     """``rng`` for a kernel's Generator argument, with a stand-in for None."""
     return _NO_DRAWS if rng is None else rng
+
+
+def frozen(a, dtype=float) -> np.ndarray:
+    """``a`` as a C-contiguous read-only array of ``dtype`` (a view where it already is
+    one): kernels get their data arrays in one memory layout and flag, so each compiles
+    once, not once per variant."""
+    v = np.ascontiguousarray(a, dtype=dtype).view()
+    v.flags.writeable = False
+    return v

@@ -22,6 +22,7 @@ from .blocks import Block
 from .nodes import NodeArrays
 
 __all__ = [
+    "Compiled",
     "Flippable",
     "Observations",
     "LaunchRefinable",
@@ -163,3 +164,11 @@ class VectorParameters(Protocol):
     def to_vector(self, state) -> np.ndarray: ...
 
     def from_vector(self, state, vector) -> tuple: ...
+
+
+@runtime_checkable
+class Compiled(Protocol):
+    """A model with compiled kernels: ``warm_up()`` calls each once on a toy problem, so
+    they are compiled (or loaded from numba's on-disk cache) before worker processes fork."""
+
+    def warm_up(self) -> None: ...

@@ -19,7 +19,7 @@ import numpy as np
 from ..core import backend
 from ..core.checks import check_int
 from ..engine.kernel import as_move
-from ..engine.protocols import Observations, TreeModel
+from ..engine.protocols import Compiled, Observations, TreeModel
 from ..engine.schedule import default_kernel
 from .progress import progress_bar
 from .record import ChainRecord, RecordBuilder
@@ -102,9 +102,13 @@ def _blas_limit(threads):
 
 
 def _warm_up(job) -> None:
-    """One sweep of ``job``'s kernel from its start, on a scratch Generator, before the
-    workers fork: it compiles the kernels (or loads them from numba's on-disk cache) once,
-    and every worker inherits them. The chains' own generators are not touched."""
+    """Before the workers fork, compile the kernels once (or load them from numba's on-disk
+    cache), so that every worker inherits them: the model's own warm-up (:class:`Compiled`)
+    or else one sweep of ``job``'s kernel from its start on a scratch Generator. The chains'
+    own generators are not touched."""
+    if isinstance(job.model, Compiled):
+        job.model.warm_up()
+        return
     rng = np.random.default_rng(0)
     state = job.state if job.state is not None else _initial_state(job.model, job.data,
                                                                    job.init, rng)

@@ -167,7 +167,7 @@ def align_rotations(model, state, data, nodes, half_width: float = 0.5,
     d = np.linspace(-half_width, half_width, n_grid)
     if backend.compiled():
         h = model.hyper
-        align_nodes(*(np.ascontiguousarray(v, dtype=float) for v in (X, M, Fi)),
+        align_nodes(*(backend.frozen(v) for v in (X, M, Fi)),
                     *(np.ascontiguousarray(v, dtype=np.int64)
                       for v in (state.parents, state.indicators)),
                     state.theta, *(np.ascontiguousarray(getattr(state, f), dtype=float)

@@ -173,7 +173,6 @@ def _T_canonical(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, 
     n = members.size
     if n == 0:
         return h, Lam
-    prec = (s_yh[k], s_yv[k])
     half = 0.5 * L_k
     mC = np.empty((2, n, F))  # m_nf C_nd
     u = np.zeros((n, 2))
@@ -189,16 +188,23 @@ def _T_canonical(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, 
             u[a, 1] += -sin[f] * r1 + cos[f] * r2
             h[2 * f] += sx * r1
             h[2 * f + 1] += sx * r2
-        for d in range(2):
-            C = 1.0 / (prec[d] + sx * Fi[i])
-            for f in range(F):
-                mC[d, a, f] = M[i, f] * C
+        C0 = 1.0 / (s_yh[k] + sx * Fi[i])
+        C1 = 1.0 / (s_yv[k] + sx * Fi[i])
+        for f in range(F):
+            mC[0, a, f] = M[i, f] * C0
+            mC[1, a, f] = M[i, f] * C1
     sx2 = sx * sx
     mm = np.empty((n, F))
     for a in range(n):
         mm[a] = M[members[a]]
     for d in range(2):
-        Gd = np.dot(mC[d].T.copy(), mm)  # (F, F): sum_n m_nf C_nd m_ng
+        Gd = np.zeros((F, F))  # sum_n m_nf C_nd m_ng
+        for a in range(n):
+            for f in range(F):
+                w = mC[d, a, f]
+                if w != 0.0:
+                    for g in range(F):
+                        Gd[f, g] += w * mm[a, g]
         # R_f[:, d]: column d of the rotation, (cos, sin) or (-sin, cos)
         for f in range(F):
             rf0 = cos[f] if d == 0 else -sin[f]
@@ -223,11 +229,32 @@ def _T_canonical(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, 
 
 
 @njit(cache=True)
+def _cholesky(A):
+    """The lower Cholesky factor of a symmetric positive definite A (a ValueError if it is
+    not positive definite)."""
+    n = A.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            raise ValueError("T's precision is not positive definite")
+        L[j, j] = math.sqrt(d)
+        for i in range(j + 1, n):
+            v = A[i, j]
+            for k in range(j):
+                v -= L[i, k] * L[j, k]
+            L[i, j] = v / L[j, j]
+    return L
+
+
+@njit(cache=True)
 def _mvn_draw(h, Lam, rng, has_target, value):
     """Draw from N(Lam^{-1} h, Lam^{-1}) (or take ``value`` (2F,)); ``(draw, log density)``.
     One Cholesky factorisation Lam = L L^T and triangular solves."""
     n = h.size
-    L = np.linalg.cholesky(Lam)
+    L = _cholesky(Lam)
     w = np.empty(n)  # L w = h
     for i in range(n):
         s = h[i]

@@ -129,8 +129,9 @@ def _unpack(params: NodeArrays):
     return tuple(np.asarray(params[f], dtype=float) for f in ("s_x", "s_yh", "s_yv", "T", "theta"))
 
 
-def _contiguous(*arrays):
-    return tuple(np.ascontiguousarray(a, dtype=float) for a in arrays)
+def _contiguous(X, M, Fi, *params):
+    return (*(backend.frozen(a) for a in (X, M, Fi)),
+            *(np.ascontiguousarray(a, dtype=float) for a in params))
 
 
 def _woodbury_combine(Fi, s_x, s_yh, s_yv, sumsq, u1, u2):

@@ -27,7 +27,7 @@ from ...engine.kernel import Sequence
 from ...engine.moves import Growth
 from ...engine.nodes import NodeArrays
 from ...engine.schedule import structure_moves
-from . import attachment, base, fits, likelihood, scan, simulate, summaries
+from . import attachment, base, fits, likelihood, scan, simulate, summaries, warmup
 from . import updates as U
 from .conditionals import s_yh_log_conditional
 from .hyper import StickHyperparameters
@@ -202,6 +202,10 @@ class StickFigureModel:
     def launch_variants(self, state, data, nodes) -> list:
         """The rigid-fit launch and, for root children, the same sticks turned end for end."""
         return attachment.launch_variants(self, state, data, nodes)
+
+    def warm_up(self) -> None:
+        """Compile (or load from the on-disk cache) every kernel before a run."""
+        warmup.warm_up(self)
 
     def param_scan(self, state, data, nodes, markers, rng, *, target=None):
         """A scan over ``nodes``' parameters (y integrated out) with its log density."""

@@ -166,8 +166,7 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
         h, r = model.hyper, rates(model.hyper, state)
         t = state if target is None else target
         logq = scan_nodes(
-            np.ascontiguousarray(X, dtype=float), np.ascontiguousarray(M, dtype=float),
-            np.ascontiguousarray(Fi, dtype=float), _int64(state.parents),
+            backend.frozen(X), backend.frozen(M), backend.frozen(Fi), _int64(state.parents),
             _int64(state.indicators), state.theta, state.T, state.s_x, state.s_yh,
             state.s_yv, state.s_T, state.y, _int64(nodes), h.kappa_rho, h.kappa_nd, h.a_sx,
             h.a_syh, h.a_syv, h.a_sT, h.a_0T, r.s_x, r.s_yh, r.s_yv, r.s_T, r.root_T,

@@ -88,7 +88,7 @@ def update_theta(model, state, data, rng, log_correction=None):
             theta = np.array(state.theta, dtype=float)
             h = model.hyper
             n_prop, n_acc = rotations(
-                *(np.ascontiguousarray(v, dtype=float) for v in (X, M)),
+                *(backend.frozen(v) for v in (X, M)),
                 *(np.ascontiguousarray(v, dtype=np.int64)
                   for v in (p, state.indicators, _tree.depths(p))),
                 theta, *(np.ascontiguousarray(getattr(state, f), dtype=float)
