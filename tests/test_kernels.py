@@ -271,3 +271,34 @@ def test_warm_up_compiles_what_a_run_uses(missing):
                    progress=False)
     after = {k: len(f.signatures) for k, f in _dispatchers().items()}
     assert after == before  # no kernel compiled a new variant during the run
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_log_joint_kernels_are_their_oracles(case):
+    model, state, data, nodes = _scan_cases()[case]
+    state = scan.param_scan(model, state, data, nodes, None, np.random.default_rng(case))[0]
+    a, b = _both(model.log_lik_data, state, data)
+    np.testing.assert_allclose(a, b, rtol=1e-12)
+    a, b = _both(base.log_base, model, state, nodes[::-1][:2])
+    np.testing.assert_allclose(a, b, rtol=1e-12)
+    a, b = _both(model.log_joint, state, data)
+    assert np.isfinite(a) and a == pytest.approx(b, rel=1e-12)
+
+
+def test_tree_prior_kernel_is_its_oracle_and_still_validates():
+    from bnptree.core.prior import TreePrior
+
+    rng = np.random.default_rng(1)
+    prior = TreePrior(0.8)
+    for _ in range(20):
+        K = int(rng.integers(0, 7))
+        parents = np.array([-1] + [int(rng.integers(k)) for k in range(1, K + 1)])
+        c = rng.integers(1, K + 1, 12) if K else np.zeros(0, dtype=np.int64)
+        c[:K] = np.arange(1, K + 1)  # every node holds a datum
+        a, b = _both(prior.log_prob, parents, c)
+        assert a == pytest.approx(b, rel=1e-13, abs=1e-12)
+    for parents, c, message in [([-1, 2, 1], [1, 2], "cycle"), ([0, 0], [1], "root"),
+                                ([-1, 0], [2], "1..1"), ([-1, 0, 0], [1, 1], "no data"),
+                                ([-1, 1], [1], "own parent")]:
+        with pytest.raises(ValueError, match=message):
+            prior.log_prob(parents, c)

@@ -121,8 +121,19 @@ class TreePrior:
 
         ``growth`` overrides ``self.growth`` (useful when updating lambda).
         """
-        p, c = _tree.validate(parents, indicators)
         lam = self.growth if growth is None else _check_growth(growth)
+        if backend.compiled():
+            p = np.asarray(parents)
+            c = np.asarray(indicators)
+            if (p.ndim == 1 and c.ndim == 1 and p.size and np.issubdtype(p.dtype, np.integer)
+                    and np.issubdtype(c.dtype, np.integer)):
+                value = _log_prob(np.ascontiguousarray(p, dtype=np.int64),
+                                  np.ascontiguousarray(c, dtype=np.int64), math.log(lam),
+                                  float(gammaln(lam) - gammaln(lam + c.size)))
+                if not math.isnan(value):
+                    return value
+            # not a valid tree: validate says why
+        p, c = _tree.validate(parents, indicators)
         K = p.size - 1
         counts = _tree.node_counts(c, K + 1)
         N = _tree.subtree_sizes(p, counts)
@@ -303,3 +314,41 @@ def _reduced_weights(parents, counts, alive, log_growth):
             existing[k] = (math.log(counts[k] + 1.0) + math.log(N[k]) - math.log1p(N[k])
                            + logA[parents[k]])
     return existing, new
+
+
+@njit(cache=True)
+def _log_prob(parents, indicators, log_lam, lgamma_ratio):
+    """:meth:`TreePrior.log_prob` as a compiled kernel, from ``log lambda`` and
+    ``log Gamma(lambda) - log Gamma(lambda + I)``; NaN for anything that is not a valid tree
+    with data (the caller then lets ``validate`` raise)."""
+    K1 = parents.size
+    K = K1 - 1
+    if parents[0] != -1:
+        return math.nan
+    for k in range(1, K1):
+        if parents[k] < 0 or parents[k] >= K1 or parents[k] == k:
+            return math.nan
+        j, steps = parents[k], 0
+        while j > 0:  # a path must reach the root in fewer than K1 steps
+            j = parents[j]
+            steps += 1
+            if steps > K1:
+                return math.nan
+    counts = np.zeros(K1)
+    for i in range(indicators.size):
+        k = indicators[i]
+        if k < 1 or k > K:
+            return math.nan
+        counts[k] += 1.0
+    N = np.zeros(K1)
+    for k in range(1, K1):
+        if counts[k] == 0.0:
+            return math.nan
+        j = k
+        while j > 0:
+            N[j] += counts[k]
+            j = parents[j]
+    out = K * log_lam + lgamma_ratio - math.lgamma(K + 1.0)
+    for k in range(1, K1):
+        out += math.lgamma(counts[k] + 1.0) - math.log(N[k])
+    return out

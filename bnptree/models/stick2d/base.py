@@ -8,9 +8,10 @@ import numpy as np
 from ...core import backend
 from ...core.distributions import LOG_2PI, gamma_logpdf, log_i0, vonmises_sample
 from ...core.prior import TreePrior
+from ...core.special import gamma_logpdf1
 from ...engine.nodes import NodeArrays
 from .hyper import rates
-from .kernels import theta_chain
+from .kernels import log_base_nodes, theta_chain
 from .state import stick_lengths
 
 __all__ = [
@@ -90,6 +91,14 @@ def log_base(model, state, nodes=None) -> np.ndarray:
     """log G(phi_k | phi_parent) for ``nodes`` (default: all non-root nodes)."""
     h, b = model.hyper, rates(model.hyper, state)
     nodes = np.arange(1, state.parents.size) if nodes is None else np.atleast_1d(nodes)
+    if backend.compiled():
+        return log_base_nodes(
+            np.ascontiguousarray(state.parents, dtype=np.int64),
+            *(np.ascontiguousarray(getattr(state, f), dtype=float)
+              for f in ("theta", "T", "s_x", "s_yh", "s_yv", "s_T")),
+            np.ascontiguousarray(nodes, dtype=np.int64), float(h.a_sx), float(h.a_syh),
+            float(h.a_syv), float(h.a_sT), float(b.s_x), float(b.s_yh), float(b.s_yv),
+            float(b.s_T), float(h.kappa_rho), float(h.kappa_nd))
     par = state.parents[nodes]
     lp = (gamma_logpdf(state.s_x[nodes], h.a_sx, b.s_x)
           + gamma_logpdf(state.s_yh[nodes], h.a_syh, b.s_yh)
@@ -111,9 +120,9 @@ def log_prior(model, state) -> float:
     h = model.hyper
     lp = TreePrior(state.growth).log_prob(state.parents, state.indicators)
     if h.growth_prior is not None:
-        lp += float(gamma_logpdf(state.growth, *h.growth_prior))
+        lp += gamma_logpdf1(float(state.growth), *map(float, h.growth_prior))
     if h.learns_scale:
-        lp += float(gamma_logpdf(state.omega, *h.scale_prior)
-                    + gamma_logpdf(state.nu, *h.scale_prior))
-    lp += float(gamma_logpdf(state.s_T[0], h.a_0T, rates(h, state).root_T))
+        a, b = map(float, h.scale_prior)
+        lp += gamma_logpdf1(float(state.omega), a, b) + gamma_logpdf1(float(state.nu), a, b)
+    lp += gamma_logpdf1(float(state.s_T[0]), float(h.a_0T), float(rates(h, state).root_T))
     return lp + float(np.sum(log_base(model, state)))

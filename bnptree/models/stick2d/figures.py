@@ -305,7 +305,8 @@ def animate(state, data, path: str, fps: int = 8):
     """Write an animated GIF of a state's stick figure over all frames; returns ``path``.
 
     Each frame's axes follow the figure (centred on that frame's markers) at one scale for
-    the whole motion, so the figure keeps its size as it moves."""
+    the whole motion, so the figure keeps its size as it moves; they carry no ticks (the
+    window moves with the figure, and ticks would be most of the drawing time)."""
     import matplotlib.pyplot as plt
     from matplotlib.animation import FuncAnimation, PillowWriter
 
@@ -317,6 +318,8 @@ def animate(state, data, path: str, fps: int = 8):
         ax.clear()
         _draw_state(ax, state, data, int(f), colours)
         _frame_axes(ax, limits[int(f)])
+        ax.set_xticks([])
+        ax.set_yticks([])
         ax.set_title(f"frame {f}", fontsize=9)
         return []
 

@@ -4,6 +4,8 @@ function it replaces, which stays as its test oracle:
 
 - :func:`woodbury_table` and :func:`woodbury_paired` for the y-integrated likelihood
   tables of :mod:`.likelihood` (docs/model.md section 3);
+- :func:`log_lik_markers` and :func:`log_base_nodes` for the log joint's data and base
+  terms (:func:`.likelihood.log_lik_data`, :func:`.base.log_base`);
 - :func:`theta_chain` for :func:`.base.sample_theta_chain` (eqs. 4-5, docs/model.md section 2);
 - :func:`align_nodes` for :func:`.fits.align_rotations` (the launch refinement);
 - :func:`rotations` for :func:`.updates.update_theta` (the Rotations move, exact g);
@@ -22,8 +24,8 @@ from numba import njit
 from ...core.special import LOG_2PI, gamma_logpdf1, log_i0_1, normal_logpdf1, vonmises_logpdf1
 from ...core.vonmises import vonmises_draw
 
-__all__ = ["align_nodes", "laplace_log_length", "rotations", "scan_nodes", "theta_chain",
-           "woodbury_paired", "woodbury_table"]
+__all__ = ["align_nodes", "laplace_log_length", "log_base_nodes", "log_lik_markers",
+           "rotations", "scan_nodes", "theta_chain", "woodbury_paired", "woodbury_table"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -665,4 +667,61 @@ def woodbury_paired(X, M, Fi, s_x, s_yh, s_yv, T, theta):
                 u2 += -sn * t1 + cs * t2
             out[i, b] = _woodbury_combine1(Fi[i], s_x[i, b], s_yh[i, b], s_yv[i, b], sumsq,
                                            u1, u2)
+    return out
+
+
+@njit(cache=True)
+def log_lik_markers(X, M, Fi, indicators, theta, T, s_x, s_yh, s_yv, y):
+    """Per marker log p(y_i | phi) + log p(x_i | y_i, phi) (:func:`.likelihood.log_lik_data`)."""
+    I, F = M.shape
+    out = np.empty(I)
+    for i in range(I):
+        k = indicators[i]
+        half = 3.0 / math.sqrt(s_yh[k])
+        ly = (0.5 * (math.log(s_yh[k]) + math.log(s_yv[k])) - LOG_2PI
+              - 0.5 * s_yh[k] * (y[i, 0] - half) ** 2 - 0.5 * s_yv[k] * y[i, 1] ** 2)
+        sq = 0.0
+        for f in range(F):
+            m = M[i, f]
+            if m != 0.0:
+                c, s = math.cos(theta[k, f]), math.sin(theta[k, f])
+                r1 = X[i, f, 0] - (c * y[i, 0] - s * y[i, 1]) - T[k, f, 0]
+                r2 = X[i, f, 1] - (s * y[i, 0] + c * y[i, 1]) - T[k, f, 1]
+                sq += m * (r1 * r1 + r2 * r2)
+        out[i] = ly + Fi[i] * (math.log(s_x[k]) - LOG_2PI) - 0.5 * s_x[k] * sq
+    return out
+
+
+@njit(cache=True)
+def log_base_nodes(parents, theta, T, s_x, s_yh, s_yv, s_T, nodes, a_sx, a_syh, a_syv, a_sT,
+                   b_sx, b_syh, b_syv, b_sT, kappa_rho, kappa_nd):
+    """log G(phi_k | phi_parent) for ``nodes`` (:func:`.base.log_base`): the precisions'
+    Gammas, the joints around the parent's end and the angle chain (eqs. 3-5)."""
+    F = theta.shape[1]
+    out = np.empty(nodes.size)
+    log_i0_rho = log_i0_1(kappa_rho)
+    for n in range(nodes.size):
+        k = nodes[n]
+        p = parents[k]
+        lp = (gamma_logpdf1(s_x[k], a_sx, b_sx) + gamma_logpdf1(s_yh[k], a_syh, b_syh)
+              + gamma_logpdf1(s_yv[k], a_syv, b_syv) + gamma_logpdf1(s_T[k], a_sT, b_sT))
+        L_p = _length(s_yh, p)
+        sq = 0.0
+        for f in range(F):
+            e1, e2 = 0.0, 0.0
+            if p != 0:
+                e1 = T[p, f, 0] + L_p * math.cos(theta[p, f])
+                e2 = T[p, f, 1] + L_p * math.sin(theta[p, f])
+            d1, d2 = T[k, f, 0] - e1, T[k, f, 1] - e2
+            sq += d1 * d1 + d2 * d2
+        sT = s_T[p]
+        lp += F * (math.log(sT) - LOG_2PI) - 0.5 * sT * sq
+        lp += kappa_rho * math.cos(theta[k, 0] - theta[p, 0]) - LOG_2PI - log_i0_rho
+        for f in range(1, F):
+            prev, par, cur = theta[k, f - 1], theta[p, f], theta[k, f]
+            c = kappa_nd * math.cos(prev) + kappa_rho * math.cos(par)
+            s = kappa_nd * math.sin(prev) + kappa_rho * math.sin(par)
+            lp += (kappa_nd * math.cos(cur - prev) + kappa_rho * math.cos(cur - par)
+                   - LOG_2PI - log_i0_1(math.hypot(c, s)))
+        out[n] = lp
     return out

@@ -123,19 +123,19 @@ def from_vector(model, state, vector) -> tuple[StickState, float]:
     """Unpack a vector into a state; returns it and the log Jacobian of the transform."""
     vector = np.asarray(vector, dtype=float)
     fields = continuous_fields(model, state)
-    need = sum(np.asarray(getattr(state, f))[idx].size for f, idx, _ in fields)
-    if vector.shape != (need,):
-        raise ValueError(f"vector has {vector.size} entries, the state needs {need}")
+    arrays = {f: np.array(getattr(state, f), dtype=float) for f, _, _ in fields}
+    sizes = [arrays[f][idx].size for f, idx, _ in fields]
+    if vector.shape != (sum(sizes),):
+        raise ValueError(f"vector has {vector.size} entries, the state needs {sum(sizes)}")
     changes, pos, logjac = {}, 0, 0.0
-    for field, idx, tr in fields:
-        arr = np.array(changes.get(field, getattr(state, field)), dtype=float)
-        n = arr[idx].size
-        v = vector[pos: pos + n].reshape(arr[idx].shape)
+    for (field, idx, tr), n in zip(fields, sizes, strict=True):
+        arr = arrays[field]
+        v = vector[pos: pos + n]
         pos += n
         if tr == "log":
             logjac += float(np.sum(v))
             v = np.exp(v)
-        arr[idx] = v
+        arr[idx] = v.reshape(arr[idx].shape)
         changes[field] = arr
     # scalar fields (the scales) come back as floats
     changes = {f: (float(v) if np.ndim(v) == 0 else v) for f, v in changes.items()}

@@ -23,6 +23,7 @@ def warm_up(model) -> None:
     nodes = np.array([1, 2, 3])
     model.log_lik_table(state, data)  # Woodbury, all pairs
     model.log_lik_own(state, data)  # Woodbury, paired
+    model.log_joint(state, data)  # the base and data terms, the tree prior
     model.sample_base(state, np.array([0, 1]), rng)  # theta chains, von Mises
     drawn, _ = scan.param_scan(model, state, data, nodes, None, rng)
     scan.param_scan(model, state, data, nodes, None, rng, target=drawn)
