@@ -65,10 +65,17 @@ def test_benchmark_quick_mode_runs():
     r = subprocess.run([sys.executable, bench, "--quick"], capture_output=True, text=True,
                        timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "full sweep" in r.stdout and "cores:" in r.stdout and "neighbour s=10" in r.stdout
-    for section in ("per move", "against I x F", "fitted exponent", "single-node start",
-                    "ESS/s", "peak resident memory"):
+    assert "full sweep" in r.stdout and "cores:" in r.stdout and "BLAS threads" in r.stdout
+    for section in ("kernels on the arm", "per move", "against I x F", "fitted exponent",
+                    "compile cost", "single-node start", "ESS/s", "peak resident memory"):
         assert section in r.stdout, section
+    # every kernel and move row carries a compiled and a numpy time and their ratio
+    rows = re.findall(r" (\d+\.\d+) +(\d+\.\d+) +(\d+\.\d+)x$", r.stdout, re.M)
+    assert len(rows) >= 20
+    for row in rows:
+        fast, slow, ratio = map(float, row)
+        assert fast > 0 and slow > 0 and ratio == pytest.approx(slow / fast, rel=0.06,
+                                                                 abs=0.06)
 
 
 def test_bench_subcommand_is_the_same_benchmark():
