@@ -108,8 +108,8 @@ def test_theta_chain_kernel_is_its_oracle():
 
 def _scan_cases():
     """(model, state, data, nodes): the arm at its rigid fit, the occluded arm (gaps
-    integrated out, and imputed), and a prior draw of a branching tree, an odd number of
-    frames and a one-marker node."""
+    integrated out, and imputed), a prior draw of a branching tree, an odd number of
+    frames and a one-marker node, and one with more markers per node than frames."""
     data, truth = articulated_arm(seed=0)
     cases = []
     for missing, d in (("marginalize", data), ("marginalize", occlude(data, 0.2)),
@@ -124,10 +124,13 @@ def _scan_cases():
     tree = (np.array([-1, 0, 1, 1, 0, 4]), np.array([1, 1, 2, 2, 2, 3, 3, 4, 5, 5, 5, 5]))
     state, d = model.sample_prior(12, 9, rng, tree=tree)  # node 4: one marker, one child
     cases.append((model, state, d, np.array([4, 1, 5, 3, 2])))
+    # more markers per node than frames: T's precision in its dense form
+    state, d = model.sample_prior(14, 4, rng, tree=(np.array([-1, 0, 1]), np.repeat([1, 2], 7)))
+    cases.append((model, state, d, np.array([1, 2])))
     return cases
 
 
-@pytest.mark.parametrize("case", range(4))
+@pytest.mark.parametrize("case", range(5))
 def test_param_scan_kernel_is_its_oracle(case):
     model, state, data, nodes = _scan_cases()[case]
     (a, la), (b, lb) = _both(lambda: scan.param_scan(model, state, data, nodes, None,
@@ -155,7 +158,7 @@ def test_backend_is_checked_and_restored():
     assert backend.get() == "numba"
 
 
-@pytest.mark.parametrize("case", range(4))
+@pytest.mark.parametrize("case", range(5))
 def test_align_rotations_kernel_is_its_oracle(case):
     from bnptree.models.stick2d.fits import align_rotations
 
@@ -215,7 +218,7 @@ def test_reduced_weights_kernel_is_its_oracle():
             np.testing.assert_allclose(x, y, rtol=1e-13, atol=0)
 
 
-@pytest.mark.parametrize("case", range(4))
+@pytest.mark.parametrize("case", range(5))
 def test_rotations_kernel_is_its_oracle(case):
     from bnptree.models.stick2d.moves import Rotations
 
@@ -229,7 +232,7 @@ def test_rotations_kernel_is_its_oracle(case):
     assert 0 < accepted <= proposed
 
 
-@pytest.mark.parametrize("case", range(4))
+@pytest.mark.parametrize("case", range(5))
 def test_woodbury_kernels_are_their_oracles(case):
     model, state, data, nodes = _scan_cases()[case]
     a, b = _both(model.log_lik_table, state, data)
@@ -273,7 +276,7 @@ def test_warm_up_compiles_what_a_run_uses(missing):
     assert after == before  # no kernel compiled a new variant during the run
 
 
-@pytest.mark.parametrize("case", range(4))
+@pytest.mark.parametrize("case", range(5))
 def test_log_joint_kernels_are_their_oracles(case):
     model, state, data, nodes = _scan_cases()[case]
     state = scan.param_scan(model, state, data, nodes, None, np.random.default_rng(case))[0]

@@ -161,6 +161,39 @@ def test_T_draw_and_density_from_the_canonical_form(setup):
     assert np.abs(z).max() < 4.5
 
 
+def test_low_rank_T_draw_matches_the_dense_form(setup):
+    # with fewer markers than frames the scan draws T_k through the Woodbury identity: the
+    # same density as the dense form, and draws with its mean and covariance
+    model, state, data, rng = setup
+    for k in range(1, 6):
+        h, D, W = S.T_marginal_factors(model, state, data, k)
+        assert W.shape[1] < W.shape[0]
+        Lam = np.diag(D) - W @ W.T
+        v, lq = S._mvn_draw_logpdf_lowrank(h, D, W, rng)
+        assert lq == pytest.approx(S._mvn_draw_logpdf(h, Lam, rng, value=v)[1], abs=1e-8)
+        assert S._mvn_draw_logpdf_lowrank(h, D, W, rng, value=v)[1] == pytest.approx(lq)
+    # loose local positions couple the frames strongly: the low-rank part matters
+    loose = state.replace(s_yh=np.full(state.s_yh.size, 0.05),
+                          s_yv=np.full(state.s_yv.size, 0.05))
+    h, D, W = S.T_marginal_factors(model, loose, data, 5)
+    Lam = np.diag(D) - W @ W.T
+    mean, cov = np.linalg.solve(Lam, h), np.linalg.inv(Lam)
+    var = np.einsum("ij,jk,ki->i", W.T, cov, W)  # along the data's directions (W's columns)
+    n = 6000
+
+    def z_scores(draws):
+        z = (draws.mean(axis=0) - mean) / np.sqrt(np.diag(cov) / n)
+        proj = (draws - mean) @ W
+        zv = (np.mean(proj**2, axis=0) - var) / (var * np.sqrt(2.0 / n))
+        return np.abs(z).max(), np.abs(zv).max()
+
+    draws = np.array([S._mvn_draw_logpdf_lowrank(h, D, W, rng)[0].ravel() for _ in range(n)])
+    assert max(z_scores(draws)) < 4.5
+    # a planted mutant that leaves the low-rank term out of the draw fails
+    mutant = mean + rng.standard_normal((n, D.size)) / np.sqrt(D)
+    assert z_scores(mutant)[1] > 6
+
+
 def test_param_scan_density_matches_its_draws(setup):
     # the density the scan reports for its own draw equals the density evaluated in target
     # mode at that draw (the split-merge reverse evaluation); the input state is unchanged

@@ -149,106 +149,109 @@ def _theta_terms(X, M, parents, theta, T, s_x, s_yh, s_T, y, k, members, kids, a
 
 
 @njit(cache=True)
-def _T_canonical(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, kids):
-    """``(h, Lam)`` of T_k's Gaussian given the rest with y integrated out
-    (:func:`.scan.T_marginal_canonical`)."""
+def _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, kids):
+    """``(h, D, W)`` of T_k's y-marginal Gaussian, precision ``diag(D) - W W^T``
+    (:func:`.scan.T_marginal_factors`)."""
     F = theta.shape[1]
     n2 = 2 * F
     rho = parents[k]
     L_rho, L_k = _length(s_yh, rho), _length(s_yh, k)
     s_rho, sT, sx = s_T[rho], s_T[k], s_x[k]
     nk = kids.size
-    Lam = np.zeros((n2, n2))
+    n = members.size
+    D = np.empty(n2)
     h = np.empty(n2)
+    W = np.zeros((n2, 2 * n))
     cos = np.empty(F)
     sin = np.empty(F)
     for f in range(F):
         cos[f], sin[f] = math.cos(theta[k, f]), math.sin(theta[k, f])
         h[2 * f] = s_rho * (L_rho * math.cos(theta[rho, f]) + T[rho, f, 0])
         h[2 * f + 1] = s_rho * (L_rho * math.sin(theta[rho, f]) + T[rho, f, 1])
-        d = s_rho + nk * sT
         for j in range(nk):
             h[2 * f] += sT * (T[kids[j], f, 0] - L_k * cos[f])
             h[2 * f + 1] += sT * (T[kids[j], f, 1] - L_k * sin[f])
-        Lam[2 * f, 2 * f] = d
-        Lam[2 * f + 1, 2 * f + 1] = d
-    n = members.size
-    if n == 0:
-        return h, Lam
+        D[2 * f] = s_rho + nk * sT
+        D[2 * f + 1] = s_rho + nk * sT
     half = 0.5 * L_k
-    mC = np.empty((2, n, F))  # m_nf C_nd
-    u = np.zeros((n, 2))
     for a in range(n):
         i = members[a]
+        c0 = sx * math.sqrt(1.0 / (s_yh[k] + sx * Fi[i]))  # s_x sqrt(C_n0)
+        c1 = sx * math.sqrt(1.0 / (s_yv[k] + sx * Fi[i]))
+        u0 = 0.0
+        u1 = 0.0
         for f in range(F):
             m = M[i, f]
-            Lam[2 * f, 2 * f] += sx * m
-            Lam[2 * f + 1, 2 * f + 1] += sx * m
+            if m == 0.0:
+                continue
+            D[2 * f] += sx * m
+            D[2 * f + 1] += sx * m
             r1 = (X[i, f, 0] - half * cos[f]) * m
             r2 = (X[i, f, 1] - half * sin[f]) * m
-            u[a, 0] += cos[f] * r1 + sin[f] * r2
-            u[a, 1] += -sin[f] * r1 + cos[f] * r2
+            u0 += cos[f] * r1 + sin[f] * r2
+            u1 += -sin[f] * r1 + cos[f] * r2
             h[2 * f] += sx * r1
             h[2 * f + 1] += sx * r2
-        C0 = 1.0 / (s_yh[k] + sx * Fi[i])
-        C1 = 1.0 / (s_yv[k] + sx * Fi[i])
-        for f in range(F):
-            mC[0, a, f] = M[i, f] * C0
-            mC[1, a, f] = M[i, f] * C1
-    sx2 = sx * sx
-    mm = np.empty((n, F))
-    for a in range(n):
-        mm[a] = M[members[a]]
-    for d in range(2):
-        Gd = np.zeros((F, F))  # sum_n m_nf C_nd m_ng
-        for a in range(n):
-            for f in range(F):
-                w = mC[d, a, f]
-                if w != 0.0:
-                    for g in range(F):
-                        Gd[f, g] += w * mm[a, g]
-        # R_f[:, d]: column d of the rotation, (cos, sin) or (-sin, cos)
-        for f in range(F):
-            rf0 = cos[f] if d == 0 else -sin[f]
-            rf1 = sin[f] if d == 0 else cos[f]
-            hv = 0.0
-            for a in range(n):
-                hv += mC[d, a, f] * u[a, d]
-            h[2 * f] -= sx2 * rf0 * hv
-            h[2 * f + 1] -= sx2 * rf1 * hv
-            for g in range(F):
-                G = Gd[f, g]
-                if G == 0.0:
-                    continue
-                rg0 = cos[g] if d == 0 else -sin[g]
-                rg1 = sin[g] if d == 0 else cos[g]
-                w = sx2 * G
-                Lam[2 * f, 2 * g] -= w * rf0 * rg0
-                Lam[2 * f, 2 * g + 1] -= w * rf0 * rg1
-                Lam[2 * f + 1, 2 * g] -= w * rf1 * rg0
-                Lam[2 * f + 1, 2 * g + 1] -= w * rf1 * rg1
-    return h, Lam
+            # columns (n, 0) and (n, 1): R_f[:, 0] = (cos, sin), R_f[:, 1] = (-sin, cos)
+            W[2 * f, 2 * a] = c0 * m * cos[f]
+            W[2 * f + 1, 2 * a] = c0 * m * sin[f]
+            W[2 * f, 2 * a + 1] = -c1 * m * sin[f]
+            W[2 * f + 1, 2 * a + 1] = c1 * m * cos[f]
+        g0, g1 = c0 * u0, c1 * u1
+        for row in range(n2):
+            h[row] -= W[row, 2 * a] * g0 + W[row, 2 * a + 1] * g1
+    return h, D, W
 
 
 @njit(cache=True)
-def _cholesky(A):
-    """The lower Cholesky factor of a symmetric positive definite A (a ValueError if it is
-    not positive definite)."""
-    n = A.shape[0]
-    L = np.zeros((n, n))
-    for j in range(n):
-        d = A[j, j]
-        for k in range(j):
-            d -= L[j, k] * L[j, k]
-        if not d > 0.0:
-            raise ValueError("T's precision is not positive definite")
-        L[j, j] = math.sqrt(d)
-        for i in range(j + 1, n):
-            v = A[i, j]
-            for k in range(j):
-                v -= L[i, k] * L[j, k]
-            L[i, j] = v / L[j, j]
-    return L
+def _lower_solve(L, b, transpose):
+    """``L x = b`` (or ``L^T x = b``) for lower-triangular L."""
+    n = b.size
+    x = np.empty(n)
+    if not transpose:
+        for i in range(n):
+            s = b[i]
+            for j in range(i):
+                s -= L[i, j] * x[j]
+            x[i] = s / L[i, i]
+    else:
+        for i in range(n - 1, -1, -1):
+            s = b[i]
+            for j in range(i + 1, n):
+                s -= L[j, i] * x[j]
+            x[i] = s / L[i, i]
+    return x
+
+
+@njit(cache=True)
+def _mvn_draw_lowrank(h, D, W, rng, has_target, value):
+    """Draw from N(Lam^{-1} h, Lam^{-1}), ``Lam = diag(D) - W W^T`` of low rank, in
+    O(rows cols^2) (Woodbury; :func:`.scan._mvn_draw_logpdf_lowrank`, the same draws)."""
+    n, r = W.shape
+    sd = 1.0 / np.sqrt(D)
+    V = W * sd.reshape(n, 1)
+    Q = np.eye(r) - np.dot(V.T.copy(), V)
+    LQ = np.linalg.cholesky(Q)
+    g = np.dot(V.T.copy(), h * sd)
+    t = _lower_solve(LQ, _lower_solve(LQ, g, False), True)
+    mean = sd * (h * sd + np.dot(V, t))
+    if has_target:
+        v = value.copy()
+    else:
+        z1 = np.empty(n)
+        for i in range(n):
+            z1[i] = rng.standard_normal()
+        z2 = np.empty(r)
+        for i in range(r):
+            z2[i] = rng.standard_normal()
+        v = mean + sd * (z1 + np.dot(V, _lower_solve(LQ, z2, True)))
+    res = v - mean
+    Wr = np.dot(W.T.copy(), res)
+    quad = np.sum(D * res * res) - np.sum(Wr * Wr)
+    logdet = np.sum(np.log(D))
+    for i in range(r):
+        logdet += 2.0 * math.log(LQ[i, i])
+    return v, 0.5 * logdet - 0.5 * n * LOG_2PI - 0.5 * quad
 
 
 @njit(cache=True)
@@ -256,7 +259,7 @@ def _mvn_draw(h, Lam, rng, has_target, value):
     """Draw from N(Lam^{-1} h, Lam^{-1}) (or take ``value`` (2F,)); ``(draw, log density)``.
     One Cholesky factorisation Lam = L L^T and triangular solves."""
     n = h.size
-    L = _cholesky(Lam)
+    L = np.linalg.cholesky(Lam)  # LAPACK: at F in the hundreds this is the scan's cost
     w = np.empty(n)  # L w = h
     for i in range(n):
         s = h[i]
@@ -342,9 +345,15 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
                 logq += vonmises_logpdf1(th, mu, kap)
                 theta[node, f] = th
         # T given theta, y integrated out
-        hT, Lam = _T_canonical(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, node,
-                               members, kids)
-        Tk, lq = _mvn_draw(hT, Lam, rng, has_target, t_T[node].ravel())
+        hT, D, W = _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, node,
+                              members, kids)
+        if n < F:  # rank 2n below 2F: Woodbury
+            Tk, lq = _mvn_draw_lowrank(hT, D, W, rng, has_target, t_T[node].ravel())
+        else:
+            Lam = -np.dot(W, W.T.copy())
+            for j in range(2 * F):
+                Lam[j, j] += D[j]
+            Tk, lq = _mvn_draw(hT, Lam, rng, has_target, t_T[node].ravel())
         logq += lq
         for f in range(F):
             T[node, f, 0] = Tk[2 * f]

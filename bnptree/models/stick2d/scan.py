@@ -19,6 +19,7 @@ from .state import rotate, stick_lengths
 __all__ = [
     "T_marginal_canonical",
     "T_marginal_conditional",
+    "T_marginal_factors",
     "param_scan",
     "theta_T_marginal_terms",
     "theta_prior_terms_node",
@@ -41,8 +42,18 @@ def T_marginal_canonical(model, state, data, k: int):
     Each marker contributes ``P^T (R D R^T + I/s_x)^{-1} P`` (the Woodbury form of docs/model.md
     section 3), which couples the frames through the shared y_i. Returns the canonical form:
     the precision matrix Lam (2F, 2F) over the frames' stacked (x, y) coordinates and
-    h = Lam @ mean (2F,).
+    h = Lam @ mean (2F,); Lam = diag(D) - W W^T from :func:`T_marginal_factors`.
     """
+    h, D, W = T_marginal_factors(model, state, data, k)
+    return h, np.diag(D) - W @ W.T
+
+
+def T_marginal_factors(model, state, data, k: int):
+    """``(h, D, W)`` with T_k's y-marginal precision ``Lam = diag(D) - W W^T`` (see
+    :func:`T_marginal_canonical`): D (2F,) holds the parent, children and data terms of
+    each frame, and marker n's coordinate d contributes the column
+    ``W[(f, a), (n, d)] = s_x sqrt(C_nd) m_nf R_f[a, d]``, ``C_nd = 1 / (s_yd + s_x F_n)``:
+    rank 2n, so with fewer markers than frames the Woodbury identity solves in O(F n^2)."""
     X, M, Fi = observations(model, state, data)
     p = state.parents
     F = state.theta.shape[1]
@@ -50,35 +61,29 @@ def T_marginal_canonical(model, state, data, k: int):
     RL = L[:, None, None] * np.stack([np.cos(state.theta), np.sin(state.theta)], axis=-1)
     rho = p[k]
     s_rho = state.s_T[rho]
-    lam = np.full(2 * F, s_rho)
+    D = np.full(2 * F, s_rho)
     h = (s_rho * (RL[rho] + state.T[rho])).ravel()
     kids = np.flatnonzero(p == k)
     if kids.size:
-        lam += kids.size * state.s_T[k]
+        D += kids.size * state.s_T[k]
         h += state.s_T[k] * (state.T[kids] - RL[k]).sum(axis=0).ravel()
-    Lam = np.diag(lam)
     members = np.flatnonzero(state.indicators == k)
+    W = np.zeros((2 * F, 2 * members.size))
     if members.size:
         sx = state.s_x[k]
         m = M[members]  # (n, F)
-        Lam[np.arange(2 * F), np.arange(2 * F)] += sx * np.repeat(m.sum(axis=0), 2)
+        D += sx * np.repeat(m.sum(axis=0), 2)
         cos, sin = np.cos(state.theta[k]), np.sin(state.theta[k])
         R = np.stack([np.stack([cos, -sin], -1), np.stack([sin, cos], -1)], -2)  # (F, 2, 2)
-        D = np.array([1.0 / state.s_yh[k], 1.0 / state.s_yv[k]])
-        C = 1.0 / (1.0 / D[None, :] + sx * Fi[members][:, None])  # (n, 2)
+        prec = np.array([state.s_yh[k], state.s_yv[k]])
+        C = 1.0 / (prec[None, :] + sx * Fi[members][:, None])  # (n, 2)
         r = (X[members] - rotate(state.theta[k], np.array([0.5 * L[k], 0.0]))) * m[..., None]
         u = np.einsum("fad,nfa->nd", R, r)  # Q_n^T r_n
-        # sum_n Q_n C_n Q_n^T = sum_d (R[:, :, d] outer R[:, :, d]) * G_d, with the F x F
-        # G_d = m^T diag(C[:, d]) m (matrix products: O(n F^2) in BLAS, not a 4-index sum)
-        Lam4 = Lam.reshape(F, 2, F, 2)
-        for d in range(2):
-            G = (m * C[:, d, None]).T @ m
-            Rd = R[:, :, d]
-            Lam4 -= sx**2 * (Rd[:, :, None, None] * Rd[None, None, :, :]
-                             * G[:, None, :, None])
-            h -= sx**2 * (Rd * (m.T @ (C[:, d] * u[:, d]))[:, None]).ravel()
-        h += sx * r.sum(axis=0).ravel()
-    return h, Lam
+        # W[(f, a), (n, d)] = s_x sqrt(C_nd) m_nf R_f[a, d]
+        W = (sx * np.sqrt(C)[None, None, :, :] * m.T[:, None, :, None]
+             * R[:, :, None, :]).reshape(2 * F, 2 * members.size)
+        h += sx * r.sum(axis=0).ravel() - W @ (sx * np.sqrt(C) * u).ravel()
+    return h, D, W
 
 
 def theta_T_marginal_terms(model, state, data, k: int, ys=None):
@@ -144,6 +149,35 @@ def _mvn_draw_logpdf(h, Lam, rng, value=None):
     return v.reshape(-1, 2), float(logpdf)
 
 
+def _mvn_draw_logpdf_lowrank(h, D, W, rng, value=None):
+    """As :func:`_mvn_draw_logpdf` for ``Lam = diag(D) - W W^T`` with W of rank below its
+    rows, in O(rows x cols^2): with ``V = D^{-1/2} W`` and ``Q = I - V^T V = L_Q L_Q^T``,
+    ``Lam^{-1} = D^{-1/2} (I + V Q^{-1} V^T) D^{-1/2}`` (Woodbury), a draw is
+    ``mean + D^{-1/2} (z1 + V L_Q^{-T} z2)`` (z1 then z2 from ``rng``), and
+    ``log det Lam = sum log D + log det Q``."""
+    from scipy.linalg.lapack import dpotrf, dtrtrs
+
+    sd = 1.0 / np.sqrt(D)
+    V = W * sd[:, None]
+    Q = np.eye(W.shape[1]) - V.T @ V
+    LQ, info = dpotrf(Q, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError("T's precision is not positive definite")
+    g = V.T @ (h * sd)  # W^T D^{-1} h
+    t = dtrtrs(LQ, dtrtrs(LQ, g, lower=1)[0], lower=1, trans=1)[0]  # Q^{-1} g
+    mean = sd * (h * sd + V @ t)
+    if value is None:
+        z1 = rng.standard_normal(D.size)
+        z2 = rng.standard_normal(W.shape[1])
+        v = mean + sd * (z1 + V @ dtrtrs(LQ, z2, lower=1, trans=1)[0])
+    else:
+        v = np.asarray(value, dtype=float).ravel()
+    r = v - mean
+    quad = float(np.sum(D * r * r) - np.sum((W.T @ r) ** 2))
+    logdet = float(np.sum(np.log(D)) + 2.0 * np.sum(np.log(np.diag(LQ))))
+    return v.reshape(-1, 2), 0.5 * logdet - 0.5 * D.size * np.log(2 * np.pi) - 0.5 * quad
+
+
 def param_scan(model, state, data, nodes, markers, rng, *, target=None):
     """One scan over the parameters of ``nodes`` with y integrated out, returning
     ``(state, log q)``: the log density of the values it produced (docs/model.md section 6).
@@ -206,8 +240,12 @@ def _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target):
             logq += float(np.sum(vonmises_logpdf(th_new, mu, kap)))
             state.theta[node, cols] = th_new
         # T given theta (y integrated out)
-        hT, Lam = T_marginal_canonical(model, state, data, node)
-        Tk, lq = _mvn_draw_logpdf(hT, Lam, rng, None if target is None else target.T[node])
+        hT, D, W = T_marginal_factors(model, state, data, node)
+        value = None if target is None else target.T[node]
+        if members.size < F:  # rank 2n below 2F: Woodbury
+            Tk, lq = _mvn_draw_logpdf_lowrank(hT, D, W, rng, value)
+        else:
+            Tk, lq = _mvn_draw_logpdf(hT, np.diag(D) - W @ W.T, rng, value)
         logq += lq
         state.T[node] = Tk
         # precisions: Gamma proposals with expected statistics under y | x, phi
