@@ -8,6 +8,8 @@ positions are drawn in the data's original units (``MarkerData.to_original``).
 
 from __future__ import annotations
 
+import numpy as np
+
 from .models.stick2d.figures import (
     animate,
     plot_imputed,
@@ -36,7 +38,9 @@ def plot_diagnostics(trace):
         axes[1].plot(lp[c], lw=1)
     axes[0].set_title("number of sticks")
     axes[0].set_ylabel("sticks")
-    axes[0].yaxis.set_major_locator(MaxNLocator(integer=True))
+    axes[0].yaxis.set_major_locator(MaxNLocator(integer=True, min_n_ticks=1))
+    k = np.asarray(K)
+    axes[0].set_ylim(k.min() - 0.5, k.max() + 0.5)  # whole sticks, even when K is constant
     axes[0].legend(fontsize=7)
     axes[1].set_title("log joint")
     axes[1].set_ylabel("log p(tree, parameters, data)")

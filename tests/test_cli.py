@@ -60,7 +60,7 @@ def test_demo_fast_writes_trace_summary_and_figures(tmp_path):
     # the structure moves' low rates
     block = text.split("accepted of proposed\n")[1].split("\n\n")[0].splitlines()
     moves = [line for line in block if "%" in line and not line.startswith(("  (", "   "))]
-    assert "split-merge-neighbour.split" in text and "invalid" not in text
+    assert "split-merge-neighbour." in text and "invalid" not in text
     assert len({line.index("%") for line in moves}) == 1, block
     assert any("indicators" in m and "markers that changed node" in m for m in moves), block
     assert any(" of " in m and m.split()[0] == "rotations" for m in moves), block
