@@ -283,16 +283,10 @@ def _reduced_weights(parents, counts, alive, log_growth):
     """:meth:`TreePrior.reduced_weights` as a compiled kernel (the numpy body is its
     oracle): subtree counts and path factors by walking each node's path to the root."""
     K1 = parents.size
-    N = np.zeros(K1)
-    total = 0.0
+    N = subtree_counts(parents, counts)
     n_live = 0
     for k in range(K1):
-        total += counts[k]
         n_live += alive[k]
-        j = k
-        while j > 0:
-            N[j] += counts[k]
-            j = parents[j]
     step = np.zeros(K1)
     for k in range(1, K1):
         if N[k] > 0:
@@ -340,15 +334,24 @@ def _log_prob(parents, indicators, log_lam, lgamma_ratio):
         if k < 1 or k > K:
             return math.nan
         counts[k] += 1.0
-    N = np.zeros(K1)
     for k in range(1, K1):
         if counts[k] == 0.0:
             return math.nan
-        j = k
-        while j > 0:
-            N[j] += counts[k]
-            j = parents[j]
+    N = subtree_counts(parents, counts)
     out = K * log_lam + lgamma_ratio - math.lgamma(K + 1.0)
     for k in range(1, K1):
         out += math.lgamma(counts[k] + 1.0) - math.log(N[k])
     return out
+
+
+@njit(cache=True)
+def subtree_counts(parents, counts):
+    """N_k (as floats): the data in the subtree under each non-root node k, k included
+    (N_0 = 0), by walking each node's path to the root; parents need not be in tree order."""
+    N = np.zeros(parents.size)
+    for k in range(1, parents.size):
+        j = k
+        while j > 0:
+            N[j] += counts[k]
+            j = parents[j]
+    return N

@@ -10,6 +10,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..core.prior import subtree_counts
+
 __all__ = ["allocate"]
 
 
@@ -22,12 +24,7 @@ def allocate(lik, free, c, nodes, parents, counts, rng, has_target, target_c):
     ``has_target`` the choices are ``target_c``'s."""
     K1 = parents.size
     G = nodes.size
-    N = np.zeros(K1)
-    for k in range(1, K1):
-        j = k
-        while j > 0:
-            N[j] += counts[k]
-            j = parents[j]
+    N = subtree_counts(parents, counts)
     position = np.full(K1, -1)
     for m in range(G):
         position[nodes[m]] = m

@@ -80,6 +80,43 @@ def _length(s_yh, k):
 
 
 @njit(cache=True)
+def _prior_terms(theta, k, f, rho, kids, n_kids, kappa_rho, kappa_nd):
+    """The von Mises neighbour parts (a, b) of eq. (20)-(21) at node k, frame f: its
+    parent's and its ``n_kids`` children's angles (``kids[:n_kids]``) and its own
+    neighbouring frames (:func:`.scan.theta_prior_terms_node`)."""
+    F = theta.shape[1]
+    a = kappa_rho * math.cos(theta[rho, f])
+    b = kappa_rho * math.sin(theta[rho, f])
+    for j in range(n_kids):
+        a += kappa_rho * math.cos(theta[kids[j], f])
+        b += kappa_rho * math.sin(theta[kids[j], f])
+    if f > 0:
+        a += kappa_nd * math.cos(theta[k, f - 1])
+        b += kappa_nd * math.sin(theta[k, f - 1])
+    if f < F - 1:
+        a += kappa_nd * math.cos(theta[k, f + 1])
+        b += kappa_nd * math.sin(theta[k, f + 1])
+    return a, b
+
+
+@njit(cache=True)
+def _residual_sums(X, M, i, k, theta, T, y1, y2):
+    """``(sum_f m_if |x_if - R(theta_kf) y - T_kf|^2, sum_f m_if)`` for marker i at node k
+    with local position y = (y1, y2)."""
+    sq = 0.0
+    w = 0.0
+    for f in range(M.shape[1]):
+        m = M[i, f]
+        if m != 0.0:
+            c, s = math.cos(theta[k, f]), math.sin(theta[k, f])
+            r1 = X[i, f, 0] - (c * y1 - s * y2) - T[k, f, 0]
+            r2 = X[i, f, 1] - (s * y1 + c * y2) - T[k, f, 1]
+            sq += m * (r1 * r1 + r2 * r2)
+            w += m
+    return sq, w
+
+
+@njit(cache=True)
 def _y_conditional(X, M, Fi, theta, T, s_x, s_yh, s_yv, k, members, mean, sd):
     """Mean and sd (n, 2) of y_i | x_i, phi_k for the markers ``members`` of node k."""
     sx, py, pv = s_x[k], s_yh[k], s_yv[k]
@@ -325,17 +362,8 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
         rho = parents[node]
         for fpar in range(2):
             for f in range(fpar, F, 2):
-                a1 = kappa_rho * math.cos(theta[rho, f])
-                b1 = kappa_rho * math.sin(theta[rho, f])
-                for j in range(kids.size):
-                    a1 += kappa_rho * math.cos(theta[kids[j], f])
-                    b1 += kappa_rho * math.sin(theta[kids[j], f])
-                if f > 0:
-                    a1 += kappa_nd * math.cos(theta[node, f - 1])
-                    b1 += kappa_nd * math.sin(theta[node, f - 1])
-                if f < F - 1:
-                    a1 += kappa_nd * math.cos(theta[node, f + 1])
-                    b1 += kappa_nd * math.sin(theta[node, f + 1])
+                a1, b1 = _prior_terms(theta, node, f, rho, kids, kids.size, kappa_rho,
+                                      kappa_nd)
                 aa, bb = a[f] + a1, b[f] + b1
                 mu, kap = math.atan2(bb, aa), math.hypot(aa, bb)
                 if has_target:
@@ -367,14 +395,8 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
         syy = 0.0
         for j in range(n):
             i = members[j]
-            var = ysd[j, 0] ** 2 + ysd[j, 1] ** 2
-            for f in range(F):
-                m = M[i, f]
-                if m != 0.0:
-                    c, s = math.cos(theta[node, f]), math.sin(theta[node, f])
-                    r1 = X[i, f, 0] - (c * ym[j, 0] - s * ym[j, 1]) - T[node, f, 0]
-                    r2 = X[i, f, 1] - (s * ym[j, 0] + c * ym[j, 1]) - T[node, f, 1]
-                    ss_x += m * (r1 * r1 + r2 * r2 + var)
+            sq, w = _residual_sums(X, M, i, node, theta, T, ym[j, 0], ym[j, 1])
+            ss_x += sq + w * (ysd[j, 0] ** 2 + ysd[j, 1] ** 2)
             n_obs += Fi[i]
             ss_v += ym[j, 1] ** 2 + ysd[j, 1] ** 2
             sy += ym[j, 0]
@@ -458,17 +480,8 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
         a1 = np.empty(F)
         b1 = np.empty(F)
         for f in range(F):
-            a1[f] = kappa_rho * math.cos(theta[rho, f])
-            b1[f] = kappa_rho * math.sin(theta[rho, f])
-            for j in range(kids.size):
-                a1[f] += kappa_rho * math.cos(theta[kids[j], f])
-                b1[f] += kappa_rho * math.sin(theta[kids[j], f])
-            if f > 0:
-                a1[f] += kappa_nd * math.cos(theta[node, f - 1])
-                b1[f] += kappa_nd * math.sin(theta[node, f - 1])
-            if f < F - 1:
-                a1[f] += kappa_nd * math.cos(theta[node, f + 1])
-                b1[f] += kappa_nd * math.sin(theta[node, f + 1])
+            a1[f], b1[f] = _prior_terms(theta, node, f, rho, kids, kids.size, kappa_rho,
+                                        kappa_nd)
         half = 3.0 / math.sqrt(s_yh[node])
         best = -math.inf
         g_best = 0
@@ -570,17 +583,10 @@ def rotations(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T, y, kap
                     continue
                 rho = parents[k]
                 for f in range(fpar, F, 2):
-                    a = a0[k, f] + kappa_rho * math.cos(theta[rho, f])
-                    b = b0[k, f] + kappa_rho * math.sin(theta[rho, f])
-                    for j in range(n_kids[k]):
-                        a += kappa_rho * math.cos(theta[kids_of[k, j], f])
-                        b += kappa_rho * math.sin(theta[kids_of[k, j], f])
-                    if f > 0:
-                        a += kappa_nd * math.cos(theta[k, f - 1])
-                        b += kappa_nd * math.sin(theta[k, f - 1])
-                    if f < F - 1:
-                        a += kappa_nd * math.cos(theta[k, f + 1])
-                        b += kappa_nd * math.sin(theta[k, f + 1])
+                    a, b = _prior_terms(theta, k, f, rho, kids_of[k], n_kids[k], kappa_rho,
+                                        kappa_nd)
+                    a += a0[k, f]
+                    b += b0[k, f]
                     prop[n] = _wrap(vonmises_draw(rng, math.hypot(a, b)) + math.atan2(b, a))
                     n += 1
             n_prop += n
@@ -613,6 +619,29 @@ def _woodbury_combine1(Fi, sx, syh, syv, sumsq, u1, u2):
 
 
 @njit(cache=True)
+def _pair_sums(X, M, i, half, cos, sin, T):
+    """The frame sums of docs/model.md section 3 for marker i under one parameter set
+    (half-length, the angles' cos and sin (F,), joints T (F, 2)): ``(sum_f m |x - c|^2,
+    u1 + F_i l/2, u2)`` with c the stick's centre and u = sum_f R^T (x - m T)."""
+    sumsq = 0.0
+    u1 = 0.0
+    u2 = 0.0
+    for f in range(M.shape[1]):
+        m = M[i, f]
+        if m == 0.0:
+            continue
+        x1, x2 = X[i, f, 0], X[i, f, 1]
+        d1 = x1 - half * cos[f] - T[f, 0]
+        d2 = x2 - half * sin[f] - T[f, 1]
+        sumsq += m * (d1 * d1 + d2 * d2)
+        t1 = x1 - m * T[f, 0]
+        t2 = x2 - m * T[f, 1]
+        u1 += cos[f] * t1 + sin[f] * t2
+        u2 += -sin[f] * t1 + cos[f] * t2
+    return sumsq, u1, u2
+
+
+@njit(cache=True)
 def woodbury_table(X, M, Fi, s_x, s_yh, s_yv, T, theta):
     """docs/model.md section 3's marginal log likelihood of every marker (rows of X) under
     every node-parameter set (B of them): (I, B) (:func:`.likelihood.woodbury_log_lik`)."""
@@ -621,30 +650,14 @@ def woodbury_table(X, M, Fi, s_x, s_yh, s_yv, T, theta):
     out = np.empty((I, B))
     cos = np.empty(F)
     sin = np.empty(F)
-    c1 = np.empty(F)
-    c2 = np.empty(F)
     for b in range(B):
         half = 3.0 / math.sqrt(s_yh[b])
         for f in range(F):
             cos[f], sin[f] = math.cos(theta[b, f]), math.sin(theta[b, f])
-            c1[f] = half * cos[f] + T[b, f, 0]
-            c2[f] = half * sin[f] + T[b, f, 1]
         for i in range(I):
-            sumsq = 0.0
-            u1 = -Fi[i] * half
-            u2 = 0.0
-            for f in range(F):
-                m = M[i, f]
-                if m == 0.0:
-                    continue
-                x1, x2 = X[i, f, 0], X[i, f, 1]
-                d1, d2 = x1 - c1[f], x2 - c2[f]
-                sumsq += m * (d1 * d1 + d2 * d2)
-                t1 = x1 - m * T[b, f, 0]
-                t2 = x2 - m * T[b, f, 1]
-                u1 += cos[f] * t1 + sin[f] * t2
-                u2 += -sin[f] * t1 + cos[f] * t2
-            out[i, b] = _woodbury_combine1(Fi[i], s_x[b], s_yh[b], s_yv[b], sumsq, u1, u2)
+            sumsq, u1, u2 = _pair_sums(X, M, i, half, cos, sin, T[b])
+            out[i, b] = _woodbury_combine1(Fi[i], s_x[b], s_yh[b], s_yv[b], sumsq,
+                                           u1 - Fi[i] * half, u2)
     return out
 
 
@@ -655,27 +668,17 @@ def woodbury_paired(X, M, Fi, s_x, s_yh, s_yv, T, theta):
     I, F = M.shape
     B = s_x.shape[1]
     out = np.empty((I, B))
+    cos = np.empty(F)
+    sin = np.empty(F)
     for i in range(I):
         for b in range(B):
             half = 3.0 / math.sqrt(s_yh[i, b])
-            sumsq = 0.0
-            u1 = -Fi[i] * half
-            u2 = 0.0
             for f in range(F):
-                m = M[i, f]
-                if m == 0.0:
-                    continue
-                cs, sn = math.cos(theta[i, b, f]), math.sin(theta[i, b, f])
-                x1, x2 = X[i, f, 0], X[i, f, 1]
-                d1 = x1 - half * cs - T[i, b, f, 0]
-                d2 = x2 - half * sn - T[i, b, f, 1]
-                sumsq += m * (d1 * d1 + d2 * d2)
-                t1 = x1 - m * T[i, b, f, 0]
-                t2 = x2 - m * T[i, b, f, 1]
-                u1 += cs * t1 + sn * t2
-                u2 += -sn * t1 + cs * t2
+                if M[i, f] != 0.0:
+                    cos[f], sin[f] = math.cos(theta[i, b, f]), math.sin(theta[i, b, f])
+            sumsq, u1, u2 = _pair_sums(X, M, i, half, cos, sin, T[i, b])
             out[i, b] = _woodbury_combine1(Fi[i], s_x[i, b], s_yh[i, b], s_yv[i, b], sumsq,
-                                           u1, u2)
+                                           u1 - Fi[i] * half, u2)
     return out
 
 
@@ -689,14 +692,7 @@ def log_lik_markers(X, M, Fi, indicators, theta, T, s_x, s_yh, s_yv, y):
         half = 3.0 / math.sqrt(s_yh[k])
         ly = (0.5 * (math.log(s_yh[k]) + math.log(s_yv[k])) - LOG_2PI
               - 0.5 * s_yh[k] * (y[i, 0] - half) ** 2 - 0.5 * s_yv[k] * y[i, 1] ** 2)
-        sq = 0.0
-        for f in range(F):
-            m = M[i, f]
-            if m != 0.0:
-                c, s = math.cos(theta[k, f]), math.sin(theta[k, f])
-                r1 = X[i, f, 0] - (c * y[i, 0] - s * y[i, 1]) - T[k, f, 0]
-                r2 = X[i, f, 1] - (s * y[i, 0] + c * y[i, 1]) - T[k, f, 1]
-                sq += m * (r1 * r1 + r2 * r2)
+        sq = _residual_sums(X, M, i, k, theta, T, y[i, 0], y[i, 1])[0]
         out[i] = ly + Fi[i] * (math.log(s_x[k]) - LOG_2PI) - 0.5 * s_x[k] * sq
     return out
 
