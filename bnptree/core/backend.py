@@ -11,7 +11,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["BACKENDS", "compiled", "frozen", "generator", "get", "use"]
+__all__ = ["BACKENDS", "compiled", "fields", "frozen", "generator", "get", "ints", "use"]
 
 BACKENDS = ("numba", "numpy")
 
@@ -63,3 +63,14 @@ def frozen(a, dtype=float) -> np.ndarray:
     v = np.ascontiguousarray(a, dtype=dtype).view()
     v.flags.writeable = False
     return v
+
+
+def fields(source, names) -> tuple:
+    """``source``'s attributes ``names`` as C-contiguous float64 arrays (a kernel's state
+    arguments)."""
+    return tuple(np.ascontiguousarray(getattr(source, f), dtype=float) for f in names)
+
+
+def ints(*arrays) -> tuple:
+    """The arrays as C-contiguous int64 arrays (a kernel's labels and indices)."""
+    return tuple(np.ascontiguousarray(a, dtype=np.int64) for a in arrays)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["vonmises_draw", "vonmises_fill"]
+__all__ = ["vonmises_draw", "vonmises_fill", "vonmises_sample", "wrap"]
 
 
 @njit(cache=True)
@@ -51,13 +51,18 @@ def vonmises_draw(rng, kappa):
 
 
 @njit(cache=True)
+def wrap(v):
+    """An angle mapped to [-pi, pi)."""
+    v = v + math.pi
+    return v - 2.0 * math.pi * math.floor(v / (2.0 * math.pi)) - math.pi
+
+
+@njit(cache=True)
 def vonmises_fill(rng, mu, kappa, out):
     """``out[n] = `` a draw from vM(mu[n], kappa[n]) wrapped to [-pi, pi), in index order
     (all three arrays flat and of one size)."""
-    two_pi = 2.0 * math.pi
     for n in range(out.size):
-        v = vonmises_draw(rng, kappa[n]) + mu[n] + math.pi
-        out[n] = v - two_pi * math.floor(v / two_pi) - math.pi
+        out[n] = wrap(vonmises_draw(rng, kappa[n]) + mu[n])
 
 
 def vonmises_sample(mu, kappa, rng, size=None) -> np.ndarray:

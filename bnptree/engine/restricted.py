@@ -157,7 +157,7 @@ def restricted_scan(model, state, data, rx: Restriction, rng, target=None):
         if backend.compiled():
             logq = allocate(np.ascontiguousarray(lik, dtype=float), S, c,
                             np.array(nodes, dtype=np.int64),
-                            np.ascontiguousarray(state.parents, dtype=np.int64), counts,
+                            *backend.ints(state.parents), counts,
                             backend.generator(rng),
                             target is not None, c if target is None else target_c)
         else:

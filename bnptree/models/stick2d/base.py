@@ -92,11 +92,10 @@ def log_base(model, state, nodes=None) -> np.ndarray:
     h, b = model.hyper, rates(model.hyper, state)
     nodes = np.arange(1, state.parents.size) if nodes is None else np.atleast_1d(nodes)
     if backend.compiled():
+        parents, nodes = backend.ints(state.parents, nodes)
         return log_base_nodes(
-            np.ascontiguousarray(state.parents, dtype=np.int64),
-            *(np.ascontiguousarray(getattr(state, f), dtype=float)
-              for f in ("theta", "T", "s_x", "s_yh", "s_yv", "s_T")),
-            np.ascontiguousarray(nodes, dtype=np.int64), float(h.a_sx), float(h.a_syh),
+            parents, *backend.fields(state, ("theta", "T", "s_x", "s_yh", "s_yv", "s_T")),
+            nodes, float(h.a_sx), float(h.a_syh),
             float(h.a_syv), float(h.a_sT), float(b.s_x), float(b.s_yh), float(b.s_yv),
             float(b.s_T), float(h.kappa_rho), float(h.kappa_nd))
     par = state.parents[nodes]

@@ -168,11 +168,9 @@ def align_rotations(model, state, data, nodes, half_width: float = 0.5,
     if backend.compiled():
         h = model.hyper
         align_nodes(*(backend.frozen(v) for v in (X, M, Fi)),
-                    *(np.ascontiguousarray(v, dtype=np.int64)
-                      for v in (state.parents, state.indicators)),
-                    state.theta, *(np.ascontiguousarray(getattr(state, f), dtype=float)
-                                   for f in ("T", "s_x", "s_yh", "s_yv", "s_T")),
-                    state.y, np.ascontiguousarray(nodes, dtype=np.int64),
+                    *backend.ints(state.parents, state.indicators),
+                    state.theta, *backend.fields(state, ("T", "s_x", "s_yh", "s_yv", "s_T")),
+                    state.y, *backend.ints(nodes),
                     float(h.kappa_rho), float(h.kappa_nd), d)
         return state
     cos, sin = np.cos(d)[:, None], np.sin(d)[:, None]

@@ -22,19 +22,10 @@ import numpy as np
 from numba import njit
 
 from ...core.special import LOG_2PI, gamma_logpdf1, log_i0_1, normal_logpdf1, vonmises_logpdf1
-from ...core.vonmises import vonmises_draw
+from ...core.vonmises import vonmises_draw, wrap
 
 __all__ = ["align_nodes", "laplace_log_length", "log_base_nodes", "log_lik_markers",
            "rotations", "scan_nodes", "theta_chain", "woodbury_paired", "woodbury_table"]
-
-_TWO_PI = 2.0 * math.pi
-
-
-@njit(cache=True)
-def _wrap(v):
-    v = v + math.pi
-    return v - _TWO_PI * math.floor(v / _TWO_PI) - math.pi
-
 
 @njit(cache=True)
 def theta_chain(theta_parent, kappa_rho, kappa_nd, rng):
@@ -43,12 +34,12 @@ def theta_chain(theta_parent, kappa_rho, kappa_nd, rng):
     B, F = theta_parent.shape
     th = np.empty((B, F))
     for b in range(B):
-        th[b, 0] = _wrap(vonmises_draw(rng, kappa_rho) + theta_parent[b, 0])
+        th[b, 0] = wrap(vonmises_draw(rng, kappa_rho) + theta_parent[b, 0])
     for f in range(1, F):
         for b in range(B):
             c = kappa_nd * math.cos(th[b, f - 1]) + kappa_rho * math.cos(theta_parent[b, f])
             s = kappa_nd * math.sin(th[b, f - 1]) + kappa_rho * math.sin(theta_parent[b, f])
-            th[b, f] = _wrap(vonmises_draw(rng, math.hypot(c, s)) + math.atan2(s, c))
+            th[b, f] = wrap(vonmises_draw(rng, math.hypot(c, s)) + math.atan2(s, c))
     return th
 
 
@@ -369,7 +360,7 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
                 if has_target:
                     th = t_theta[node, f]
                 else:
-                    th = _wrap(vonmises_draw(rng, kap) + mu)
+                    th = wrap(vonmises_draw(rng, kap) + mu)
                 logq += vonmises_logpdf1(th, mu, kap)
                 theta[node, f] = th
         # T given theta, y integrated out
@@ -587,7 +578,7 @@ def rotations(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T, y, kap
                                         kappa_nd)
                     a += a0[k, f]
                     b += b0[k, f]
-                    prop[n] = _wrap(vonmises_draw(rng, math.hypot(a, b)) + math.atan2(b, a))
+                    prop[n] = wrap(vonmises_draw(rng, math.hypot(a, b)) + math.atan2(b, a))
                     n += 1
             n_prop += n
             n = 0

@@ -102,11 +102,9 @@ def log_lik_data(model, state, data: MarkerData) -> np.ndarray:
     """Per-marker log p(y_i | phi) + log p(x_i | y_i, phi) (observed or imputed entries)."""
     X, M, Fi = observations(model, state, data)
     if backend.compiled():
-        return log_lik_markers(*_contiguous(X, M, Fi), np.ascontiguousarray(
-            state.indicators, dtype=np.int64), *(np.ascontiguousarray(getattr(state, f),
-                                                                       dtype=float)
-                                                 for f in ("theta", "T", "s_x", "s_yh",
-                                                           "s_yv", "y")))
+        return log_lik_markers(*_contiguous(X, M, Fi), *backend.ints(state.indicators),
+                               *backend.fields(state, ("theta", "T", "s_x", "s_yh", "s_yv",
+                                                       "y")))
     k = state.indicators
     L = stick_lengths(state.s_yh)
     ly = (0.5 * (np.log(state.s_yh[k]) + np.log(state.s_yv[k])) - LOG_2PI

@@ -200,19 +200,16 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
         h, r = model.hyper, rates(model.hyper, state)
         t = state if target is None else target
         logq = scan_nodes(
-            backend.frozen(X), backend.frozen(M), backend.frozen(Fi), _int64(state.parents),
-            _int64(state.indicators), state.theta, state.T, state.s_x, state.s_yh,
-            state.s_yv, state.s_T, state.y, _int64(nodes), h.kappa_rho, h.kappa_nd, h.a_sx,
+            backend.frozen(X), backend.frozen(M), backend.frozen(Fi),
+            *backend.ints(state.parents, state.indicators), state.theta, state.T, state.s_x,
+            state.s_yh, state.s_yv, state.s_T, state.y, *backend.ints(nodes), h.kappa_rho,
+            h.kappa_nd, h.a_sx,
             h.a_syh, h.a_syv, h.a_sT, h.a_0T, r.s_x, r.s_yh, r.s_yv, r.s_T, r.root_T,
             backend.generator(rng),
-            target is not None, *(np.ascontiguousarray(getattr(t, f), dtype=float)
-                                  for f in ("theta", "T", "s_x", "s_yh", "s_yv", "s_T")))
+            target is not None,
+            *backend.fields(t, ("theta", "T", "s_x", "s_yh", "s_yv", "s_T")))
         return state, float(logq)
     return _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target)
-
-
-def _int64(a) -> np.ndarray:
-    return np.ascontiguousarray(np.asarray(a), dtype=np.int64)
 
 
 def _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target):

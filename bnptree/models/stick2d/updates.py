@@ -88,11 +88,9 @@ def update_theta(model, state, data, rng, log_correction=None):
             theta = np.array(state.theta, dtype=float)
             h = model.hyper
             n_prop, n_acc = rotations(
-                *(backend.frozen(v) for v in (X, M)),
-                *(np.ascontiguousarray(v, dtype=np.int64)
-                  for v in (p, state.indicators, _tree.depths(p))),
-                theta, *(np.ascontiguousarray(getattr(state, f), dtype=float)
-                         for f in ("T", "s_x", "s_yh", "s_T", "y")),
+                backend.frozen(X), backend.frozen(M),
+                *backend.ints(p, state.indicators, _tree.depths(p)),
+                theta, *backend.fields(state, ("T", "s_x", "s_yh", "s_T", "y")),
                 float(h.kappa_rho), float(h.kappa_nd), rng)
             return state.replace(theta=theta), int(n_prop), int(n_acc)
         log_correction = theta_correction
