@@ -16,6 +16,7 @@ from .engine.moves import (
 )
 from .engine.registry import make, names, register
 from .models.stick2d.moves import (
+    Anchor,
     Impute,
     JointPrecisions,
     LengthPrecisions,
@@ -42,6 +43,7 @@ __all__ = [
     "NoisePrecisions",
     "Rotations",
     "Scales",
+    "Anchor",
     "Slice",
     "SplitMerge",
     "SubtreeMove",

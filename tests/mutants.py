@@ -6,7 +6,7 @@ import numpy as np
 from bnptree.engine.move import MoveInfo
 from bnptree.engine.moves import GibbsIndicators, NeighbourSplitMerge, SplitMerge
 from bnptree.engine.restricted import LOG_SPLIT_TYPE
-from bnptree.models.stick2d.moves import Rotations, Scales
+from bnptree.models.stick2d.moves import Anchor, Rotations, Scales
 
 
 class PaperWeights(GibbsIndicators):
@@ -55,3 +55,18 @@ class ScalesCountingOneStick(Scales):
                 + h.b_sT * state.s_T[1:].sum() + h.b_0T * state.s_T[0])
         omega = float(rng.gamma(shape, 1.0 / rate))
         return state.replace(omega=omega), MoveInfo.single(self.name, 1, 1)
+
+
+class AnchorWithoutFrames(Anchor):
+    """The anchor drawn with a precision that counts each root child once, not once per
+    frame (s_0T |H_0| instead of s_0T |H_0| F): its mean is right, its spread too wide."""
+
+    def step(self, state, model, data, rng):
+        kids = np.flatnonzero(state.parents == 0)
+        F = state.T.shape[1]
+        s0 = float(state.s_T[0])
+        prec = model.hyper.anchor_sd ** -2 + s0 * kids.size * F
+        mean = s0 * state.T[kids].sum(axis=(0, 1)) / prec
+        T = np.array(state.T)
+        T[0] = mean + rng.standard_normal(2) / np.sqrt(prec / F)
+        return state.replace(T=T), MoveInfo.single(self.name, 1, 1)

@@ -39,13 +39,16 @@ def test_parameter_moves_agree_with_emcee():
 
 @pytest.mark.slow
 def test_parameter_moves_with_learned_scales_agree_with_emcee():
-    # the scales omega and nu (docs/model.md section 8) are among the compared parameters
-    model = StickFigureModel(a_sx=1000.0, b_sx=1.0, scale_prior=(20.0, 20.0))
+    # the scales omega and nu and the anchor (docs/model.md section 8) are among the
+    # compared parameters
+    # (a narrow anchor prior: the figure's common translation mixes slowly in both samplers)
+    model = StickFigureModel(a_sx=1000.0, b_sx=1.0, scale_prior=(20.0, 20.0), anchor_sd=0.5)
     state, data = problem(model)
     res = emcee_crosscheck(model, parameter_kernel(model), state, data, n_draws=6000,
                            n_emcee_steps=3000, seed=1)
     assert any(n.startswith("log omega") for n in res.names), res.names
     assert any(n.startswith("log nu") for n in res.names), res.names
+    assert any(n.startswith("anchor") for n in res.names), res.names
     assert res.max_abs_z < 4.5, res.summary()
 
 

@@ -7,7 +7,7 @@ wrong variance) must fail the same test, which shows the test has power.
 
 import numpy as np
 import pytest
-from mutants import ScalesCountingOneStick, UncorrectedRotations
+from mutants import AnchorWithoutFrames, ScalesCountingOneStick, UncorrectedRotations
 
 from bnptree import Repeat, StickFigureModel, moves, parameter_kernel
 from bnptree.diagnostics import geweke_test
@@ -19,6 +19,9 @@ MASK[0, 1] = MASK[3, 2] = MASK[4, 0] = False
 COUPLED = StickFigureModel(kappa_rho=3.0, kappa_nd=3.0)  # angles strongly tied
 # the learned scales (docs/model.md section 8), with a prior narrow enough for forward draws
 SCALED = StickFigureModel(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0))
+# and the learned anchor, with a prior narrow enough that the data stay near the origin
+ANCHORED = StickFigureModel(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0),
+                            anchor_sd=1.5)
 RUN = dict(n_forward=4000, n_chains=400, n_steps=20)
 
 
@@ -45,7 +48,8 @@ CASES = {
     "s_yh": (moves.LengthPrecisions(), COUPLED, {}),
     "growth": (moves.Growth(), StickFigureModel(growth_prior=(2.0, 1.0)), dict(tree=None)),
     "scales": (Repeat(moves.Scales(), 3), SCALED, {}),
-    "parameter-kernel-scales": (parameter_kernel(SCALED), SCALED, {}),
+    "anchor": (Repeat(moves.Anchor(), 3), ANCHORED, {}),
+    "parameter-kernel-scales-anchor": (parameter_kernel(ANCHORED), ANCHORED, {}),
     "impute": (moves.Impute(), StickFigureModel(missing="impute"),
                dict(mask=MASK, redraw_latents=False)),
     "y-with-missing": (moves.LocalPositions(), StickFigureModel(),
@@ -75,6 +79,13 @@ def test_scales_counting_one_stick_fail():
     res = geweke_test(SCALED, Repeat(ScalesCountingOneStick(), 3), seed=2, tree=TREE, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith(("log_omega", "s_T", "s_yv", "s_yh", "length"))
+
+
+@pytest.mark.slow
+def test_anchor_without_the_frame_count_fails():
+    res = geweke_test(ANCHORED, Repeat(AnchorWithoutFrames(), 3), seed=2, tree=TREE, **RUN)
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].startswith("T_from_anchor")
 
 
 @pytest.mark.slow

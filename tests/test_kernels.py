@@ -108,8 +108,9 @@ def test_theta_chain_kernel_is_its_oracle():
 
 def _scan_cases():
     """(model, state, data, nodes): the arm at its rigid fit, the occluded arm (gaps
-    integrated out, and imputed), a prior draw of a branching tree, an odd number of
-    frames and a one-marker node, and one with more markers per node than frames."""
+    integrated out, and imputed), a prior draw of a branching tree with a learned anchor,
+    an odd number of frames and a one-marker node, and one with more markers per node than
+    frames."""
     data, truth = articulated_arm(seed=0)
     cases = []
     for missing, d in (("marginalize", data), ("marginalize", occlude(data, 0.2)),
@@ -119,7 +120,8 @@ def _scan_cases():
         if missing == "impute":
             state = state.replace(x_missing=model.initial_imputation(d))
         cases.append((model, state, d, np.array([1, 2, 3, 4])))
-    model = bnptree.StickFigureModel()
+    # (with a learned anchor: the root's children attach away from the origin)
+    model = bnptree.StickFigureModel(anchor_sd=2.0)
     rng = np.random.default_rng(3)
     tree = (np.array([-1, 0, 1, 1, 0, 4]), np.array([1, 1, 2, 2, 2, 3, 3, 4, 5, 5, 5, 5]))
     state, d = model.sample_prior(12, 9, rng, tree=tree)  # node 4: one marker, one child

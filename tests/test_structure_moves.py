@@ -11,7 +11,7 @@ from bnptree.diagnostics import geweke_test
 from bnptree.models import GaussianTreeModel
 
 STICK = StickFigureModel(growth_prior=(2.0, 2.0))
-SCALED = StickFigureModel(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0))
+SCALED = StickFigureModel(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0), anchor_sd=1.5)
 GAUSS = GaussianTreeModel(growth=3.0)
 RUN = dict(n_forward=4000, n_chains=400, n_steps=20, seed=3)
 STRUCTURE = ["K", "depth", "root_children", "largest_node"]
@@ -33,7 +33,8 @@ CASES = {
     "stick-split-merge-neighbour": (STICK, moves.NeighbourSplitMerge(), 5),
     "stick-reversal": (STICK, moves.ChainReversal(), 5),
     "stick-default-kernel": (STICK, default_kernel(STICK), 5),
-    # the learned scales (docs/model.md section 8): every move sees the state's rates
+    # the learned scales and anchor (docs/model.md section 8): every move sees the state's
+    # rates and the root's position
     "stick-default-kernel-scales": (SCALED, default_kernel(SCALED), 5),
     "gauss-indicators": (GAUSS, moves.GibbsIndicators(), 6),
     "gauss-indicators-reuse": (GAUSS, moves.GibbsIndicators(refresh=1), 6),

@@ -56,7 +56,7 @@ def _crosscheck_stats(model, state, vector) -> tuple[list[str], np.ndarray]:
                                                                for j in range(n)]
             vals += [np.cos(v), np.sin(v)]
         else:
-            label = f"log {field}" if tr == "log" else field
+            label = {"log": f"log {field}", "frames": "anchor"}.get(tr, field)
             names += [f"{label}[{j}]" for j in range(n)]
             vals.append(v)
     return names, np.concatenate(vals, axis=-1)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...core import backend
-from ...core.distributions import LOG_2PI, gamma_logpdf, log_i0, vonmises_sample
+from ...core.distributions import LOG_2PI, gamma_logpdf, log_i0, normal_logpdf, vonmises_sample
 from ...core.prior import TreePrior
 from ...core.special import gamma_logpdf1
 from ...engine.nodes import NodeArrays
@@ -26,12 +26,11 @@ __all__ = [
 
 # -- node geometry --------------------------------------------------------------------
 def joint_means(state) -> np.ndarray:
-    """``R(theta_kf) L_k + T_kf`` for every node (K+1, F, 2): where children attach."""
+    """``R(theta_kf) L_k + T_kf`` for every node (K+1, F, 2): where children attach (the
+    root's is its position ``T_0``, the anchor: its length is 0)."""
     L = stick_lengths(state.s_yh)
-    ends = state.T + L[:, None, None] * np.stack(
+    return state.T + L[:, None, None] * np.stack(
         [np.cos(state.theta), np.sin(state.theta)], axis=-1)
-    ends[0] = 0.0
-    return ends
 
 
 # -- base distribution G(phi_k | phi_parent) (docs/model.md section 2) -----------------------
@@ -113,9 +112,9 @@ def log_base(model, state, nodes=None) -> np.ndarray:
 
 # -- density --------------------------------------------------------------------------
 def log_prior(model, state) -> float:
-    """log p(tree, lambda, scales, phi): the tree prior, the priors of lambda and of the
-    scales omega and nu (when learned), the root's s_T and the base density of every node
-    (docs/model.md sections 1, 2 and 8)."""
+    """log p(tree, lambda, scales, phi): the tree prior, the priors of lambda and of the scales
+    omega and nu and of the anchor (when learned), the root's s_T and the base density of
+    every node (docs/model.md sections 1, 2 and 8)."""
     h = model.hyper
     lp = TreePrior(state.growth).log_prob(state.parents, state.indicators)
     if h.growth_prior is not None:
@@ -123,5 +122,7 @@ def log_prior(model, state) -> float:
     if h.learns_scale:
         a, b = map(float, h.scale_prior)
         lp += gamma_logpdf1(float(state.omega), a, b) + gamma_logpdf1(float(state.nu), a, b)
+    if h.learns_anchor:
+        lp += float(np.sum(normal_logpdf(state.T[0, 0], 0.0, h.anchor_sd ** -2)))
     lp += gamma_logpdf1(float(state.s_T[0]), float(h.a_0T), float(rates(h, state).root_T))
     return lp + float(np.sum(log_base(model, state)))

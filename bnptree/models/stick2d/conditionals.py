@@ -178,6 +178,17 @@ def s_T_conditional(model, state, data):
     return a + n_children * F, b + 0.5 * np.bincount(p[kids], weights=sq, minlength=K1)
 
 
+def anchor_conditional(model, state):
+    """Mean (2,) and precision of the anchor T_0 | the root's children's joints (docs/model.md
+    section 8): ``prec = 1 / anchor_sd^2 + s_0T |H_0| F``,
+    ``mean = s_0T sum_{c in H_0} sum_f T_cf / prec``."""
+    kids = np.flatnonzero(state.parents == 0)
+    F = state.T.shape[1]
+    s0 = float(state.s_T[0])
+    prec = model.hyper.anchor_sd ** -2 + s0 * kids.size * F
+    return s0 * np.sum(state.T[kids], axis=(0, 1)) / prec, float(prec)
+
+
 def scales_conditional(model, state):
     """Shape and rate of omega and of nu given the precisions (docs/model.md section 8):
     ``omega ~ Gamma(a0 + K (a_syh + a_syv + a_sT) + a_0T, b0 + sum_k (b_syh s_yh + b_syv s_yv

@@ -21,7 +21,7 @@ from .state import StickState, rotate, rotate_t, stick_lengths
 
 
 def fit_sticks(model, data, parents, indicators, *, growth=None, x_missing=None,
-               omega: float = 1.0, nu: float = 1.0) -> StickState:
+               omega: float = 1.0, nu: float = 1.0, anchor=(0.0, 0.0)) -> StickState:
     """Fit every stick of the tree (parents, indicators) to its markers, in tree order.
 
     Per frame, a stick's angle is the principal axis of its markers (oriented away from its
@@ -29,7 +29,7 @@ def fit_sticks(model, data, parents, indicators, *, growth=None, x_missing=None,
     the spread of the markers along the axis (y_1 ~ N(l/2, (l/6)^2) under the model), its
     joint the proximal end of that segment; y are the markers' mean local coordinates; the
     precisions are their conditional modes given the fit (prior means where data are few),
-    with the scales ``omega`` and ``nu`` (docs/model.md section 8).
+    with the scales ``omega`` and ``nu`` and the root at ``anchor`` (docs/model.md section 8).
     """
     h = model.hyper
     b = rates(h, StickState.scales(omega, nu))
@@ -42,8 +42,10 @@ def fit_sticks(model, data, parents, indicators, *, growth=None, x_missing=None,
         M = np.ones_like(M)
     theta = np.zeros((K1, F))
     T = np.zeros((K1, F, 2))
+    T[0] = np.asarray(anchor, dtype=float)
     s_yh = np.full(K1, np.nan)
     ends = np.zeros((K1, F, 2))
+    ends[0] = T[0]
     prior_len = 6.0 / np.sqrt(h.a_syh / b.s_yh)
     for k in _tree.topological_order(p)[1:]:
         theta[k], T[k], s_yh[k], ends[k] = fit_geometry(X, M, np.flatnonzero(c == k),
@@ -62,7 +64,6 @@ def fit_sticks(model, data, parents, indicators, *, growth=None, x_missing=None,
         s_yv[k] = (h.a_syv + 0.5 * members.sum()) / (b.s_yv + 0.5 * np.sum(y[members, 1] ** 2))
     L = stick_lengths(s_yh)
     ends_all = T + L[:, None, None] * np.stack([np.cos(theta), np.sin(theta)], -1)
-    ends_all[0] = 0.0
     s_T = np.empty(K1)
     for k in range(K1):
         kids = np.flatnonzero(p == k)
@@ -80,6 +81,7 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
     Per frame the angle is the principal axis of the markers, oriented away from the parent's
     distal end (or, where the markers' centre sits on it, like the previous frame); the
     length is six times the spread along the axis (prior length for fewer than 3 markers).
+    Its tolerances are relative to ``prior_len``, so a fit in other units is the same fit.
     """
     F = X.shape[1]
     w = M[members]  # (n, F)
@@ -93,7 +95,7 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
     cov = np.einsum("nf,nfd,nfe->fde", w, d, d)
     evals, evecs = np.linalg.eigh(cov)
     away = mean - parent_end
-    axis = np.where((evals[:, 1] > 1e-12)[:, None], evecs[:, :, 1], away)
+    axis = np.where((evals[:, 1] > 1e-12 * prior_len**2)[:, None], evecs[:, :, 1], away)
     axis[~np.any(axis != 0, axis=1)] = [1.0, 0.0]
     # orient each frame's axis away from the parent's distal end (the markers' centre lies
     # along the stick, beyond its joint); where the centre sits on the joint, keep the
@@ -102,7 +104,7 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
     ang = np.empty(F)
     for f in range(F):
         v = axis[f]
-        if dist[f] > 1e-3 or f == 0:
+        if dist[f] > 1e-3 * prior_len or f == 0:
             ref = away[f]
         else:
             ref = np.array([np.cos(ang[f - 1]), np.sin(ang[f - 1])])
@@ -113,7 +115,7 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
     proj = np.einsum("nfd,fd->nf", d, e)
     total = w.sum()
     spread = np.sqrt(np.sum(w * proj**2) / total) if total > 0 else 0.0
-    length = 6.0 * spread if members.size >= 3 and spread > 1e-6 else prior_len
+    length = 6.0 * spread if members.size >= 3 and spread > 1e-6 * prior_len else prior_len
     T = mean - 0.5 * length * e
     return ang, T, 36.0 / length**2, T + length * e
 

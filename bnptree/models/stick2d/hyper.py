@@ -26,6 +26,10 @@ class StickHyperparameters:
     whose priors assume data in units where sticks are about 0.6 long (the readers' default
     normalisation; :meth:`paper`).
 
+    With ``anchor_sd`` the root's position (the anchor, where the root's children attach;
+    constant over frames) is learned under a N(0, anchor_sd^2 I) prior (docs/model.md
+    section 8); the default None fixes it at the origin.
+
     ``a_0T, b_0T`` are the root's joint precision prior (default: ``a_sT, b_sT``).
     ``growth_prior`` is None (lambda fixed at ``growth``) or a pair (shape, rate) of a Gamma
     prior on lambda.
@@ -46,12 +50,18 @@ class StickHyperparameters:
     growth: float = 1.0
     growth_prior: tuple[float, float] | None = None
     scale_prior: tuple[float, float] | None = None
+    anchor_sd: float | None = None
 
     @classmethod
     def paper(cls, **overrides) -> StickHyperparameters:
         """The paper's model: its hyperparameters with the scales fixed (omega = nu = 1), for
         data brought to its units (``MarkerData.from_raw(raw, scale="auto")``)."""
-        return cls(**{"scale_prior": None, **overrides})
+        return cls(**{"scale_prior": None, "anchor_sd": None, **overrides})
+
+    @property
+    def learns_anchor(self) -> bool:
+        """Whether the root's position (the anchor) is learned (else fixed at the origin)."""
+        return self.anchor_sd is not None
 
     @property
     def learns_scale(self) -> bool:
@@ -89,6 +99,12 @@ class StickHyperparameters:
                 raise ValueError("scale_prior must be None or a (shape, rate) pair of positive "
                                  f"numbers, got {self.scale_prior!r}")
             object.__setattr__(self, "scale_prior", (float(sp[0]), float(sp[1])))
+        if self.anchor_sd is not None:
+            v = self.anchor_sd
+            if not (isinstance(v, int | float | np.floating | np.integer) and np.isfinite(v)
+                    and v > 0):
+                raise ValueError(f"anchor_sd must be None or a positive finite number, got {v!r}")
+            object.__setattr__(self, "anchor_sd", float(v))
 
 
 class Rates(NamedTuple):

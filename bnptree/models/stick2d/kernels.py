@@ -417,12 +417,8 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
         sq = 0.0
         for j in range(kids.size):
             for f in range(F):
-                if node == 0:
-                    e1 = 0.0
-                    e2 = 0.0
-                else:
-                    e1 = T[node, f, 0] + L_k * math.cos(theta[node, f])
-                    e2 = T[node, f, 1] + L_k * math.sin(theta[node, f])
+                e1 = T[node, f, 0] + L_k * math.cos(theta[node, f])
+                e2 = T[node, f, 1] + L_k * math.sin(theta[node, f])
                 d1, d2 = T[kids[j], f, 0] - e1, T[kids[j], f, 1] - e2
                 sq += d1 * d1 + d2 * d2
         if node == 0:
@@ -704,10 +700,8 @@ def log_base_nodes(parents, theta, T, s_x, s_yh, s_yv, s_T, nodes, a_sx, a_syh, 
         L_p = _length(s_yh, p)
         sq = 0.0
         for f in range(F):
-            e1, e2 = 0.0, 0.0
-            if p != 0:
-                e1 = T[p, f, 0] + L_p * math.cos(theta[p, f])
-                e2 = T[p, f, 1] + L_p * math.sin(theta[p, f])
+            e1 = T[p, f, 0] + L_p * math.cos(theta[p, f])
+            e2 = T[p, f, 1] + L_p * math.sin(theta[p, f])
             d1, d2 = T[k, f, 0] - e1, T[k, f, 1] - e2
             sq += d1 * d1 + d2 * d2
         sT = s_T[p]

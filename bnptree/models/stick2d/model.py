@@ -32,6 +32,7 @@ from . import updates as U
 from .conditionals import s_yh_log_conditional
 from .hyper import StickHyperparameters
 from .moves import (
+    Anchor,
     Impute,
     JointPrecisions,
     LengthPrecisions,
@@ -170,15 +171,17 @@ class StickFigureModel:
                           log_conditional=bind(s_yh_log_conditional), get=U.s_yh_get,
                           set=U.s_yh_set, width=0.5),
             "scales": Block("scales", "conjugate", update=bind(U.update_scales)),
+            "anchor": Block("anchor", "conjugate", update=bind(U.update_anchor)),
             "growth": Block("growth", "kernel", update=bind(U.update_growth)),
             "x_missing": Block("x_missing", "conjugate", update=bind(U.update_missing)),
         }
 
     def parameter_moves(self) -> list:
         """Every parameter move for a fixed tree, in the paper's order (section 3.2.4):
-        local positions, translations, rotations, precisions, lengths, the scales (when
-        learned), lambda (imputed observations first in ``missing="impute"`` mode)."""
+        local positions, translations, rotations, precisions, lengths, the scales and the
+        anchor (when learned), lambda (imputed observations first in ``missing="impute"`` mode)."""
         scales = [Scales()] if self.hyper.learns_scale else []
+        scales += [Anchor()] if self.hyper.learns_anchor else []
         out = [LocalPositions(), Translations(), Rotations(), NoisePrecisions(),
                VerticalPrecisions(), JointPrecisions(), LengthPrecisions(), *scales,
                Growth()]
@@ -221,11 +224,12 @@ class StickFigureModel:
 
     # -- simulation and starting states -----------------------------------------------------
     def sample_prior(self, n_markers: int, n_frames: int, rng: np.random.Generator, *,
-                     tree=None, mask=None, scales=None) -> tuple[StickState, MarkerData]:
+                     tree=None, mask=None, scales=None,
+                     anchor=None) -> tuple[StickState, MarkerData]:
         """Draw (state, data) from the joint (``tree`` fixes the tree, ``scales`` the
-        scales, ``mask`` the gaps)."""
+        scales, ``anchor`` the root's position, ``mask`` the gaps)."""
         return simulate.sample_prior(self, n_markers, n_frames, rng, tree=tree, mask=mask,
-                                     scales=scales)
+                                     scales=scales, anchor=anchor)
 
     def sample_data(self, state, rng, data: MarkerData | None = None,
                     latents: bool = True) -> tuple[StickState, MarkerData]:

@@ -21,6 +21,7 @@ __all__ = [
     "NoisePrecisions",
     "Rotations",
     "Scales",
+    "Anchor",
     "Translations",
     "VerticalPrecisions",
 ]
@@ -94,6 +95,14 @@ class Scales(NamedBlock):
     """The learned scales omega and nu: Gamma conditionals (docs/model.md section 8)."""
 
     block_name = "scales"
+
+
+@register("anchor")
+class Anchor(NamedBlock):
+    """The learned anchor T_0 (the root's position): Gaussian conditional (docs/model.md
+    section 8)."""
+
+    block_name = "anchor"
 
 
 @register("impute")

@@ -13,17 +13,19 @@ from .hyper import rates
 from .likelihood import initial_imputation, require_2d, sample_latents
 from .state import StickState, rotate, stick_lengths
 
-__all__ = ["init_state", "initial_scales", "sample_data", "sample_prior"]
+__all__ = ["init_state", "initial_anchor", "initial_scales", "sample_data", "sample_prior"]
 
 
 # -- simulation -----------------------------------------------------------------------
 def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator, *,
-                 tree=None, mask=None, scales=None) -> tuple[StickState, MarkerData]:
-    """Draw (state, data) from the joint: tree, scales, node parameters in tree order, y, x.
+                 tree=None, mask=None, scales=None,
+                 anchor=None) -> tuple[StickState, MarkerData]:
+    """Draw (state, data) from the joint: tree, scales, the anchor (when learned), node
+    parameters in tree order, y, x.
 
-    ``tree=(parents, indicators)`` holds the tree fixed and ``scales=(omega, nu)`` the
-    scales (the prior is then conditional on them); ``mask`` (I, F) marks which entries are
-    observed (default: all).
+    ``tree=(parents, indicators)`` holds the tree fixed, ``scales=(omega, nu)`` the scales and
+    ``anchor`` (2,) the root's position (the prior is then conditional on them); ``mask``
+    (I, F) marks which entries are observed (default: all).
     """
     h = model.hyper
     I, F = int(n_markers), int(n_frames)
@@ -49,9 +51,14 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
     nan = np.full(K + 1, np.nan)
     s_T = nan.copy()
     s_T[0] = rng.gamma(h.a_0T, 1.0 / rates(h, StickState.scales(omega, nu)).root_T)
+    T = np.zeros((K + 1, F, 2))
+    if anchor is not None:
+        T[0] = np.asarray(anchor, dtype=float)
+    elif h.learns_anchor:
+        T[0] = h.anchor_sd * rng.standard_normal(2)
     state = StickState(parents=parents, indicators=indicators, s_x=nan.copy(),
                        s_yh=nan.copy(), s_yv=nan.copy(), s_T=s_T,
-                       T=np.zeros((K + 1, F, 2)), theta=np.zeros((K + 1, F)),
+                       T=T, theta=np.zeros((K + 1, F)),
                        y=np.zeros((I, 2)), growth=growth, omega=omega, nu=nu)
     state = draw_nodes_in_tree_order(model, state, rng)
     if mask is None:
@@ -105,20 +112,33 @@ def initial_scales(model, data: MarkerData) -> tuple[float, float]:
     return r2, r2
 
 
+def initial_anchor(model, data: MarkerData) -> np.ndarray:
+    """The root's starting position when the anchor is learned: the mean position of the
+    marker that moves least (the smallest variance over its observed frames), a point the
+    figure turns about if it has one; else the origin. It moves with the data, so a chain
+    on translated, turned or rescaled data is the same chain transformed."""
+    if not model.hyper.learns_anchor:
+        return np.zeros(2)
+    x = data.positions
+    spread = np.nansum(np.nanvar(x, axis=1), axis=-1)
+    return np.nanmean(x[int(np.argmin(spread))], axis=0)
+
+
 def init_state(model, data: MarkerData, rng, how: str = "single") -> StickState:
     """A starting state: ``"single"`` (one stick holding every marker, fitted to them)
     or ``"prior"`` (tree and parameters from the prior, y from its conditional), with the
-    scales from :func:`initial_scales`."""
+    scales from :func:`initial_scales` and the anchor from :func:`initial_anchor`."""
     require_2d(data)
     x_missing = initial_imputation(model, data)
     omega, nu = initial_scales(model, data)
+    anchor = initial_anchor(model, data)
     if how == "single":
         I = data.n_markers
         return fit_sticks(model, data, np.array([-1, 0]), np.ones(I, dtype=np.int64),
-                          x_missing=x_missing, omega=omega, nu=nu)
+                          x_missing=x_missing, omega=omega, nu=nu, anchor=anchor)
     if how == "prior":
         state, _ = sample_prior(model, data.n_markers, data.n_frames, rng,
-                                scales=(omega, nu))
+                                scales=(omega, nu), anchor=anchor)
         state = state.replace(x_missing=x_missing)
         return sample_latents(model, state, data, np.arange(data.n_markers), rng)
     raise ValueError(f"unknown init {how!r}; use 'single' or 'prior'")

@@ -21,7 +21,8 @@ class StickState:
     s_x, s_yh, s_yv, s_T : (K+1,) float
         Node precisions; the root uses only ``s_T[0]`` (its other entries are NaN).
     T : (K+1, F, 2) float
-        Joint translations (root: zeros).
+        Joint translations (root: the anchor, the same in every frame; zeros in the paper's
+        model).
     theta : (K+1, F) float
         Stick angles (root: zeros).
     y : (I, 2) float

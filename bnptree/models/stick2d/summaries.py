@@ -23,10 +23,10 @@ __all__ = [
 def statistics(model, state, data: MarkerData) -> dict[str, np.ndarray]:
     """Label-invariant statistics of (state, data) for Geweke tests and traces.
 
-    Global: K, depth, number of root children, largest node size, lambda, s_T of the
-    root. Per marker i (with k = c_i): the precisions and length of its stick, its
-    stick's joint per frame, cos/sin of its stick's angle, of the angle relative to the
-    parent stick and of the frame-to-frame change, its local position y_i and x_i.
+    Global: K, depth, number of root children, largest node size, lambda, s_T of the root (and
+    the anchor, when learned). Per marker i (with k = c_i): the precisions and length of its
+    stick, its stick's joint per frame, cos/sin of its stick's angle, of the angle relative
+    to the parent stick and of the frame-to-frame change, its local position y_i and x_i.
     """
     p, c = state.parents, state.indicators
     K = p.size - 1
@@ -60,6 +60,9 @@ def statistics(model, state, data: MarkerData) -> dict[str, np.ndarray]:
         "y": state.y,
         "x_mean": np.nanmean(data.positions, axis=1),
     }
+    if model.hyper.learns_anchor:
+        out["anchor"] = state.T[0, 0]
+        out["T_from_anchor"] = state.T[c] - state.T[0]
     if state.x_missing is not None:
         out["x_missing"] = state.x_missing
     return out
@@ -98,7 +101,8 @@ def describe_nodes(model, state, data) -> list[str]:
 def continuous_fields(model, state) -> list[tuple[str, tuple, str]]:
     """The continuous parameters for a fixed tree: ``(field, index, transform)`` triples.
 
-    Precisions are exposed as logs, angles as ``"angle"``, the rest unchanged.
+    Precisions are exposed as logs, angles as ``"angle"``, the anchor (the root's
+    position, the same in every frame) as ``"frames"`` (one 2-vector), the rest unchanged.
     """
     nodes = slice(1, None)
     fields = [("s_x", (nodes,), "log"), ("s_yh", (nodes,), "log"),
@@ -107,6 +111,8 @@ def continuous_fields(model, state) -> list[tuple[str, tuple, str]]:
               ("y", (slice(None),), "identity")]
     if model.hyper.learns_scale:
         fields += [("omega", (), "log"), ("nu", (), "log")]
+    if model.hyper.learns_anchor:
+        fields += [("T", (0, 0), "frames")]
     return fields
 
 
@@ -135,7 +141,10 @@ def from_vector(model, state, vector) -> tuple[StickState, float]:
         if tr == "log":
             logjac += float(np.sum(v))
             v = np.exp(v)
-        arr[idx] = v.reshape(arr[idx].shape)
+        if tr == "frames":
+            arr[idx[0]] = v
+        else:
+            arr[idx] = v.reshape(arr[idx].shape)
         changes[field] = arr
     # scalar fields (the scales) come back as floats
     changes = {f: (float(v) if np.ndim(v) == 0 else v) for f, v in changes.items()}

@@ -18,6 +18,7 @@ from ...core.distributions import vonmises_sample
 from ...core.prior import TreePrior
 from .conditionals import (
     T_conditional,
+    anchor_conditional,
     s_T_conditional,
     s_x_conditional,
     s_yv_conditional,
@@ -31,6 +32,7 @@ from .likelihood import observations, sample_latents
 from .state import rotate
 
 __all__ = [
+    "update_anchor",
     "s_yh_elements",
     "s_yh_get",
     "s_yh_set",
@@ -169,6 +171,17 @@ def update_scales(model, state, data, rng):
     omega = float(rng.gamma(shape_w, 1.0 / rate_w))
     nu = float(rng.gamma(shape_n, 1.0 / rate_n))
     return state.replace(omega=omega, nu=nu), 2, 2
+
+
+def update_anchor(model, state, data, rng):
+    """The anchor T_0 (the root's position, the same in every frame) from its Gaussian
+    conditional (docs/model.md section 8); fixed at the origin in the paper's model."""
+    if not model.hyper.learns_anchor:
+        return state, 0, 0
+    mean, prec = anchor_conditional(model, state)
+    T = np.array(state.T)
+    T[0] = mean + rng.standard_normal(2) / np.sqrt(prec)
+    return state.replace(T=T), 1, 1
 
 
 def update_growth(model, state, data, rng):

@@ -1,0 +1,50 @@
+"""The model with learned scales and anchor (docs/model.md section 8) is equivariant: the
+same motion in other units, turned and moved, gives the same chain, transformed."""
+
+import numpy as np
+
+import bnptree
+from bnptree.data import articulated_arm
+from bnptree.models.stick2d.hyper import VAGUE_SCALE_PRIOR
+
+UNIT_FREE = bnptree.StickFigureModel(scale_prior=VAGUE_SCALE_PRIOR, anchor_sd=1e6)
+
+
+def _arm(scale):
+    data, _ = articulated_arm(seed=0)
+    th = np.pi / 6
+    R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    raw = scale * (np.einsum("ab,ifb->ifa", R, data.positions) + np.array([3.0, -7.0]))
+    return bnptree.MarkerData(raw, labels=data.labels)
+
+
+def _chain(data, n=25):
+    rng = np.random.default_rng(1)
+    kernel = UNIT_FREE.default_kernel()
+    state = UNIT_FREE.init_state(data, rng)
+    for _ in range(n):
+        state, _ = kernel.step(state, UNIT_FREE, data, rng)
+    return state
+
+
+def test_a_chain_in_other_units_is_the_same_chain_rescaled():
+    ref = _chain(_arm(1.0))
+    assert ref.n_nodes > 1
+    for scale in (0.01, 1000.0):
+        st = _chain(_arm(scale))
+        np.testing.assert_array_equal(st.parents, ref.parents)
+        np.testing.assert_array_equal(st.indicators, ref.indicators)
+        np.testing.assert_allclose(st.lengths / scale, ref.lengths, rtol=1e-6)
+        np.testing.assert_allclose(st.T[0] / scale, ref.T[0], rtol=1e-6)
+        assert np.isclose(st.omega / scale**2, ref.omega, rtol=1e-6)
+
+
+def test_the_anchor_starts_at_the_marker_that_moves_least():
+    data = _arm(1.0)
+    start = UNIT_FREE.init_state(data, np.random.default_rng(0))
+    spread = np.sum(np.var(data.positions, axis=1), axis=-1)
+    np.testing.assert_allclose(start.T[0], np.broadcast_to(
+        data.positions[np.argmin(spread)].mean(0), start.T[0].shape))
+    # the paper's model keeps the root at the origin
+    paper = bnptree.StickFigureModel().init_state(data, np.random.default_rng(0))
+    assert np.all(paper.T[0] == 0)
