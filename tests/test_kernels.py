@@ -265,9 +265,11 @@ def _dispatchers():
             if isinstance(f, CPUDispatcher)}
 
 
-@pytest.mark.parametrize("missing", ["marginalize", "impute"])
-def test_warm_up_compiles_what_a_run_uses(missing):
-    model = bnptree.StickFigureModel(missing=missing)
+@pytest.mark.parametrize("options", [dict(missing="marginalize"), dict(missing="impute"),
+                                     dict(scale_prior=(0.01, 1e-12), anchor_sd=1e6)])
+def test_warm_up_compiles_what_a_run_uses(options):
+    # (the last: vague scale and anchor priors, whose draws the warm-up must not use)
+    model = bnptree.StickFigureModel(**options)
     model.warm_up()
     before = {k: len(f.signatures) for k, f in _dispatchers().items()}
     assert before["bnptree.models.stick2d.kernels.scan_nodes"] >= 1

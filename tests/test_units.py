@@ -2,6 +2,7 @@
 same motion in other units, turned and moved, gives the same chain, transformed."""
 
 import numpy as np
+import pytest
 
 import bnptree
 from bnptree.data import articulated_arm
@@ -48,3 +49,26 @@ def test_the_anchor_starts_at_the_marker_that_moves_least():
     # the paper's model keeps the root at the origin
     paper = bnptree.StickFigureModel().init_state(data, np.random.default_rng(0))
     assert np.all(paper.T[0] == 0)
+
+
+@pytest.mark.slow
+def test_the_arm_in_any_units_gives_the_true_chain():
+    # raw positions in other units, turned and moved, neither centred nor rescaled; 4 chains
+    from bnptree.core.tree import canonical_form
+    from bnptree.diagnostics import adjusted_rand_index
+
+    _, truth = articulated_arm(seed=0)
+    lengths = {}
+    for scale in (0.01, 1.0, 1000.0):
+        data = _arm(scale)
+        trace = bnptree.sample(UNIT_FREE, data, draws=100, tune=150, chains=4, seed=1,
+                               progress=False)
+        best = trace.map_state()
+        best = best[0] if isinstance(best, tuple) else best
+        assert canonical_form(best.parents, best.indicators) == canonical_form(
+            truth.parents, truth.indicators), scale
+        assert adjusted_rand_index(data.labels, best.indicators) >= 0.95
+        lengths[scale] = np.sort(best.lengths[1:]) / scale
+    # the lengths in the file's units are the same at every scale
+    np.testing.assert_allclose(lengths[0.01], lengths[1.0], rtol=1e-6)
+    np.testing.assert_allclose(lengths[1000.0], lengths[1.0], rtol=1e-6)

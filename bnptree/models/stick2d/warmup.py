@@ -17,7 +17,10 @@ def warm_up(model) -> None:
     """Call each kernel once (scratch Generator; nothing the caller holds is touched)."""
     rng = np.random.default_rng(0)
     tree = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 2, 3, 3]))
-    state, data = model.sample_prior(6, 4, rng, tree=tree)
+    # unit scales and the anchor at the origin: a vague scale or anchor prior's draws
+    # would make a toy problem with no numerical room (the kernels' types are the same)
+    state, data = model.sample_prior(6, 4, rng, tree=tree, scales=(1.0, 1.0),
+                                     anchor=np.zeros(2))
     if model.missing == "impute":
         state = state.replace(x_missing=np.zeros(data.positions.shape))
     nodes = np.array([1, 2, 3])
