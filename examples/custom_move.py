@@ -48,7 +48,7 @@ class WithoutJacobian(LogWalkGrowth):
 
 
 def main(fast: bool = False) -> None:
-    model = bnptree.StickFigureModel(growth_prior=(2.0, 2.0))
+    model = bnptree.StickFigureModel.paper(growth_prior=(2.0, 2.0))
     size = dict(n_markers=5, n_frames=2, n_forward=1000 if fast else 4000,
                 n_chains=100 if fast else 400, n_steps=10 if fast else 20, seed=1,
                 statistics=lambda state, data: {"growth": np.array(state.growth),

@@ -32,12 +32,12 @@ def test_arm_matches_the_papers_set():
     np.testing.assert_array_equal(again.positions, data.positions)
     other, _ = articulated_arm(seed=1)
     assert not np.allclose(other.positions, data.positions)
-    assert np.isfinite(StickFigureModel().log_joint(truth, data))
+    assert np.isfinite(StickFigureModel.paper().log_joint(truth, data))
 
 
 def test_rigid_fit_is_close_to_the_truth():
     data, truth = articulated_arm(seed=0)
-    fit = fit_sticks(StickFigureModel(), data, truth.parents, truth.indicators)
+    fit = fit_sticks(StickFigureModel.paper(), data, truth.parents, truth.indicators)
     np.testing.assert_allclose(fit.lengths, truth.lengths, atol=0.08)
     err = np.angle(np.exp(1j * (fit.theta - truth.theta)))
     assert np.median(np.abs(err[1:])) < 0.15
@@ -46,7 +46,7 @@ def test_rigid_fit_is_close_to_the_truth():
 @pytest.mark.slow
 def test_parameter_moves_recover_lengths_and_angles_with_the_tree_fixed():
     data, truth = articulated_arm(seed=0)
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     state = fit_sticks(model, data, truth.parents, truth.indicators)
     rng = np.random.default_rng(0)
     lengths, angles = [], []
@@ -78,7 +78,7 @@ def test_default_kernel_recovers_the_arm_from_a_single_stick():
     from bnptree.diagnostics import adjusted_rand_index
 
     data, truth = articulated_arm(seed=0)
-    trace = sample(StickFigureModel(), data, draws=150, tune=300, chains=4, seed=0,
+    trace = sample(StickFigureModel.paper(), data, draws=150, tune=300, chains=4, seed=0,
                    progress=False)
     k = np.asarray(trace.posterior["n_sticks"]).ravel()
     assert np.bincount(k).argmax() == 4  # posterior mode of the number of sticks
@@ -97,10 +97,10 @@ def _three_stick_trap(data, rng):
     order = np.argsort(data.labels, kind="stable")
     ind = np.empty(data.labels.size, dtype=np.int64)
     ind[order[:10]], ind[order[10:23]], ind[order[23:]] = 1, 2, 3
-    state = fit_sticks(StickFigureModel(), data, np.array([-1, 0, 1, 2]), ind)
-    kernel = parameter_kernel(StickFigureModel())
+    state = fit_sticks(StickFigureModel.paper(), data, np.array([-1, 0, 1, 2]), ind)
+    kernel = parameter_kernel(StickFigureModel.paper())
     for _ in range(30):
-        state, _ = kernel.step(state, StickFigureModel(), data, rng)
+        state, _ = kernel.step(state, StickFigureModel.paper(), data, rng)
     return state
 
 
@@ -109,7 +109,7 @@ def test_neighbour_split_merge_proposes_the_way_out_of_the_three_stick_trap():
     # at the same time: split proposals that re-partition three nodes reach four sticks
     # with the log joint (y integrated out) about 200 higher; the two-node split of the
     # same two markers with as many scans gets no better than the trap
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     data, _ = articulated_arm(seed=0)
     state = _three_stick_trap(data, np.random.default_rng(1))
     target = model.log_joint_marginal

@@ -8,7 +8,7 @@ from bnptree.diagnostics import batch_means_se, emcee_crosscheck
 from bnptree.models.stick2d import conditionals as C
 
 # root + one stick, precise observations: a unimodal posterior that emcee samples well
-MODEL = StickFigureModel(a_sx=1000.0, b_sx=1.0)
+MODEL = StickFigureModel.paper(a_sx=1000.0, b_sx=1.0)
 TREE = (np.array([-1, 0]), np.array([1, 1, 1, 1]))
 
 
@@ -42,7 +42,7 @@ def test_parameter_moves_with_learned_scales_agree_with_emcee():
     # the scales omega and nu and the anchor (docs/model.md section 8) are among the
     # compared parameters
     # (a narrow anchor prior: the figure's common translation mixes slowly in both samplers)
-    model = StickFigureModel(a_sx=1000.0, b_sx=1.0, scale_prior=(20.0, 20.0), anchor_sd=0.5)
+    model = StickFigureModel.paper(a_sx=1000.0, b_sx=1.0, scale_prior=(20.0, 20.0), anchor_sd=0.5)
     state, data = problem(model)
     res = emcee_crosscheck(model, parameter_kernel(model), state, data, n_draws=6000,
                            n_emcee_steps=3000, seed=1)

@@ -9,7 +9,7 @@ from bnptree.data import articulated_arm
 from bnptree.engine.moves.reversal import reverse_chain, reverse_path
 from bnptree.models.stick2d import rotate
 
-MODEL = StickFigureModel()
+MODEL = StickFigureModel.paper()
 
 
 def fitted_positions(state):

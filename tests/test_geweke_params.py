@@ -16,11 +16,11 @@ from bnptree.models.stick2d import rotate
 TREE = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 3, 3]))  # a chain and a fork
 MASK = np.ones((5, 3), dtype=bool)
 MASK[0, 1] = MASK[3, 2] = MASK[4, 0] = False
-COUPLED = StickFigureModel(kappa_rho=3.0, kappa_nd=3.0)  # angles strongly tied
+COUPLED = StickFigureModel.paper(kappa_rho=3.0, kappa_nd=3.0)  # angles strongly tied
 # the learned scales (docs/model.md section 8), with a prior narrow enough for forward draws
-SCALED = StickFigureModel(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0))
+SCALED = StickFigureModel.paper(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0))
 # and the learned anchor, with a prior narrow enough that the data stay near the origin
-ANCHORED = StickFigureModel(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0),
+ANCHORED = StickFigureModel.paper(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0),
                             anchor_sd=1.5)
 RUN = dict(n_forward=4000, n_chains=400, n_steps=20)
 
@@ -41,20 +41,20 @@ CASES = {
     "y": (moves.LocalPositions(), COUPLED, dict(redraw_latents=False)),
     "translations": (moves.Translations(), COUPLED, {}),
     "rotations": (moves.Rotations(), COUPLED, {}),
-    "rotations-paper-defaults": (moves.Rotations(), StickFigureModel(), {}),
+    "rotations-paper-defaults": (moves.Rotations(), StickFigureModel.paper(), {}),
     "s_x": (moves.NoisePrecisions(), COUPLED, {}),
     "s_yv": (moves.VerticalPrecisions(), COUPLED, {}),
     "s_T": (moves.JointPrecisions(), COUPLED, {}),
     "s_yh": (moves.LengthPrecisions(), COUPLED, {}),
-    "growth": (moves.Growth(), StickFigureModel(growth_prior=(2.0, 1.0)), dict(tree=None)),
+    "growth": (moves.Growth(), StickFigureModel.paper(growth_prior=(2.0, 1.0)), dict(tree=None)),
     "scales": (Repeat(moves.Scales(), 3), SCALED, {}),
     "anchor": (Repeat(moves.Anchor(), 3), ANCHORED, {}),
     "parameter-kernel-scales-anchor": (parameter_kernel(ANCHORED), ANCHORED, {}),
-    "impute": (moves.Impute(), StickFigureModel(missing="impute"),
+    "impute": (moves.Impute(), StickFigureModel.paper(missing="impute"),
                dict(mask=MASK, redraw_latents=False)),
-    "y-with-missing": (moves.LocalPositions(), StickFigureModel(),
+    "y-with-missing": (moves.LocalPositions(), StickFigureModel.paper(),
                        dict(mask=MASK, redraw_latents=False)),
-    "translations-with-missing": (moves.Translations(), StickFigureModel(), dict(mask=MASK)),
+    "translations-with-missing": (moves.Translations(), StickFigureModel.paper(), dict(mask=MASK)),
 }
 
 
@@ -90,14 +90,14 @@ def test_anchor_without_the_frame_count_fails():
 
 @pytest.mark.slow
 def test_imputation_with_the_wrong_variance_fails():
-    res = geweke_test(StickFigureModel(missing="impute"), WrongVarianceImpute(), seed=2,
+    res = geweke_test(StickFigureModel.paper(missing="impute"), WrongVarianceImpute(), seed=2,
                       tree=TREE, mask=MASK, redraw_latents=False, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith("x_missing")
 
 
 def test_geweke_harness_reports_statistics():
-    res = geweke_test(StickFigureModel(), moves.NoisePrecisions(), n_forward=50, n_chains=10,
+    res = geweke_test(StickFigureModel.paper(), moves.NoisePrecisions(), n_forward=50, n_chains=10,
                       n_steps=2, tree=TREE)
     assert len(res.names) == res.z.size and res.z.size > 50
     assert "K" in res.names and "s_x[0]" in res.names and "s_x^2[0]" in res.names
@@ -105,4 +105,4 @@ def test_geweke_harness_reports_statistics():
     assert res.z[res.names.index("K")] == 0
     assert "max |z|" in res.summary()
     with pytest.raises(ValueError):
-        geweke_test(StickFigureModel(), moves.NoisePrecisions(), n_chains=1)
+        geweke_test(StickFigureModel.paper(), moves.NoisePrecisions(), n_chains=1)

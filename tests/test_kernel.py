@@ -19,7 +19,7 @@ class Counter(Move):
 
 @pytest.fixture(scope="module")
 def problem():
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     state, data = model.sample_prior(5, 3, np.random.default_rng(0))
     return model, state, data
 

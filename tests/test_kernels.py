@@ -100,7 +100,7 @@ def _both(fn, *args, **kw):
 
 
 def test_theta_chain_kernel_is_its_oracle():
-    model = bnptree.StickFigureModel(kappa_nd=3.0, kappa_rho=0.7)
+    model = bnptree.StickFigureModel.paper(kappa_nd=3.0, kappa_rho=0.7)
     parent = np.random.default_rng(0).uniform(-np.pi, np.pi, (6, 25))
     a, b = _both(lambda: base.sample_theta_chain(model, parent, np.random.default_rng(5)))
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
@@ -115,13 +115,13 @@ def _scan_cases():
     cases = []
     for missing, d in (("marginalize", data), ("marginalize", occlude(data, 0.2)),
                        ("impute", occlude(data, 0.2))):
-        model = bnptree.StickFigureModel(missing=missing)
+        model = bnptree.StickFigureModel.paper(missing=missing)
         state = fit_sticks(model, d, truth.parents, truth.indicators)
         if missing == "impute":
             state = state.replace(x_missing=model.initial_imputation(d))
         cases.append((model, state, d, np.array([1, 2, 3, 4])))
     # (with a learned anchor: the root's children attach away from the origin)
-    model = bnptree.StickFigureModel(anchor_sd=2.0)
+    model = bnptree.StickFigureModel.paper(anchor_sd=2.0)
     rng = np.random.default_rng(3)
     tree = (np.array([-1, 0, 1, 1, 0, 4]), np.array([1, 1, 2, 2, 2, 3, 3, 4, 5, 5, 5, 5]))
     state, d = model.sample_prior(12, 9, rng, tree=tree)  # node 4: one marker, one child
@@ -179,7 +179,7 @@ def test_allocation_kernel_is_its_oracle(seed):
     from bnptree.engine.restricted import Restriction, restricted_scan
 
     rng = np.random.default_rng(seed)
-    model = bnptree.StickFigureModel()
+    model = bnptree.StickFigureModel.paper()
     tree = (np.array([-1, 0, 1, 1, 3]), rng.permutation(np.arange(20) % 4 + 1))
     state, data = model.sample_prior(20, 6, rng, tree=tree)
     c = state.indicators
@@ -269,7 +269,7 @@ def _dispatchers():
                                      dict(scale_prior=(0.01, 1e-12), anchor_sd=1e6)])
 def test_warm_up_compiles_what_a_run_uses(options):
     # (the last: vague scale and anchor priors, whose draws the warm-up must not use)
-    model = bnptree.StickFigureModel(**options)
+    model = bnptree.StickFigureModel.paper(**options)
     model.warm_up()
     before = {k: len(f.signatures) for k, f in _dispatchers().items()}
     assert before["bnptree.models.stick2d.kernels.scan_nodes"] >= 1

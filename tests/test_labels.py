@@ -31,7 +31,7 @@ def test_body_parts_of_the_cmu_and_opensim_marker_sets():
 
 
 def _trace(data, seed=0):
-    model = bnptree.StickFigureModel()
+    model = bnptree.StickFigureModel.paper()
     return bnptree.sample(model, data, draws=20, tune=60, chains=2, seed=seed,
                           progress=False)
 

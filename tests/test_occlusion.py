@@ -38,7 +38,7 @@ def test_bad_bar_options_are_rejected():
 def test_both_missing_modes_run_on_the_occluded_arm(missing):
     data, truth = articulated_arm(seed=0)
     occluded = occlude(data, width=0.2)
-    model = StickFigureModel(missing=missing)
+    model = StickFigureModel.paper(missing=missing)
     rng = np.random.default_rng(0)
     state = model.init_state(occluded, rng, "single")
     kernel = default_kernel(model)

@@ -26,7 +26,7 @@ def test_diagnostics_figure():
     import bnptree
 
     data, _ = articulated_arm()
-    model = bnptree.StickFigureModel()
+    model = bnptree.StickFigureModel.paper()
     trace = bnptree.sample(model, data, kernel=bnptree.parameter_kernel(model),
                            draws=5, tune=0, chains=2, seed=0, progress=False)
     fig = plot.plot_diagnostics(trace)
@@ -55,7 +55,7 @@ def _short_trace(missing="marginalize", data=None):
 
     if data is None:
         data, _ = articulated_arm()
-    model = bnptree.StickFigureModel(missing=missing)
+    model = bnptree.StickFigureModel.paper(missing=missing)
     return bnptree.sample(model, data, draws=6, tune=2, chains=2, seed=0, progress=False)
 
 

@@ -33,7 +33,7 @@ def _toy():
 
 
 def test_each_model_implements_its_protocols():
-    stick, gauss, toy = StickFigureModel(), GaussianTreeModel(), _toy()
+    stick, gauss, toy = StickFigureModel.paper(), GaussianTreeModel(), _toy()
     assert all(isinstance(m, TreeModel) for m in (stick, gauss, toy))
     assert all(isinstance(stick, p) for p in CAPABILITIES)
     assert [isinstance(gauss, p) for p in CAPABILITIES] == [True, False, False, True, False,
@@ -46,7 +46,7 @@ def test_structure_moves_follow_the_capabilities():
     def names(model):
         return [type(m).__name__ for m in structure_moves(model)]
 
-    assert names(StickFigureModel()) == ["GibbsIndicators", "SplitMerge", "Sometimes",
+    assert names(StickFigureModel.paper()) == ["GibbsIndicators", "SplitMerge", "Sometimes",
                                          "SubtreeMove", "ChainReversal"]
     assert names(GaussianTreeModel()) == ["GibbsIndicators", "SplitMerge", "Sometimes",
                                           "SubtreeMove"]
@@ -72,7 +72,7 @@ def test_a_move_that_needs_a_capability_says_so():
 def test_sample_rejects_what_is_not_a_model_or_data():
     import bnptree
 
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     _, data = model.sample_prior(4, 3, np.random.default_rng(0))
     with pytest.raises(ValueError, match="does not implement the TreeModel protocol"):
         bnptree.sample(object(), data, draws=1, chains=1, progress=False)
@@ -83,7 +83,7 @@ def test_sample_rejects_what_is_not_a_model_or_data():
 def test_trace_names_the_coordinate_dimension_after_the_data():
     import bnptree
 
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     _, data = model.sample_prior(5, 3, np.random.default_rng(0))
     trace = bnptree.sample(model, data, kernel=bnptree.parameter_kernel(model), draws=2,
                            tune=0, chains=1, seed=0, progress=False)

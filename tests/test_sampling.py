@@ -19,7 +19,7 @@ from bnptree.engine.move import Move, MoveInfo
 
 @pytest.fixture(scope="module")
 def small():
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     _, data = model.sample_prior(6, 3, np.random.default_rng(5))
     return model, data
 
@@ -116,7 +116,7 @@ def test_sigkill_leaves_a_readable_store(tmp_path):
         import numpy as np, bnptree
         from bnptree.data import articulated_arm
         data, _ = articulated_arm()
-        bnptree.sample(bnptree.StickFigureModel(), data, draws=100000, tune=0, chains=2,
+        bnptree.sample(bnptree.StickFigureModel.paper(), data, draws=100000, tune=0, chains=2,
                        seed=3, progress=False, checkpoint={store!r}, checkpoint_every=5)
     """)
     proc = subprocess.Popen([sys.executable, "-c", script], start_new_session=True)
@@ -245,7 +245,7 @@ def test_bad_arguments_raise(small, kw, message):
 
 def test_sample_on_the_arm_runs_and_exports():
     data, _ = articulated_arm()
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     trace = bnptree.sample(model, data, kernel=parameter_kernel(model), draws=20, tune=5,
                            chains=2, seed=0, progress=False)
     assert trace.posterior["marker_joint"].shape == (2, 20, 32, 33, 2)
@@ -276,7 +276,7 @@ def test_progress_in_a_log_is_a_few_plain_lines():
 
 def test_sampling_with_progress_into_a_pipe(tmp_path):
     script = ("import numpy as np, bnptree\n"
-              "m = bnptree.StickFigureModel()\n"
+              "m = bnptree.StickFigureModel.paper()\n"
               "_, d = m.sample_prior(5, 3, np.random.default_rng(0))\n"
               "bnptree.sample(m, d, kernel=bnptree.parameter_kernel(m), draws=20, tune=0,"
               " chains=1, seed=0, progress=True)\n")

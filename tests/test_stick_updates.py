@@ -15,7 +15,7 @@ from bnptree.models.stick2d.likelihood import y_conditional
 @pytest.fixture(params=[0, 1, 2])
 def setup(request):
     rng = np.random.default_rng(request.param)
-    model = StickFigureModel(kappa_rho=1.5, kappa_nd=0.7)
+    model = StickFigureModel.paper(kappa_rho=1.5, kappa_nd=0.7)
     tree = (np.array([-1, 0, 1, 1, 0, 3]), np.array([1, 1, 2, 3, 3, 4, 5, 5]))
     state, data = model.sample_prior(8, 4, rng, tree=tree)
     if request.param == 2:
@@ -219,7 +219,7 @@ def test_theta_with_T_integrated_out_is_von_mises():
     from bnptree.models.stick2d.scan import theta_T_marginal_terms
 
     data, truth = articulated_arm(seed=0)
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     state = truth.replace(s_x=np.full(5, 150.0), s_T=np.full(5, 60.0))
     k, f = 2, 12  # a middle stick: a parent above and a child below
     a, b = theta_T_marginal_terms(model, state, data, k)
@@ -285,7 +285,7 @@ def test_align_rotations_undoes_a_common_turn():
     from bnptree.models.stick2d import rotate
     from bnptree.models.stick2d.fits import align_rotations
 
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     data, truth = articulated_arm(seed=0)
     k = 2
     members = truth.indicators == k

@@ -1,5 +1,7 @@
 """The stick-figure model: likelihood, prior simulation, log joint, inputs."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy import integrate, stats
@@ -24,7 +26,7 @@ def dense_log_lik(x, mask, s_x, s_yh, s_yv, T, theta):
 @pytest.mark.parametrize("missing", [False, True])
 def test_woodbury_likelihood_equals_dense_gaussian(missing):
     rng = np.random.default_rng(4)
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     state, data = model.sample_prior(7, 6, rng)
     if missing:
         mask = rng.random((7, 6)) > 0.4
@@ -48,7 +50,7 @@ def test_woodbury_is_the_y_integral_of_the_joint():
     from bnptree.models.stick2d.likelihood import y_conditional
 
     rng = np.random.default_rng(8)
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     state, data = model.sample_prior(5, 4, rng)
     X, M, Fi = model.observations(state, data)
     k = state.indicators
@@ -62,7 +64,7 @@ def test_woodbury_is_the_y_integral_of_the_joint():
 
 def test_state_contract_and_prior_simulation():
     rng = np.random.default_rng(1)
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     assert isinstance(model, Model)
     state, data = model.sample_prior(20, 5, rng)
     K = state.n_nodes
@@ -83,7 +85,7 @@ def test_prior_moments_of_the_base_distribution():
     # the first-frame joint of a root child has mean 0 and variance 1/s_0T (eq. 3); sticks are
     # about 0.6 long with the paper's hyperparameters (docs/model.md section 8)
     rng = np.random.default_rng(2)
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     tree = (np.array([-1, 0, 1]), np.array([1, 1, 2, 2]))
     T1, ratio, lengths, cos_rel = [], [], [], []
     for _ in range(3000):
@@ -102,7 +104,7 @@ def test_prior_moments_of_the_base_distribution():
 
 def test_log_joint_changes_with_every_part_of_the_state():
     rng = np.random.default_rng(3)
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     state, data = model.sample_prior(6, 3, rng)
     base = model.log_joint(state, data)
     for field in ("s_x", "s_yh", "s_yv", "s_T", "T", "theta", "y"):
@@ -116,7 +118,7 @@ def test_log_joint_changes_with_every_part_of_the_state():
 def test_log_joint_term_by_term():
     # a one-stick tree: check log_joint against scipy densities written out independently
     rng = np.random.default_rng(5)
-    h = StickHyperparameters(kappa_rho=2.0, kappa_nd=0.5)
+    h = StickHyperparameters.paper(kappa_rho=2.0, kappa_nd=0.5)
     model = StickFigureModel(h)
     tree = (np.array([-1, 0]), np.array([1, 1]))
     st, data = model.sample_prior(2, 3, rng, tree=tree)
@@ -145,7 +147,7 @@ def test_log_joint_term_by_term():
 
 def test_node_helpers_add_and_remove():
     rng = np.random.default_rng(6)
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     state, data = model.sample_prior(8, 3, rng)
     K = state.n_nodes
     new = model.sample_base(state, [0, K], rng)
@@ -162,6 +164,7 @@ def test_node_helpers_add_and_remove():
     ("a_sx", 0.0, "a_sx"), ("b_sT", -1.0, "b_sT"), ("kappa_rho", -0.1, "kappa_rho"),
     ("kappa_nd", float("nan"), "kappa_nd"), ("growth", 0.0, "growth"),
     ("growth_prior", (1.0, -2.0), "growth_prior"), ("a_0T", float("inf"), "a_0T"),
+    ("anchor_sd", 0.0, "anchor_sd"), ("scale_prior", (1.0, 0.0), "scale_prior"),
 ])
 def test_bad_hyperparameters_raise(field, value, message):
     with pytest.raises(ValueError, match=message):
@@ -174,9 +177,14 @@ def test_hyperparameter_defaults_are_the_papers():
         10, 1, 100, 1, 400, 1, 100, 1)
     assert (h.a_0T, h.b_0T, h.kappa_rho, h.kappa_nd, h.growth) == (100, 1, 1, 1, 1)
     assert h.growth_prior is None
-    assert StickFigureModel(a_sx=3.0).hyper.a_sx == 3.0
+    assert not h.learns_scale and not h.learns_anchor
+    assert StickHyperparameters.paper() == h == StickFigureModel().hyper
+    free = StickHyperparameters(scale_prior=(1.0, 1.0), anchor_sd=2.0)
+    assert free.learns_scale and free.learns_anchor
+    assert dataclasses.replace(free, scale_prior=None, anchor_sd=None) == h
+    assert StickFigureModel.paper(a_sx=3.0).hyper.a_sx == 3.0
     with pytest.raises(ValueError, match="missing"):
-        StickFigureModel(missing="drop")
+        StickFigureModel.paper(missing="drop")
 
 
 def test_state_type_is_exported():
@@ -186,7 +194,7 @@ def test_state_type_is_exported():
 
 def test_paired_likelihood_matches_the_table():
     rng = np.random.default_rng(9)
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     state, data = model.sample_prior(6, 4, rng)
     data = data.with_mask(np.arange(4)[None, :] != (np.arange(6)[:, None] % 4))
     aux = model.sample_base(state, np.repeat(np.arange(state.parents.size), 2), rng)

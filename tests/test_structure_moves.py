@@ -10,8 +10,8 @@ from bnptree.core import tree as T
 from bnptree.diagnostics import geweke_test
 from bnptree.models import GaussianTreeModel
 
-STICK = StickFigureModel(growth_prior=(2.0, 2.0))
-SCALED = StickFigureModel(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0), anchor_sd=1.5)
+STICK = StickFigureModel.paper(growth_prior=(2.0, 2.0))
+SCALED = StickFigureModel.paper(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0), anchor_sd=1.5)
 GAUSS = GaussianTreeModel(growth=3.0)
 RUN = dict(n_forward=4000, n_chains=400, n_steps=20, seed=3)
 STRUCTURE = ["K", "depth", "root_children", "largest_node"]
@@ -137,7 +137,7 @@ def test_neighbour_split_merge_without_the_child_assignment_probability_fails():
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
 
 
-@pytest.mark.parametrize("model", [StickFigureModel(), GaussianTreeModel(growth=3.0)],
+@pytest.mark.parametrize("model", [StickFigureModel.paper(), GaussianTreeModel(growth=3.0)],
                          ids=["stick", "gauss"])
 def test_no_state_with_an_empty_node_in_a_long_random_run(model):
     rng = np.random.default_rng(21)
@@ -160,7 +160,7 @@ def test_no_state_with_an_empty_node_in_a_long_random_run(model):
 def test_internal_singletons_never_leave_their_node():
     # node 1 holds datum 0 alone and has a child holding eight data that the likelihood
     # ties firmly to it: datum 0 must stay in node 1 through every sweep
-    model = StickFigureModel()
+    model = StickFigureModel.paper()
     rng = np.random.default_rng(4)
     tree = (np.array([-1, 0, 1]), np.array([1] + [2] * 8))
     state, data = model.sample_prior(9, 3, rng, tree=tree)
@@ -205,7 +205,7 @@ def test_restricted_scan_weights_equal_the_tree_prior():
 def test_registered_and_in_the_default_kernel():
     for n in ("indicators", "split-merge", "split-merge-neighbour", "subtree", "reversal"):
         assert n in moves.names()
-    kernel = default_kernel(StickFigureModel())
+    kernel = default_kernel(StickFigureModel.paper())
     names = [type(m).__name__ for m in kernel.moves]
     assert names[:5] == ["GibbsIndicators", "SplitMerge", "Sometimes", "SubtreeMove",
                          "ChainReversal"]

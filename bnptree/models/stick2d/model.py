@@ -88,6 +88,12 @@ class StickFigureModel:
         self.hyper = hyper
         self.missing = missing
 
+    @classmethod
+    def paper(cls, missing: str = "marginalize", **overrides) -> StickFigureModel:
+        """The paper's model, named (:meth:`StickHyperparameters.paper`: scales fixed at 1,
+        the root at the origin), with any fields overridden."""
+        return cls(StickHyperparameters.paper(**overrides), missing=missing)
+
     def __repr__(self) -> str:
         return f"StickFigureModel({self.hyper!r}, missing={self.missing!r})"
 
