@@ -72,3 +72,52 @@ def test_bad_c3d_files_and_options(tmp_path):
         write_c3d(tmp_path / "x.c3d", np.zeros((3, 4, 2)))
     # the BVH reader's markers are 2-D; a 3-D array is what C3D holds
     assert load_bvh(WALK, normalize=False).positions.shape[-1] == 2
+
+
+REAL = os.path.join(SHARED, "data", "walks", "cmu_07_01.c3d")
+
+
+def test_ezc3d_and_the_c3d_package_read_the_real_recording_alike():
+    a = read_c3d_points(REAL, backend="ezc3d")
+    b = read_c3d_points(REAL, backend="c3d")
+    assert a[0].shape == b[0].shape == (41, 316, 3)
+    np.testing.assert_allclose(a[0], b[0], rtol=0, atol=1e-3, equal_nan=True)
+    assert a[1] == b[1] and a[2] == b[2] == 120.0
+    assert load_c3d(REAL).units == "mm"
+    with pytest.raises(ValueError, match="backend"):
+        load_c3d(REAL, backend="vicon")
+
+
+def _plug_in_gait_like(path):
+    """A C3D file whose points are 3 markers and 3 model outputs, as Plug-in Gait writes
+    them: the outputs' labels listed under POINT:ANGLES, POINT:FORCES and POINT:POWERS."""
+    import ezc3d
+
+    c = ezc3d.c3d()
+    labels = ["LASI", "LKneeAngles", "RASI", "LHipForce", "LTOE", "LAnklePower"]
+    c["parameters"]["POINT"]["RATE"]["value"] = [100.0]
+    c["parameters"]["POINT"]["LABELS"]["value"] = tuple(labels)
+    c.add_parameter("POINT", "ANGLES", ["LKneeAngles"])
+    c.add_parameter("POINT", "FORCES", ["LHipForce"])
+    c.add_parameter("POINT", "POWERS", ["LAnklePower"])
+    rng = np.random.default_rng(0)
+    pts = np.ones((4, 6, 8))
+    pts[:3] = rng.normal(size=(3, 6, 8)) * 100 + 500
+    c["data"]["points"] = pts
+    c.write(str(path))
+    return labels
+
+
+@pytest.mark.parametrize("backend", ["ezc3d", "c3d"])
+def test_model_outputs_stored_as_points_are_left_out(tmp_path, backend):
+    path = tmp_path / "pig.c3d"
+    labels = _plug_in_gait_like(path)
+    data = load_c3d(path, plane="xz", n_frames=None, backend=backend)
+    assert data.names == ["LASI", "RASI", "LTOE"]
+    kept = load_c3d(path, plane="xz", n_frames=None, backend=backend, outputs=True)
+    assert kept.names == labels
+    # the markers kept are the file's markers, not shifted rows
+    raw = load_c3d(path, plane="xz", n_frames=None, backend=backend, normalize=False)
+    full = load_c3d(path, plane="xz", n_frames=None, backend=backend, normalize=False,
+                    outputs=True)
+    np.testing.assert_allclose(raw.positions, full.positions[[0, 2, 4]], rtol=1e-6)
