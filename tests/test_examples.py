@@ -10,7 +10,7 @@ import pytest
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples")
 
 
-def _custom_move(out):
+def _custom_move(out, cwd):
     # the user's move passes its Geweke test and the broken copy fails it
     good, bad = (float(v) for v in re.search(r"the move ([\d.]+), the broken copy ([\d.]+)",
                                               out).groups())
@@ -18,7 +18,7 @@ def _custom_move(out):
     assert "lambda: posterior mean" in out
 
 
-def _toy_model(out):
+def _toy_model(out, cwd):
     # the user's model: its default kernel passes the Geweke test and the fit finds the
     # simulated number of clusters
     assert float(re.search(r"max \|z\| = ([\d.]+)", out).group(1)) < 4.0, out
@@ -27,13 +27,13 @@ def _toy_model(out):
     assert abs(float(mean) - int(true)) < 1.0, out
 
 
-def _custom_schedule(out):
+def _custom_schedule(out, cwd):
     # what was learned, and no counts of picks a move cannot propose
     assert "posterior P(K = k)" in out and "adjusted Rand index" in out, out
     assert "invalid" not in out, out
 
 
-def _tree_clustering(out):
+def _tree_clustering(out, cwd):
     # a hierarchy: nodes under nodes, and both levels of the truth recovered
     assert "\n  - node" in out, out
     for level in ("six subgroups", "two groups"):
@@ -41,17 +41,28 @@ def _tree_clustering(out):
         assert ari > 0.9, out
 
 
+def _walker(out, cwd):
+    # the limbs scored from the marker names, and the paper's Figs. 7 and 11 written
+    for limb in ("left arm", "right arm", "left leg", "right leg"):
+        assert f"{limb}: a stick of its own in" in out, out
+    assert "occluded walker:" in out and "imputed with RMSE" in out, out
+    for name in ("fig7_samples.png", "fig7_density.png", "fig11_occluded.png"):
+        assert os.path.getsize(os.path.join(cwd, "walker-figures", name)) > 10_000, name
+
+
 CHECKS = {"custom_move.py": _custom_move, "toy_model.py": _toy_model,
-          "custom_schedule.py": _custom_schedule, "tree_clustering.py": _tree_clustering}
+          "custom_schedule.py": _custom_schedule, "tree_clustering.py": _tree_clustering,
+          "walker.py": _walker}
 
 
 @pytest.mark.parametrize("script", sorted(f for f in os.listdir(EXAMPLES) if f.endswith(".py")))
-def test_example_runs(script):
+def test_example_runs(script, tmp_path):
+    # (in a scratch folder: an example may write figures where it runs)
     r = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), "--fast"],
-                       capture_output=True, text=True, timeout=600)
+                       capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.strip()
-    CHECKS.get(script, lambda out: None)(r.stdout)
+    CHECKS.get(script, lambda out, cwd: None)(r.stdout, str(tmp_path))
 
 
 @pytest.mark.parametrize("script", ["custom_move.py", "toy_model.py"])
