@@ -285,3 +285,24 @@ def test_sampling_with_progress_into_a_pipe(tmp_path):
     assert r.returncode == 0, r.stderr
     progress = [ln for ln in r.stderr.splitlines() if ln.startswith("chain 0:")]
     assert len(progress) == 10 and "\r" not in r.stderr
+
+
+def test_learned_scales_are_held_for_the_first_half_of_the_warm_up(tmp_path):
+    # the stick model's warmup_kernel (StagedWarmUp): without the scales move for tune // 2
+    # sweeps, then the default kernel; an explicit kernel runs as given from the start
+    model = StickFigureModel(scale_prior=(2.0, 2.0))
+    data, _ = articulated_arm(seed=0)
+    args = dict(draws=3, tune=8, chains=1, seed=1, progress=False)
+    rec = bnptree.sample(model, data, checkpoint=str(tmp_path / "run"), **args).records[0]
+    omega = rec.scalar["omega"]
+    scales = rec.move_names.index("scales")
+    assert np.all(omega[:4] == omega[0]) and np.all(rec.counts[:4, scales, 0] == 0)
+    assert np.all(omega[4:] != omega[0]) and np.all(rec.counts[4:, scales, 0] == 2)
+    given = bnptree.sample(model, data, model.default_kernel(), **args).records[0]
+    assert given.scalar["omega"][0] != omega[0]
+    # resuming keeps the staged warm-up: the same draws as an uninterrupted longer run
+    resumed = bnptree.resume(str(tmp_path / "run"), draws=5, progress=False)
+    longer = bnptree.sample(model, data, **dict(args, draws=5))
+    same(resumed, longer)
+    # the paper's model has no staged warm-up
+    assert StickFigureModel.paper().warmup_kernel() is None

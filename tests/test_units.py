@@ -54,21 +54,33 @@ def test_the_anchor_starts_at_the_marker_that_moves_least():
 @pytest.mark.slow
 def test_the_arm_in_any_units_gives_the_true_chain():
     # raw positions in other units, turned and moved, neither centred nor rescaled; 4 chains
+    from collections import Counter
+
     from bnptree.core.tree import canonical_form
     from bnptree.diagnostics import adjusted_rand_index
 
     _, truth = articulated_arm(seed=0)
+    true = canonical_form(truth.parents, truth.indicators)
     lengths = {}
     for scale in (0.01, 1.0, 1000.0):
         data = _arm(scale)
         trace = bnptree.sample(UNIT_FREE, data, draws=100, tune=150, chains=4, seed=1,
                                progress=False)
+        trees = Counter(canonical_form(s.parents, s.indicators)
+                        for c in range(4) for s in trace.states(c))
+        # the most frequent tree over the kept draws is the true chain, in half of them
+        (top, n), = trees.most_common(1)
+        assert top == true and n >= 0.5 * trace.n_draws * 4, (scale, trees.most_common(3))
+        # the highest-density draw segments the markers as the truth does (it may cut a
+        # stick in two: docs/model.md section 8)
         best = trace.map_state()
         best = best[0] if isinstance(best, tuple) else best
-        assert canonical_form(best.parents, best.indicators) == canonical_form(
-            truth.parents, truth.indicators), scale
         assert adjusted_rand_index(data.labels, best.indicators) >= 0.95
-        lengths[scale] = np.sort(best.lengths[1:]) / scale
-    # the lengths in the file's units are the same at every scale
-    np.testing.assert_allclose(lengths[0.01], lengths[1.0], rtol=1e-6)
-    np.testing.assert_allclose(lengths[1000.0], lengths[1.0], rtol=1e-6)
+        on_true = [np.sort(s.lengths[1:]) / scale for c in range(4) for s in trace.states(c)
+                   if canonical_form(s.parents, s.indicators) == true]
+        lengths[scale] = (np.mean(on_true, axis=0), np.std(on_true, axis=0))
+    # the lengths in the file's units agree across scales within their posterior sd (the
+    # chains are the same up to rounding, which long runs can amplify into other draws)
+    for scale in (0.01, 1000.0):
+        (m, sd), (m1, sd1) = lengths[scale], lengths[1.0]
+        assert np.all(np.abs(m - m1) <= np.maximum(sd, sd1)), (scale, m, m1, sd1)

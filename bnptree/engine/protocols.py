@@ -156,6 +156,17 @@ class Flippable(Protocol):
 
 
 @runtime_checkable
+class StagedWarmUp(Protocol):
+    """A model whose default run starts with another kernel: ``warmup_kernel()`` is a move
+    (or None) that :func:`bnptree.sample` runs for the first half of the warm-up sweeps
+    before the default kernel (the stick model: the scales held at their start while a
+    first tree forms). Warm-up draws are discarded, so this changes where the kept chain
+    starts, not what it samples."""
+
+    def warmup_kernel(self) -> Any: ...
+
+
+@runtime_checkable
 class VectorParameters(Protocol):
     """The continuous parameters of a fixed tree as one vector (the emcee cross-check)."""
 

@@ -19,7 +19,7 @@ import numpy as np
 from ..core import backend
 from ..core.checks import check_int
 from ..engine.kernel import as_move
-from ..engine.protocols import Compiled, Observations, TreeModel
+from ..engine.protocols import Compiled, Observations, StagedWarmUp, TreeModel
 from ..engine.schedule import default_kernel
 from .progress import progress_bar
 from .record import ChainRecord, RecordBuilder
@@ -49,6 +49,7 @@ class _ChainJob:
     every: int
     progress: bool
     blas_threads: int | None = 1
+    warmup: object = None  # the kernel of the first tune // 2 sweeps (None: ``kernel``)
 
 
 def _initial_state(model, data, init, rng):
@@ -75,7 +76,8 @@ def _run_chain(job: _ChainJob):
             job.total, f"chain {job.chain}", enabled=job.progress, position=job.chain,
             initial=job.start) as bar:
         for t in range(job.start, job.total):
-            state, info = kernel.step(state, model, data, rng)
+            move = job.warmup if job.warmup is not None and t < job.tune // 2 else kernel
+            state, info = move.step(state, model, data, rng)
             lp = model.log_joint(state, data)
             loglik = float(np.sum(model.log_lik_data(state, data)))
             builder.add(state, lp, loglik, info, warmup=t < job.tune)
@@ -149,7 +151,9 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
     data : MarkerData
         The observations.
     kernel : move, optional
-        Any move or combinator (default: ``default_kernel(model)``).
+        Any move or combinator (default: ``default_kernel(model)``, after the model's
+        ``warmup_kernel()`` for the first half of the warm-up when it has one,
+        :class:`~bnptree.engine.protocols.StagedWarmUp`).
     draws, tune : int
         Kept draws per chain, and warm-up draws before them (kept in the store, flagged).
     chains : int
@@ -195,6 +199,9 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
     if not isinstance(data, Observations):
         raise ValueError(f"data must be MarkerData (or the model's data type), got "
                          f"{type(data)!r}")
+    warmup = None
+    if kernel is None and isinstance(model, StagedWarmUp):
+        warmup = model.warmup_kernel()
     kernel = default_kernel(model) if kernel is None else as_move(kernel)
     if not isinstance(init, str):
         _initial_state(model, data, init, None)
@@ -208,7 +215,8 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
         if os.path.exists(os.path.join(checkpoint, "run.pkl")):
             raise ValueError(f"{checkpoint} already holds a run; use bnptree.resume() or "
                              "choose another directory")
-        write_run(checkpoint, {"model": model, "data": data, "kernel": kernel, "init": init,
+        write_run(checkpoint, {"model": model, "data": data, "kernel": kernel,
+                               "warmup": warmup, "init": init,
                                "settings": settings, "children": children,
                                "state_class": (model.state_class.__module__,
                                                model.state_class.__qualname__)})
@@ -216,7 +224,7 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
                       tune=tune, start=0, state=None, init=init,
                       rng_state=np.random.default_rng(children[c]).bit_generator.state,
                       checkpoint=checkpoint, every=every, progress=progress,
-                      blas_threads=blas_threads)
+                      blas_threads=blas_threads, warmup=warmup)
             for c in range(chains)]
     records = _run(jobs, executor, cores)
     return Trace(records, model, data, model.state_class, settings)
@@ -256,7 +264,8 @@ def resume(path: str, draws: int, *, progress: bool = True, executor=None,
                               kernel=run["kernel"], total=max(total, done), tune=st["tune"],
                               start=done, state=state, init=run["init"], rng_state=rng_state,
                               checkpoint=path, every=st["checkpoint_every"],
-                              progress=progress, blas_threads=blas_threads))
+                              progress=progress, blas_threads=blas_threads,
+                              warmup=run.get("warmup")))
     todo = [j for j in jobs if j.start < j.total]
     new = dict(zip([j.chain for j in todo], _run(todo, executor, cores), strict=True))
     records = []

@@ -193,6 +193,15 @@ class StickFigureModel:
                Growth()]
         return [Impute(), *out] if self.missing == "impute" else out
 
+    def warmup_kernel(self) -> Sequence | None:
+        """With learned scales, the default kernel without the scales move: ``sample``
+        runs it for the first half of the warm-up, so that a first tree forms at the
+        scales' data-derived start before they move (docs/model.md section 8); None in the
+        paper's model."""
+        if not self.hyper.learns_scale:
+            return None
+        return Sequence(*(m for m in self.default_kernel().moves if not isinstance(m, Scales)))
+
     def default_kernel(self) -> Sequence:
         """The structure moves (:func:`~bnptree.engine.schedule.structure_moves`), chain
         reversal included, then every parameter move."""
