@@ -107,6 +107,28 @@ def test_fit_summary_and_plot_end_to_end(arm_file, tmp_path):
     assert not (tmp_path / "figs" / "diagnostics.png").exists()
 
 
+def test_fit_with_the_unit_free_model(tmp_path):
+    # the arm in millimetres, as recorded (no centring, no rescale), through --model
+    import numpy as np
+
+    from bnptree.data import articulated_arm
+
+    data, _ = articulated_arm(seed=0)
+    path = tmp_path / "arm_mm.npz"
+    np.savez(path, positions=1000 * data.positions)
+    out = tmp_path / "free"
+    r = run("fit", str(path), "--model", "stick2d-free", "--option", "centre=none",
+            "--option", "scale=1", "--draws", "4", "--tune", "4", "--chains", "1",
+            "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert "scales" in r.stdout and "anchor" in r.stdout  # their moves ran
+    # stick lengths come out in the file's units (the arm's sticks are about 600 mm)
+    import re
+
+    lengths = [float(v) for v in re.findall(r"length ([\d.]+)", r.stdout)]
+    assert lengths and all(100 < v < 3000 for v in lengths), r.stdout
+
+
 @pytest.mark.parametrize("args, words", [
     (("fit", "no-such-file.npz"), "no such file"),
     (("fit", "README.md"), "format"),
@@ -138,7 +160,7 @@ def test_rhat_text_for_stuck_chains():
 def test_fit_lists_models_and_formats_from_their_registries(arm_file):
     r = run("fit", "--help")
     assert r.returncode == 0
-    assert "--model {stick2d}" in r.stdout
+    assert "--model {stick2d,stick2d-free}" in r.stdout
     for name in ("bvh", "c3d", "csv", "hopkins", "npz", "trc"):
         assert f"{name} (." in r.stdout, name
     # a reader option the format does not take names the format's options

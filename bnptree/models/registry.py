@@ -7,7 +7,12 @@ import importlib
 
 __all__ = ["MARKER_MODELS", "make_model"]
 
-MARKER_MODELS = {"stick2d": ("bnptree.models.stick2d", "StickFigureModel")}
+# name -> (module, factory): a class or a "Class.method" that builds the model
+MARKER_MODELS = {
+    "stick2d": ("bnptree.models.stick2d", "StickFigureModel"),
+    # learned scales and anchor (docs/model.md section 8): for data in their own units
+    "stick2d-free": ("bnptree.models.stick2d", "StickFigureModel.unit_free"),
+}
 
 
 def make_model(name: str, **options):
@@ -15,5 +20,8 @@ def make_model(name: str, **options):
     if name not in MARKER_MODELS:
         raise ValueError(f"unknown model {name!r}; models of marker data: "
                          f"{', '.join(MARKER_MODELS)}")
-    module, cls = MARKER_MODELS[name]
-    return getattr(importlib.import_module(module), cls)(**options)
+    module, path = MARKER_MODELS[name]
+    factory = importlib.import_module(module)
+    for part in path.split("."):
+        factory = getattr(factory, part)
+    return factory(**options)

@@ -30,7 +30,7 @@ from ...engine.schedule import structure_moves
 from . import attachment, base, fits, likelihood, scan, simulate, summaries, warmup
 from . import updates as U
 from .conditionals import s_yh_log_conditional
-from .hyper import StickHyperparameters
+from .hyper import VAGUE_SCALE_PRIOR, StickHyperparameters
 from .moves import (
     Anchor,
     Impute,
@@ -93,6 +93,13 @@ class StickFigureModel:
         """The paper's model, named (:meth:`StickHyperparameters.paper`: scales fixed at 1,
         the root at the origin), with any fields overridden."""
         return cls(StickHyperparameters.paper(**overrides), missing=missing)
+
+    @classmethod
+    def unit_free(cls, missing: str = "marginalize", **overrides) -> StickFigureModel:
+        """The model with learned scales and anchor under vague priors (docs/model.md
+        section 8): free of the data's units and placement, for positions as recorded."""
+        return cls(StickHyperparameters(**{"scale_prior": VAGUE_SCALE_PRIOR,
+                                           "anchor_sd": 1e6, **overrides}), missing=missing)
 
     def __repr__(self) -> str:
         return f"StickFigureModel({self.hyper!r}, missing={self.missing!r})"
