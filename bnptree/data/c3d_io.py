@@ -4,7 +4,6 @@ reader to MarkerData through ezc3d, the biomechanics community's C3D library (or
 
 from __future__ import annotations
 
-import os
 import warnings
 
 import numpy as np
@@ -51,9 +50,7 @@ def read_c3d(path, backend: str | None = None):
         raise ValueError(f"backend must be 'ezc3d' or 'c3d', got {backend!r}")
     try:
         out = _read_ezc3d(path) if backend == "ezc3d" else _read_c3d_package(path)
-    except ValueError:
-        raise
-    except Exception as exc:  # struct.error, RuntimeError and friends from a damaged file
+    except Exception as exc:  # OSError, struct.error and friends from a missing or damaged file
         raise ValueError(f"{path}: not a readable C3D file ({type(exc).__name__}: {exc})"
                          ) from None
     xyz, names, rate, outputs, units = out
@@ -67,8 +64,6 @@ def read_c3d(path, backend: str | None = None):
 def _read_ezc3d(path):
     import ezc3d
 
-    if not os.path.isfile(path):
-        raise FileNotFoundError(path)
     c = ezc3d.c3d(str(path))
     P = c["parameters"]["POINT"]
     names = [str(n).strip() for n in P["LABELS"]["value"]]
@@ -88,26 +83,21 @@ def _read_ezc3d(path):
 
 def _read_c3d_package(path):
     c3d = _c3d()
-    try:
-        with open(path, "rb") as fh, warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            reader = c3d.Reader(fh)
-            names = [str(n).strip() for n in reader.point_labels]
-            rate = float(reader.point_rate)
-            outputs = set()
-            for g in MODEL_OUTPUTS:
-                param = reader.get(f"POINT:{g}")
-                if param is not None:
-                    outputs |= {str(v).strip() for v in param.string_array}
-            units_param = reader.get("POINT:UNITS")
-            units = units_param.string_value.strip() if units_param is not None else None
-            frames = [p for _, p, _ in reader.read_frames(copy=True)]
-    except (OSError, ValueError, KeyError, IndexError, EOFError, AssertionError) as exc:
-        if isinstance(exc, FileNotFoundError):
-            raise
-        raise ValueError(f"{path}: not a readable C3D file ({exc})") from None
-    if not frames:
-        raise ValueError(f"{path}: the file has no frames")
+    with open(path, "rb") as fh, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        reader = c3d.Reader(fh)
+        names = [str(n).strip() for n in reader.point_labels]
+        rate = float(reader.point_rate)
+        outputs = set()
+        for g in MODEL_OUTPUTS:
+            param = reader.get(f"POINT:{g}")
+            if param is not None:
+                outputs |= {str(v).strip() for v in param.string_array}
+        units_param = reader.get("POINT:UNITS")
+        units = units_param.string_value.strip() if units_param is not None else None
+        frames = [p for _, p, _ in reader.read_frames(copy=True)]
+    if not frames:  # read_c3d reports it
+        return np.zeros((len(names), 0, 3)), names, rate, outputs, units
     pts = np.stack(frames, axis=1)  # (I, F, 5): x, y, z, residual, cameras
     xyz = pts[..., :3].astype(float)
     xyz[pts[..., 3] < 0] = np.nan
