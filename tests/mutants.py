@@ -6,6 +6,7 @@ import numpy as np
 from bnptree.engine.move import MoveInfo
 from bnptree.engine.moves import GibbsIndicators, NeighbourSplitMerge, SplitMerge
 from bnptree.engine.restricted import LOG_SPLIT_TYPE
+from bnptree.models.stick2d.conditionals import anchor_conditional
 from bnptree.models.stick2d.moves import Anchor, Rotations, Scales
 
 
@@ -62,11 +63,7 @@ class AnchorWithoutFrames(Anchor):
     frame (s_0T |H_0| instead of s_0T |H_0| F): its mean is right, its spread too wide."""
 
     def step(self, state, model, data, rng):
-        kids = np.flatnonzero(state.parents == 0)
-        F = state.T.shape[1]
-        s0 = float(state.s_T[0])
-        prec = model.hyper.anchor_sd ** -2 + s0 * kids.size * F
-        mean = s0 * state.T[kids].sum(axis=(0, 1)) / prec
+        mean, prec = anchor_conditional(model, state)
         T = np.array(state.T)
-        T[0] = mean + rng.standard_normal(2) / np.sqrt(prec / F)
+        T[0] = mean + rng.standard_normal(2) / np.sqrt(prec / state.T.shape[1])
         return state.replace(T=T), MoveInfo.single(self.name, 1, 1)

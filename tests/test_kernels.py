@@ -17,6 +17,7 @@ from bnptree.core.vonmises import vonmises_sample
 from bnptree.data import articulated_arm, occlude
 from bnptree.models.stick2d import base, scan
 from bnptree.models.stick2d.fits import fit_sticks
+from bnptree.models.stick2d.hyper import VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR
 
 
 # -- the von Mises sampler ---------------------------------------------------------------
@@ -198,6 +199,11 @@ def test_allocation_kernel_is_its_oracle(seed):
     assert ta == pytest.approx(la, rel=1e-11) and tb == pytest.approx(la, rel=1e-11)
 
 
+def _random_parents(rng, K):
+    """A random tree of K nodes in tree order (each node's parent drawn among those before)."""
+    return np.array([-1] + [int(rng.integers(k)) for k in range(1, K + 1)])
+
+
 def test_reduced_weights_kernel_is_its_oracle():
     from bnptree.core.prior import TreePrior
 
@@ -205,7 +211,7 @@ def test_reduced_weights_kernel_is_its_oracle():
     prior = TreePrior(1.7)
     for _ in range(20):
         K = int(rng.integers(1, 9))
-        parents = np.array([-1] + [int(rng.integers(k)) for k in range(1, K + 1)])
+        parents = _random_parents(rng, K)
         perm = np.concatenate([[0], 1 + rng.permutation(K)])  # labels not in tree order
         inv = np.argsort(perm)
         parents = np.where(parents[inv] < 0, -1, perm[np.maximum(parents[inv], 0)])
@@ -266,7 +272,8 @@ def _dispatchers():
 
 
 @pytest.mark.parametrize("options", [dict(missing="marginalize"), dict(missing="impute"),
-                                     dict(scale_prior=(0.01, 1e-12), anchor_sd=1e6)])
+                                     dict(scale_prior=VAGUE_SCALE_PRIOR,
+                                          anchor_sd=VAGUE_ANCHOR_SD)])
 def test_warm_up_compiles_what_a_run_uses(options):
     # (the last: vague scale and anchor priors, whose draws the warm-up must not use)
     model = bnptree.StickFigureModel.paper(**options)
@@ -299,7 +306,7 @@ def test_tree_prior_kernel_is_its_oracle_and_still_validates():
     prior = TreePrior(0.8)
     for _ in range(20):
         K = int(rng.integers(0, 7))
-        parents = np.array([-1] + [int(rng.integers(k)) for k in range(1, K + 1)])
+        parents = _random_parents(rng, K)
         c = rng.integers(1, K + 1, 12) if K else np.zeros(0, dtype=np.int64)
         c[:K] = np.arange(1, K + 1)  # every node holds a datum
         a, b = _both(prior.log_prob, parents, c)

@@ -6,9 +6,8 @@ import pytest
 
 import bnptree
 from bnptree.data import articulated_arm
-from bnptree.models.stick2d.hyper import VAGUE_SCALE_PRIOR
 
-UNIT_FREE = bnptree.StickFigureModel(scale_prior=VAGUE_SCALE_PRIOR, anchor_sd=1e6)
+UNIT_FREE = bnptree.StickFigureModel.unit_free()
 
 
 def _arm(scale):

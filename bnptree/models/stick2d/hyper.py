@@ -7,10 +7,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["VAGUE_SCALE_PRIOR", "Rates", "StickHyperparameters", "rates"]
+__all__ = ["VAGUE_ANCHOR_SD", "VAGUE_SCALE_PRIOR", "Rates", "StickHyperparameters", "rates"]
 
 # a Gamma(shape, rate) prior of omega and nu that is about log-uniform from 1e-12 to 1e12
 VAGUE_SCALE_PRIOR = (0.01, 1e-12)
+# the sd of a N(0, sd^2 I) anchor prior that is flat over any recording's extent
+VAGUE_ANCHOR_SD = 1e6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,8 +75,9 @@ class StickHyperparameters:
             object.__setattr__(self, "a_0T", self.a_sT)
         if self.b_0T is None:
             object.__setattr__(self, "b_0T", self.b_sT)
+        optional = ("anchor_sd",) if self.anchor_sd is not None else ()
         for name in ("a_sx", "b_sx", "a_syh", "b_syh", "a_syv", "b_syv", "a_sT", "b_sT",
-                     "a_0T", "b_0T", "growth"):
+                     "a_0T", "b_0T", "growth", *optional):
             v = getattr(self, name)
             if not (isinstance(v, int | float | np.floating | np.integer) and np.isfinite(v)
                     and v > 0):
@@ -99,12 +102,6 @@ class StickHyperparameters:
                 raise ValueError("scale_prior must be None or a (shape, rate) pair of positive "
                                  f"numbers, got {self.scale_prior!r}")
             object.__setattr__(self, "scale_prior", (float(sp[0]), float(sp[1])))
-        if self.anchor_sd is not None:
-            v = self.anchor_sd
-            if not (isinstance(v, int | float | np.floating | np.integer) and np.isfinite(v)
-                    and v > 0):
-                raise ValueError(f"anchor_sd must be None or a positive finite number, got {v!r}")
-            object.__setattr__(self, "anchor_sd", float(v))
 
 
 class Rates(NamedTuple):

@@ -30,7 +30,7 @@ from ...engine.schedule import structure_moves
 from . import attachment, base, fits, likelihood, scan, simulate, summaries, warmup
 from . import updates as U
 from .conditionals import s_yh_log_conditional
-from .hyper import VAGUE_SCALE_PRIOR, StickHyperparameters
+from .hyper import VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR, StickHyperparameters
 from .moves import (
     Anchor,
     Impute,
@@ -99,7 +99,8 @@ class StickFigureModel:
         """The model with learned scales and anchor under vague priors (docs/model.md
         section 8): free of the data's units and placement, for positions as recorded."""
         return cls(StickHyperparameters(**{"scale_prior": VAGUE_SCALE_PRIOR,
-                                           "anchor_sd": 1e6, **overrides}), missing=missing)
+                                           "anchor_sd": VAGUE_ANCHOR_SD, **overrides}),
+                   missing=missing)
 
     def __repr__(self) -> str:
         return f"StickFigureModel({self.hyper!r}, missing={self.missing!r})"
