@@ -1,0 +1,241 @@
+"""The matrix Fisher distribution on SO(3) (docs/model.md section 10): density
+``exp(tr(F^T R)) / c(F)`` with respect to the uniform (Haar) probability measure.
+
+``c(F)`` depends only on F's proper singular values ``s`` (``F = U diag(s) V^T`` with U, V
+rotations, the last value carrying the sign of det F) and is the one-dimensional integral
+
+    c(s) = int_{-1}^{1} 1/2 I0((s1 - s2)(1 - u) / 2) I0((s1 + s2)(1 + u) / 2) exp(s3 u) du,
+
+computed here on the log scale with exponentially scaled Bessel functions and Gauss-Legendre
+panels that halve towards both ends of the interval, where the integrand concentrates at
+large s. Draws go through unit quaternions: with R = U R(q) V^T, ``tr(F^T R)`` is the
+diagonal quadratic form ``sum_j c_j q_j^2`` in q, a Bingham distribution on the 3-sphere,
+sampled exactly by rejection from an angular central Gaussian envelope (Kent, Ganeiber &
+Mardia 2013). Both are compiled kernels; draws take normals and uniforms from the caller's
+``numpy.random.Generator``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .special import i0e1
+
+__all__ = ["bingham_coefficients", "matrix_fisher_logpdf", "matrix_fisher_sample",
+           "mf_draw", "mf_log_normaliser", "mf_log_normaliser_s", "proper_svd",
+           "quaternion_to_rotation", "rotation_angle"]
+
+# 8-point Gauss-Legendre nodes and weights on [-1, 1]
+_GL_X = np.array([-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
+                  -0.1834346424956498, 0.1834346424956498, 0.5255324099163290,
+                  0.7966664774136267, 0.9602898564975363])
+_GL_W = np.array([0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
+                  0.3626837833783620, 0.3626837833783620, 0.3137066458778873,
+                  0.2223810344533745, 0.1012285362903763])
+_PANELS = 60  # panels per half of [-1, 1], halving towards its end: down to 2**-60
+
+
+@njit(cache=True)
+def _reduced(u, a, b, s3, top):
+    """The integrand of c(s) times exp(-top), with ``a = |s1 - s2| / 2``, ``b = |s1 + s2| / 2``."""
+    p = a * (1.0 - u)
+    q = b * (1.0 + u)
+    return 0.5 * i0e1(p) * i0e1(q) * math.exp(p + q + s3 * u - top)
+
+
+@njit(cache=True)
+def _half(a, b, s3, top, end, scale):
+    """The integral over the half of [-1, 1] next to ``end`` (+1 or -1), in panels
+    [2^-(k+1), 2^-k] of the distance to the end, stopping where they no longer matter
+    (width below 1e-3 of the integrand's narrowest scale ``scale``)."""
+    total = 0.0
+    hi = 1.0
+    for _ in range(_PANELS):
+        lo = 0.5 * hi
+        last = hi < 1e-3 * scale
+        if last:
+            lo = 0.0
+        half = 0.5 * (hi - lo)
+        mid = 0.5 * (hi + lo)
+        for n in range(_GL_X.size):
+            t = mid + half * _GL_X[n]
+            total += half * _GL_W[n] * _reduced(end * (1.0 - t), a, b, s3, top)
+        if last:
+            break
+        hi = lo
+    return total
+
+
+@njit(cache=True)
+def mf_log_normaliser_s(s1, s2, s3):
+    """``log c(s)`` for proper singular values (any order and signs with an even number of
+    negatives give the same value), accurate from 0 to beyond 1e8."""
+    a = 0.5 * abs(s1 - s2)
+    b = 0.5 * abs(s1 + s2)
+    top = max(2.0 * b + s3, 2.0 * a - s3)  # the exponent's maximum, at u = 1 or u = -1
+    scale = 1.0 / (1.0 + a + b + abs(s3))
+    total = _half(a, b, s3, top, 1.0, scale) + _half(a, b, s3, top, -1.0, scale)
+    return top + math.log(total)
+
+
+@njit(cache=True)
+def proper_svd(F):
+    """``(U, s, V)`` with ``F = U diag(s) V^T``, U and V rotations (det +1), ``s[0] >= s[1]
+    >= |s[2]|`` and the sign of det F on ``s[2]``."""
+    U, s, Vt = np.linalg.svd(F)
+    V = Vt.T.copy()
+    du = np.linalg.det(U)
+    dv = np.linalg.det(V)
+    if du < 0.0:
+        U[:, 2] = -U[:, 2]
+    if dv < 0.0:
+        V[:, 2] = -V[:, 2]
+    out = s.copy()
+    if du * dv < 0.0:
+        out[2] = -out[2]
+    return U, out, V
+
+
+@njit(cache=True)
+def mf_log_normaliser(F):
+    """``log c(F)`` of a 3 x 3 matrix parameter."""
+    _, s, _ = proper_svd(np.ascontiguousarray(F))
+    return mf_log_normaliser_s(s[0], s[1], s[2])
+
+
+@njit(cache=True)
+def bingham_coefficients(s):
+    """The quaternion form's coefficients: ``tr(diag(s) R(q)) = sum_j c[j] q[j]^2`` for the
+    unit quaternion ``q = (w, x, y, z)``."""
+    c = np.empty(4)
+    c[0] = s[0] + s[1] + s[2]
+    c[1] = s[0] - s[1] - s[2]
+    c[2] = -s[0] + s[1] - s[2]
+    c[3] = -s[0] - s[1] + s[2]
+    return c
+
+
+@njit(cache=True)
+def quaternion_to_rotation(q):
+    """The rotation matrix of a unit quaternion ``(w, x, y, z)``."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    R = np.empty((3, 3))
+    R[0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    R[0, 1] = 2.0 * (x * y - w * z)
+    R[0, 2] = 2.0 * (x * z + w * y)
+    R[1, 0] = 2.0 * (x * y + w * z)
+    R[1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    R[1, 2] = 2.0 * (y * z - w * x)
+    R[2, 0] = 2.0 * (x * z - w * y)
+    R[2, 1] = 2.0 * (y * z + w * x)
+    R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return R
+
+
+@njit(cache=True)
+def _envelope_b(lam):
+    """The envelope's b in (0, 4]: the root of ``sum_j 1 / (b + 2 lam_j) = 1`` (Kent et al.
+    2013, q = 4), by bisection."""
+    lo, hi = 0.0, 4.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        v = 0.0
+        for j in range(4):
+            v += 1.0 / (mid + 2.0 * lam[j])
+        if v > 1.0:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo <= 1e-15 * hi:
+            break
+    return hi
+
+
+@njit(cache=True)
+def _bingham_draw(rng, c):
+    """A unit quaternion with density proportional to ``exp(sum_j c_j q_j^2)`` on S^3.
+
+    With ``lam = max(c) - c >= 0`` the target is ``exp(-t)``, ``t = sum lam_j q_j^2``; the
+    angular central Gaussian with ``Omega = I + 2 diag(lam) / b`` has density proportional
+    to ``(q^T Omega q)^-2 = (1 + 2 t / b)^-2``, and ``exp(-t) (1 + 2 t / b)^2`` is at most
+    ``exp(-(4 - b) / 2) (4 / b)^2`` (its maximum, at t = (4 - b) / 2), which bounds the ratio.
+    """
+    top = max(max(c[0], c[1]), max(c[2], c[3]))
+    lam = np.empty(4)
+    for j in range(4):
+        lam[j] = top - c[j]
+    b = _envelope_b(lam)
+    log_m = -0.5 * (4.0 - b) + 2.0 * math.log(4.0 / b)
+    q = np.empty(4)
+    while True:
+        norm2 = 0.0
+        for j in range(4):
+            q[j] = rng.standard_normal() / math.sqrt(1.0 + 2.0 * lam[j] / b)
+            norm2 += q[j] * q[j]
+        norm = math.sqrt(norm2)
+        t = 0.0
+        for j in range(4):
+            q[j] /= norm
+            t += lam[j] * q[j] * q[j]
+        log_ratio = -t + 2.0 * math.log1p(2.0 * t / b) - log_m
+        if math.log(rng.random()) <= log_ratio:
+            return q
+
+
+@njit(cache=True)
+def mf_draw(rng, F):
+    """One rotation from MF(F)."""
+    U, s, V = proper_svd(np.ascontiguousarray(F))
+    q = _bingham_draw(rng, bingham_coefficients(s))
+    return U @ quaternion_to_rotation(q) @ V.T
+
+
+@njit(cache=True)
+def _mf_fill(rng, F, out):
+    for n in range(F.shape[0]):
+        out[n] = mf_draw(rng, F[n])
+
+
+def _check_parameter(F) -> np.ndarray:
+    F = np.asarray(F, dtype=float)
+    if F.ndim < 2 or F.shape[-2:] != (3, 3):
+        raise ValueError(f"a matrix Fisher parameter is 3 x 3, got shape {F.shape}")
+    if not np.all(np.isfinite(F)):
+        raise ValueError("a matrix Fisher parameter must be finite")
+    return F
+
+
+def matrix_fisher_sample(F, rng: np.random.Generator, size=None) -> np.ndarray:
+    """Rotations from MF(F), F of shape (..., 3, 3) (broadcast with ``size``): an array of
+    shape (..., 3, 3), drawn in index order from ``rng``."""
+    F = _check_parameter(F)
+    shape = F.shape[:-2] if size is None else tuple(np.atleast_1d(size))
+    flat = np.ascontiguousarray(np.broadcast_to(F, shape + (3, 3)).reshape(-1, 3, 3))
+    out = np.empty_like(flat)
+    _mf_fill(rng, flat, out)
+    return out.reshape(shape + (3, 3))
+
+
+def matrix_fisher_logpdf(R, F) -> np.ndarray:
+    """``tr(F^T R) - log c(F)``, the log density with respect to the Haar probability
+    measure, broadcast over leading axes."""
+    F = _check_parameter(F)
+    R = np.asarray(R, dtype=float)
+    logc = np.vectorize(lambda *s: mf_log_normaliser_s(*s))(*np.moveaxis(
+        _proper_singular_values(F), -1, 0))
+    return np.einsum("...ab,...ab->...", F, R) - logc
+
+
+def _proper_singular_values(F) -> np.ndarray:
+    s = np.linalg.svd(F, compute_uv=False)
+    s[..., 2] *= np.sign(np.linalg.det(F)) + (np.linalg.det(F) == 0)
+    return s
+
+
+def rotation_angle(R) -> np.ndarray:
+    """The angle of each rotation (..., 3, 3), in [0, pi]."""
+    tr = np.einsum("...aa->...", np.asarray(R, dtype=float))
+    return np.arccos(np.clip(0.5 * (tr - 1.0), -1.0, 1.0))

@@ -1,0 +1,165 @@
+"""The matrix Fisher distribution on SO(3): its normalising constant against independent
+computations, its sampler against the density (docs/model.md section 10)."""
+
+import numpy as np
+import pytest
+from scipy import integrate, special, stats
+from scipy.spatial.transform import Rotation
+
+from bnptree.core import matrix_fisher as mf
+
+
+def reference_log_c(s1, s2, s3):
+    """The one-dimensional integral by adaptive quadrature, unscaled (moderate s only)."""
+    def f(u):
+        return (0.5 * special.i0((s1 - s2) * (1 - u) / 2) * special.i0((s1 + s2) * (1 + u) / 2)
+                * np.exp(s3 * u))
+    return np.log(integrate.quad(f, -1, 1, epsabs=0, epsrel=1e-13, limit=200)[0])
+
+
+def haar(n, seed):
+    return Rotation.random(n, random_state=seed).as_matrix()
+
+
+@pytest.mark.parametrize("s", [(1, 1, 1), (2, 0.5, -0.3), (3, 1, 0.2), (10, 5, -2),
+                               (50, 40, 30), (100, 1, -1), (0.01, 0, 0)])
+def test_log_normaliser_matches_quadrature(s):
+    assert mf.mf_log_normaliser_s(*s) == pytest.approx(reference_log_c(*s), rel=1e-12,
+                                                       abs=1e-13)
+
+
+def test_log_normaliser_is_the_haar_mean():
+    assert mf.mf_log_normaliser_s(0.0, 0.0, 0.0) == pytest.approx(0.0, abs=1e-14)
+    R = haar(2_000_000, 1)
+    for s in [(1, 1, 1), (2, 0.5, -0.3), (3, 1, 0.2)]:
+        v = np.exp(np.einsum("j,njj->n", np.array(s), R))
+        se = v.std() / v.mean() / np.sqrt(v.size)
+        assert abs(np.log(v.mean()) - mf.mf_log_normaliser_s(*s)) < 4 * se
+
+
+@pytest.mark.parametrize("k", [1e2, 1e4, 1e6, 1e8])
+def test_log_normaliser_at_large_concentration(k):
+    """Laplace's method at the mode: c(k, k, k) ~ e^{3k} / (sqrt(pi) (4 k)^{3/2}) (1 + O(1/k))."""
+    laplace = 3 * k - 0.5 * np.log(np.pi) - 1.5 * np.log(4 * k)
+    got = mf.mf_log_normaliser_s(k, k, k)
+    assert np.isfinite(got)
+    assert abs(got - laplace) < 0.3 / k + 1e-15 * 3 * k
+
+
+def test_log_normaliser_symmetries():
+    """Permutations and an even number of sign changes leave c unchanged (conjugation by
+    and multiplication with rotations), though the integral is not written symmetrically."""
+    s = (3.0, 2.0, 1.0)
+    want = mf.mf_log_normaliser_s(*s)
+    for p in [(1, 0, 2), (2, 1, 0), (0, 2, 1), (2, 0, 1)]:
+        assert mf.mf_log_normaliser_s(*(s[i] for i in p)) == pytest.approx(want, rel=1e-12)
+    for sign in [(-1, -1, 1), (-1, 1, -1), (1, -1, -1)]:
+        flipped = [a * b for a, b in zip(s, sign, strict=True)]
+        assert mf.mf_log_normaliser_s(*flipped) == pytest.approx(want, rel=1e-12)
+
+
+def test_proper_svd_and_general_parameter():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        F = rng.normal(size=(3, 3)) * 4
+        U, s, V = mf.proper_svd(F)
+        assert np.allclose(U @ np.diag(s) @ V.T, F, atol=1e-12)
+        assert np.linalg.det(U) == pytest.approx(1.0) and np.linalg.det(V) == pytest.approx(1.0)
+        assert s[0] >= s[1] >= abs(s[2]) and np.sign(s[2]) == np.sign(np.linalg.det(F))
+        assert mf.mf_log_normaliser(F) == pytest.approx(reference_log_c(*s), rel=1e-11)
+
+
+def test_logpdf_normalises():
+    F = np.array([[1.0, 0.5, 0.0], [-0.3, 2.0, 0.2], [0.1, 0.0, 0.7]])
+    R = haar(400_000, 2)
+    dens = np.exp(mf.matrix_fisher_logpdf(R, F))
+    assert dens.mean() == pytest.approx(1.0, abs=4 * dens.std() / np.sqrt(dens.size))
+
+
+def uniform_angle_cdf(w):
+    """The rotation angle of a Haar rotation has density (1 - cos w) / pi on [0, pi]."""
+    return (w - np.sin(w)) / np.pi
+
+
+def test_sampler_at_zero_is_haar():
+    R = mf.matrix_fisher_sample(np.zeros((3, 3)), np.random.default_rng(4), size=50_000)
+    assert stats.kstest(mf.rotation_angle(R), uniform_angle_cdf).pvalue > 1e-3
+    assert np.allclose(np.mean(R**2, axis=0), 1 / 3, atol=0.01)
+
+
+def diagonal_mean(s):
+    """E[R_jj] under MF(diag(s)) = d log c / d s_j (central differences)."""
+    g = np.empty(3)
+    for j in range(3):
+        h = 1e-5 * max(1.0, abs(s[j]))
+        e = np.zeros(3)
+        e[j] = h
+        g[j] = (mf.mf_log_normaliser_s(*(s + e)) - mf.mf_log_normaliser_s(*(s - e))) / (2 * h)
+    return g
+
+
+def diagonal_z(R, s):
+    """z-scores of the sample means of ``1 - R_jj`` against ``1 - d log c / d s_j``."""
+    one_minus = 1 - np.stack([R[:, j, j] for j in range(3)])
+    want = 1 - diagonal_mean(np.asarray(s, dtype=float))
+    return (one_minus.mean(axis=1) - want) / (one_minus.std(axis=1) / np.sqrt(R.shape[0]))
+
+
+CONCENTRATIONS = [(1e-8, 1e-8, 1e-8), (1, 1, 1), (2, 0.5, -0.3), (30, 5, 1), (1e3, 1e3, -1e3),
+                  (1e3, 10, 0), (1e6, 1e6, 1e6)]
+
+
+@pytest.mark.parametrize("s", CONCENTRATIONS)
+def test_sampler_mean_matches_the_normaliser(s):
+    R = mf.matrix_fisher_sample(np.diag(s), np.random.default_rng(5), size=40_000)
+    assert np.allclose(R @ np.swapaxes(R, 1, 2), np.eye(3), atol=1e-12)
+    assert np.allclose(np.linalg.det(R), 1.0, atol=1e-12)
+    z = diagonal_z(R, s)
+    assert np.all(np.abs(z) < 4.5), z
+    off = R[:, [0, 0, 1, 1, 2, 2], [1, 2, 0, 2, 0, 1]]
+    assert np.all(np.abs(off.mean(axis=0)) < 4.5 * off.std(axis=0) / np.sqrt(R.shape[0]) + 1e-12)
+
+
+def test_sampler_rotates_with_the_parameter():
+    """E[R] under MF(U S V^T) is U E_S[R] V^T; second moments against importance-weighted
+    Haar draws."""
+    rng = np.random.default_rng(6)
+    U, V = haar(2, 7)
+    s = np.array([2.0, 0.5, -0.3])
+    F = U @ np.diag(s) @ V.T
+    R = mf.matrix_fisher_sample(F, rng, size=60_000)
+    want = U @ np.diag(diagonal_mean(s)) @ V.T
+    se = R.std(axis=0) / np.sqrt(R.shape[0])
+    assert np.all(np.abs(R.mean(axis=0) - want) < 4.5 * se)
+    H = haar(400_000, 8)
+    w = np.exp(np.einsum("ab,nab->n", F, H) - mf.mf_log_normaliser(F))
+    m2 = np.einsum("n,nab->ab", w, H**2) / H.shape[0]
+    se2 = (R**2).std(axis=0) / np.sqrt(R.shape[0])
+    assert np.all(np.abs((R**2).mean(axis=0) - m2) < 4.5 * se2 + 0.005)
+
+
+def test_draws_follow_the_generator():
+    F = np.diag([5.0, 2.0, 1.0])
+    a = mf.matrix_fisher_sample(F, np.random.default_rng(9), size=10)
+    b = mf.matrix_fisher_sample(F, np.random.default_rng(9), size=10)
+    assert np.array_equal(a, b)
+    with pytest.raises(ValueError, match="3 x 3"):
+        mf.matrix_fisher_sample(np.eye(2), np.random.default_rng(0))
+    with pytest.raises(ValueError, match="finite"):
+        mf.matrix_fisher_sample(np.full((3, 3), np.nan), np.random.default_rng(0))
+
+
+def envelope_only(s, rng, n):
+    """A planted mutant: the angular central Gaussian envelope's draws, never rejected."""
+    c = np.asarray(mf.bingham_coefficients(np.asarray(s, dtype=float)))
+    lam = c.max() - c
+    b = mf._envelope_b(lam)
+    q = rng.standard_normal((n, 4)) / np.sqrt(1 + 2 * lam / b)
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    return np.stack([mf.quaternion_to_rotation(v) for v in q])
+
+
+@pytest.mark.parametrize("s", [(2, 0.5, -0.3), (30, 5, 1)])
+def test_mean_test_rejects_the_envelope(s):
+    z = diagonal_z(envelope_only(s, np.random.default_rng(10), 40_000), s)
+    assert np.max(np.abs(z)) > 8, z
