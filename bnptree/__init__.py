@@ -26,6 +26,7 @@ _PUBLIC = {
     "Trace": "bnptree.sampling",
     "TreePrior": "bnptree.core.prior",
     "default_kernel": "bnptree.engine.schedule",
+    "export_bvh": "bnptree.sampling",
     "load_trace": "bnptree.sampling",
     "parameter_kernel": "bnptree.engine.schedule",
     "resume": "bnptree.sampling",

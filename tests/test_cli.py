@@ -40,7 +40,7 @@ def test_help_for_every_subcommand():
     r = run("prior", "--help")
     assert r.returncode == 0 and "--growth" in r.stdout
     for cmd, flag in (("demo", "--fast"), ("fit", "--occlude"), ("summary", "trace"),
-                      ("plot", "--kind")):
+                      ("plot", "--kind"), ("export", "--units")):
         r = run(cmd, "--help")
         assert r.returncode == 0 and flag in r.stdout, cmd
 
@@ -105,6 +105,16 @@ def test_fit_summary_and_plot_end_to_end(arm_file, tmp_path):
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "figs" / "map_stick_figure.png").exists()
     assert not (tmp_path / "figs" / "diagnostics.png").exists()
+    # the MAP stick figure out as BVH: one joint per stick of the MAP tree
+    import bnptree
+
+    r = run("export", str(out), str(tmp_path / "map.bvh"))
+    assert r.returncode == 0, r.stderr
+    bvh = bnptree.data.read_bvh(tmp_path / "map.bvh")
+    best = bnptree.load_trace(str(out / "trace")).map_state()
+    assert sum(not n.endswith("_end") for n in bvh.names) == best.parents.size
+    r = run("export", str(out), str(tmp_path / "x.bvh"), "--chain", "0")
+    assert r.returncode == 2 and "both chain and draw" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_fit_with_the_unit_free_model(tmp_path):

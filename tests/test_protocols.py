@@ -11,6 +11,7 @@ from bnptree.engine import (
     LaunchVariants,
     Observations,
     Reattachable,
+    Skeletal,
     SplitMergeable,
     TreeModel,
     VectorParameters,
@@ -18,7 +19,7 @@ from bnptree.engine import (
 )
 
 CAPABILITIES = (SplitMergeable, LaunchVariants, LaunchRefinable, Reattachable, Flippable,
-                VectorParameters)
+                VectorParameters, Skeletal)
 
 
 def _toy():
@@ -37,7 +38,7 @@ def test_each_model_implements_its_protocols():
     assert all(isinstance(m, TreeModel) for m in (stick, gauss, toy))
     assert all(isinstance(stick, p) for p in CAPABILITIES)
     assert [isinstance(gauss, p) for p in CAPABILITIES] == [True, False, False, True, False,
-                                                            False]
+                                                            False, False]
     assert not any(isinstance(toy, p) for p in CAPABILITIES)
     assert not isinstance(object(), TreeModel)
 

@@ -154,6 +154,18 @@ def labels_text(trace, source: str) -> str:
         trace, labels, groups, exclusive).summary() + "\n"
 
 
+def cmd_export(args) -> int:
+    from ..sampling import export_bvh
+
+    trace = open_trace(args.trace)
+    try:
+        path = export_bvh(trace, args.bvh, chain=args.chain, draw=args.draw, units=args.units)
+    except ValueError as err:
+        raise UserError(str(err)) from None
+    print(f"wrote {path}")
+    return 0
+
+
 def cmd_plot(args) -> int:
 
     trace = open_trace(args.trace)

@@ -163,6 +163,23 @@ def build_parser() -> argparse.ArgumentParser:
                     "(default: TRACE/figures)")
     pl.set_defaults(func=commands.cmd_plot)
 
+    e = sub.add_parser(
+        "export",
+        help="write the fitted stick figure as a BVH file",
+        description="Write the maximum a posteriori draw of a trace (or --chain/--draw) as a "
+        "BVH file that animation tools open: one joint per stick, nested as the tree, with "
+        "offsets from the stick lengths and per-frame rotation (and position) channels "
+        "that reproduce every joint exactly.",
+    )
+    e.add_argument("trace", help="the --out directory of fit/demo, or its trace/ folder")
+    e.add_argument("bvh", help="the BVH file to write")
+    e.add_argument("--units", choices=("data", "model"), default="data",
+                   help="positions and lengths in the data's own units or the model's")
+    e.add_argument("--chain", type=_non_negative_int, default=None, help="chain of the draw")
+    e.add_argument("--draw", type=_non_negative_int, default=None,
+                   help="draw (after warm-up) to export instead of the MAP draw")
+    e.set_defaults(func=commands.cmd_export)
+
     b = sub.add_parser(
         "bench",
         help="time the moves and sweeps (one table)",

@@ -8,6 +8,7 @@ bar, which need the models, are imported on first use."""
 import importlib
 
 from .bvh import load_bvh, read_bvh
+from .bvh_write import write_bvh
 from .c3d_io import load_c3d, write_c3d
 from .loaders import load_csv, load_hopkins, load_npz
 from .registry import Format, format_of, formats, load, reader
@@ -18,7 +19,7 @@ _LAZY = {"articulated_arm": "synthetic", "bar_edges": "occlusion", "bar_mask": "
 
 __all__ = ["Format", "articulated_arm", "bar_edges", "bar_mask", "format_of", "formats", "load",
            "load_bvh", "load_c3d", "load_csv", "load_hopkins", "load_npz", "load_trc", "occlude",
-           "read_bvh", "read_trc", "reader", "write_c3d"]
+           "read_bvh", "read_trc", "reader", "write_bvh", "write_c3d"]
 
 
 def __getattr__(name):

@@ -28,6 +28,7 @@ __all__ = [
     "LaunchRefinable",
     "LaunchVariants",
     "Reattachable",
+    "Skeletal",
     "SplitMergeable",
     "TreeModel",
     "VectorParameters",
@@ -107,6 +108,15 @@ class TreeModel(Protocol):
     def trace_dims(self, data) -> dict[str, list[str]]: ...
 
     def describe_nodes(self, state, data) -> list[str]: ...
+
+
+@runtime_checkable
+class Skeletal(Protocol):
+    """A model whose states are stick figures with joints: ``skeleton(state, data, units)``
+    gives a :class:`~bnptree.core.skeleton.Skeleton` (for BVH export), in the data's own
+    units (``"data"``) or the model's (``"model"``)."""
+
+    def skeleton(self, state, data, units: str = "data") -> Any: ...
 
 
 @runtime_checkable

@@ -27,7 +27,7 @@ from ...engine.kernel import Sequence
 from ...engine.moves import Growth
 from ...engine.nodes import NodeArrays
 from ...engine.schedule import structure_moves
-from . import attachment, base, fits, likelihood, scan, simulate, summaries, warmup
+from . import attachment, base, fits, likelihood, scan, simulate, skeleton, summaries, warmup
 from . import updates as U
 from .conditionals import s_yh_log_conditional
 from .hyper import VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR, StickHyperparameters
@@ -291,3 +291,7 @@ class StickFigureModel:
     def from_vector(self, state, vector) -> tuple[StickState, float]:
         """Unpack a vector into a state; returns it and the log Jacobian."""
         return summaries.from_vector(self, state, vector)
+
+    def skeleton(self, state, data: MarkerData, units: str = "data"):
+        """The state as a skeleton of joints for export (z = 0; docs/data.md)."""
+        return skeleton.skeleton(state, data, units)
