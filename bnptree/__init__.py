@@ -20,6 +20,7 @@ _PUBLIC = {
     "Repeat": "bnptree.engine.kernel",
     "Sequence": "bnptree.engine.kernel",
     "Sometimes": "bnptree.engine.kernel",
+    "StickFigure3DModel": "bnptree.models",
     "StickFigureModel": "bnptree.models",
     "StickHyperparameters": "bnptree.models",
     "StickState": "bnptree.models",

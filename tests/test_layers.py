@@ -21,7 +21,7 @@ def lint(root: Path) -> subprocess.CompletedProcess:
 def test_the_package_keeps_every_contract():
     r = lint(ROOT)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "4 kept, 0 broken" in r.stdout
+    assert "7 kept, 0 broken" in r.stdout
 
 
 def test_a_planted_upward_import_breaks_the_layers(tmp_path):

@@ -13,7 +13,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["Skeleton"]
+from . import tree as _tree
+
+__all__ = ["Skeleton", "tree_skeleton"]
 
 
 class Skeleton(NamedTuple):
@@ -65,3 +67,23 @@ class Skeleton(NamedTuple):
                 and np.allclose(np.linalg.det(rot), 1.0, atol=1e-8)):
             raise ValueError("a skeleton's rotations must be rotation matrices")
         return Skeleton(names, parents, lengths, pos, rot)
+
+
+def tree_skeleton(parents, lengths, positions, rotations, scale: float = 1.0,
+                  offset=None) -> Skeleton:
+    """A skeleton from a tree's per-node arrays (node 0 the root): ``positions`` (K+1, F, 3),
+    ``rotations`` (K+1, F, 3, 3), ``lengths`` (K+1,). Joints are named ``root`` and
+    ``stick<k>`` after the nodes and put in breadth-first order; positions are mapped to
+    ``positions * scale + offset`` (offset (F, 3), default 0) and lengths to
+    ``lengths * scale``."""
+    order = _tree.topological_order(parents)
+    index = np.empty(order.size, dtype=int)
+    index[order] = np.arange(order.size)
+    par = np.asarray(parents)
+    new_parents = np.array([-1 if k == 0 else index[par[k]] for k in order])
+    pos = np.swapaxes(np.asarray(positions, dtype=float)[order], 0, 1) * scale
+    if offset is not None:
+        pos = pos + np.asarray(offset, dtype=float)[:, None, :]
+    names = tuple("root" if k == 0 else f"stick{k}" for k in order)
+    return Skeleton(names, new_parents, np.asarray(lengths, dtype=float)[order] * scale, pos,
+                    np.swapaxes(np.asarray(rotations, dtype=float)[order], 0, 1).copy())

@@ -10,18 +10,20 @@ _NAMES = {
     "GaussianTreeModel": "gaussian",
     "GaussianTreeState": "gaussian",
     "PointData": "gaussian",
+    "StickFigure3DModel": "stick3d",
     "StickFigureModel": "stick2d",
     "StickHyperparameters": "stick2d",
     "StickState": "stick2d",
 }
 
 __all__ = ["GaussianHyperparameters", "GaussianTreeModel", "GaussianTreeState", "MARKER_MODELS",
-           "PointData", "StickFigureModel", "StickHyperparameters", "StickState", "make_model"]
+           "PointData", "StickFigure3DModel", "StickFigureModel", "StickHyperparameters",
+           "StickState", "make_model"]
 
 
 def __getattr__(name):
     if name in _NAMES:
         return getattr(importlib.import_module(f"{__name__}.{_NAMES[name]}"), name)
-    if name in ("gaussian", "stick2d"):
+    if name in ("gaussian", "stick2d", "stick3d"):
         return importlib.import_module(f"{__name__}.{name}")
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

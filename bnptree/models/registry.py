@@ -12,6 +12,8 @@ MARKER_MODELS = {
     "stick2d": ("bnptree.models.stick2d", "StickFigureModel"),
     # learned scales and anchor (docs/model.md section 8): for data in their own units
     "stick2d-free": ("bnptree.models.stick2d", "StickFigureModel.unit_free"),
+    # the 3-D model (docs/model.md section 10): for recordings read with view="3d"
+    "stick3d": ("bnptree.models.stick3d", "StickFigure3DModel"),
 }
 
 

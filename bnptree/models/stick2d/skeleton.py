@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...core import tree as _tree
-from ...core.skeleton import Skeleton
+from ...core.skeleton import Skeleton, tree_skeleton
 from .state import stick_lengths
 
 __all__ = ["skeleton"]
@@ -20,21 +19,16 @@ def skeleton(state, data, units: str = "data") -> Skeleton:
     the data's own units (``data.scale`` and per-frame ``data.offset``, docs/data.md)."""
     if units not in UNITS:
         raise ValueError(f"units must be one of {UNITS}, got {units!r}")
-    order = _tree.topological_order(state.parents)
-    index = np.empty(order.size, dtype=int)
-    index[order] = np.arange(order.size)
-    parents = np.array([-1 if k == 0 else index[state.parents[k]] for k in order])
-    F = state.T.shape[1]
-    pos = np.zeros((F, order.size, 3))
-    pos[..., :2] = np.swapaxes(state.T[order], 0, 1)
-    lengths = stick_lengths(state.s_yh)[order]
-    if units == "data":
-        pos[..., :2] = pos[..., :2] * data.scale + data.offset[:, None, :]
-        lengths = lengths * data.scale
-    theta = np.swapaxes(state.theta[order], 0, 1)  # (F, J)
-    c, s = np.cos(theta), np.sin(theta)
-    rot = np.zeros((F, order.size, 3, 3))
+    K1, F = state.theta.shape
+    pos = np.zeros((K1, F, 3))
+    pos[..., :2] = state.T
+    c, s = np.cos(state.theta), np.sin(state.theta)
+    rot = np.zeros((K1, F, 3, 3))
     rot[..., 0, 0], rot[..., 0, 1], rot[..., 1, 0], rot[..., 1, 1] = c, -s, s, c
     rot[..., 2, 2] = 1.0
-    names = tuple("root" if k == 0 else f"stick{k}" for k in order)
-    return Skeleton(names, parents, lengths, pos, rot)
+    if units == "data":
+        offset = np.zeros((F, 3))
+        offset[:, :2] = data.offset
+        return tree_skeleton(state.parents, stick_lengths(state.s_yh), pos, rot, data.scale,
+                             offset)
+    return tree_skeleton(state.parents, stick_lengths(state.s_yh), pos, rot)

@@ -32,6 +32,7 @@ from .likelihood import observations, sample_latents
 from .state import rotate
 
 __all__ = [
+    "gamma_update",
     "update_anchor",
     "s_yh_elements",
     "s_yh_get",
@@ -123,7 +124,7 @@ def update_theta(model, state, data, rng, log_correction=None):
     return state.replace(theta=theta), n_prop, n_acc
 
 
-def _gamma_update(field, conditional, root: bool):
+def gamma_update(field, conditional, root: bool):
     def update(model, state, data, rng):
         shape, rate = conditional(model, state, data)
         s = np.array(getattr(state, field))
@@ -137,13 +138,13 @@ def _gamma_update(field, conditional, root: bool):
     return update
 
 
-update_s_x = _gamma_update("s_x", s_x_conditional, root=False)
+update_s_x = gamma_update("s_x", s_x_conditional, root=False)
 
 
-update_s_yv = _gamma_update("s_yv", s_yv_conditional, root=False)
+update_s_yv = gamma_update("s_yv", s_yv_conditional, root=False)
 
 
-update_s_T = _gamma_update("s_T", s_T_conditional, root=True)
+update_s_T = gamma_update("s_T", s_T_conditional, root=True)
 
 
 def s_yh_elements(state):

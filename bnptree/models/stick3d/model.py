@@ -1,0 +1,195 @@
+"""The 3-D stick-figure model (docs/model.md section 10): the paper's model with D = 3,
+rotation matrices under a matrix Fisher chain in place of angles under a von Mises chain.
+
+Node k is a stick with precisions ``s_x, s_yh, s_yv, s_T``, length ``l_k = 6 / sqrt(s_yh)``
+along its local x axis, per-frame joints ``T_kf`` and rotations ``R_kf``; the root sits at
+the origin with R = I. Marker i has a local position ``y_i`` and is observed at
+``x_if = R_kf y_i + T_kf + noise``. The scales are the paper's (fixed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from functools import partial
+
+import numpy as np
+
+from ...core.markers import MarkerData
+from ...core.prior import TreePrior
+from ...engine.blocks import Block
+from ...engine.kernel import Sequence
+from ...engine.moves import GibbsIndicators, Growth
+from ...engine.nodes import NodeArrays
+from ..stick2d.hyper import StickHyperparameters
+from ..stick2d.moves import (
+    JointPrecisions,
+    LengthPrecisions,
+    LocalPositions,
+    NoisePrecisions,
+    Translations,
+    VerticalPrecisions,
+)
+from . import base, likelihood, simulate, skeleton, summaries
+from . import updates as U
+from .conditionals import s_yh_log_conditional
+from .moves import Rotations3D
+from .state import Stick3DState
+
+__all__ = ["StickFigure3DModel"]
+
+
+class StickFigure3DModel:
+    """The stick-figure model in three dimensions (docs/model.md section 10).
+
+    Parameters
+    ----------
+    hyper : StickHyperparameters, optional
+        The paper's hyperparameters by default (kappa_rho and kappa_nd are the matrix Fisher
+        concentrations); keyword arguments override single fields. Learned scales and the
+        learned anchor (docs/model.md section 8) are 2-D only for now.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> model = StickFigure3DModel()
+    >>> state, data = model.sample_prior(6, 3, np.random.default_rng(0))
+    >>> data.n_dims, bool(np.isfinite(model.log_joint(state, data)))
+    (3, True)
+    """
+
+    node_fields = ("s_x", "s_yh", "s_yv", "s_T", "T", "R")
+    datum_fields = ("y",)
+    scalar_fields = ("growth",)
+    state_class = Stick3DState
+    n_dims = 3
+    missing = "marginalize"
+
+    def __init__(self, hyper: StickHyperparameters | None = None, **overrides):
+        if hyper is None:
+            hyper = StickHyperparameters(**overrides)
+        elif overrides:
+            hyper = dataclasses.replace(hyper, **overrides)
+        if not isinstance(hyper, StickHyperparameters):
+            raise ValueError(f"hyper must be StickHyperparameters, got {type(hyper)!r}")
+        if hyper.learns_scale or hyper.learns_anchor:
+            raise ValueError("the 3-D model has the paper's fixed scales and the root at the "
+                             "origin (scale_prior and anchor_sd are 2-D only)")
+        self.hyper = hyper
+
+    def __repr__(self) -> str:
+        return f"StickFigure3DModel({self.hyper!r})"
+
+    def tree_prior(self, state=None) -> TreePrior:
+        """The tree prior at the state's lambda (default: the hyperparameter's)."""
+        return TreePrior(self.hyper.growth if state is None else state.growth)
+
+    # -- likelihood -------------------------------------------------------------------------
+    def observations(self, state, data: MarkerData):
+        """``(X, M, F_i)``: positions with zeros where unobserved, the mask, counts."""
+        return likelihood.observations(self, state, data)
+
+    def log_lik_table(self, state, data, params: NodeArrays | None = None, markers=None,
+                      paired: bool = False) -> np.ndarray:
+        """log p(x_i | phi) with y_i integrated out, for markers x node-parameter sets."""
+        return likelihood.log_lik_table(self, state, data, params, markers, paired)
+
+    def log_lik_own(self, state, data) -> np.ndarray:
+        """log p(x_i | phi_{c_i}) with y integrated out, for every marker."""
+        return likelihood.log_lik_own(self, state, data)
+
+    def log_lik_data(self, state, data: MarkerData) -> np.ndarray:
+        """Per-marker log p(y_i | phi) + log p(x_i | y_i, phi)."""
+        return likelihood.log_lik_data(self, state, data)
+
+    def sample_latents(self, state, data, markers, rng):
+        """Draw y_i from its Gaussian conditional for ``markers``."""
+        return likelihood.sample_latents(self, state, data, markers, rng)
+
+    # -- base distribution and prior --------------------------------------------------------
+    joint_means = staticmethod(base.joint_means)
+
+    def sample_base(self, state, parents, rng) -> NodeArrays:
+        """Draw one child's parameters under each node in ``parents``."""
+        return base.sample_base(self, state, parents, rng)
+
+    def log_base(self, state, nodes=None) -> np.ndarray:
+        """log G(phi_k | phi_parent) for ``nodes`` (default: all non-root nodes)."""
+        return base.log_base(self, state, nodes)
+
+    def log_prior(self, state) -> float:
+        """log p(tree, lambda, phi)."""
+        return base.log_prior(self, state)
+
+    def log_joint(self, state, data: MarkerData) -> float:
+        """log p(tree, lambda, phi, y, x)."""
+        return self.log_prior(state) + float(np.sum(self.log_lik_data(state, data)))
+
+    def log_joint_marginal(self, state, data: MarkerData) -> float:
+        """log p(tree, lambda, phi, x) with every y_i integrated out."""
+        return self.log_prior(state) + float(np.sum(self.log_lik_own(state, data)))
+
+    # -- parameter blocks and schedules -----------------------------------------------------
+    def blocks(self) -> dict[str, Block]:
+        """The parameter blocks, each bound to this model."""
+
+        def bind(fn):
+            return partial(fn, self)
+
+        return {
+            "y": Block("y", "conjugate", update=bind(U.update_y)),
+            "T": Block("T", "conjugate", update=bind(U.update_T)),
+            "R": Block("R", "mh", update=bind(U.update_R)),
+            "s_x": Block("s_x", "conjugate", update=bind(U.update_s_x)),
+            "s_yv": Block("s_yv", "conjugate", update=bind(U.update_s_yv)),
+            "s_T": Block("s_T", "conjugate", update=bind(U.update_s_T)),
+            "s_yh": Block("s_yh", "slice", elements=lambda s: range(1, s.parents.size),
+                          log_conditional=bind(s_yh_log_conditional), get=U.s_yh_get,
+                          set=U.s_yh_set, width=0.5),
+            "growth": Block("growth", "kernel", update=bind(U.update_growth)),
+        }
+
+    def parameter_moves(self) -> list:
+        """Every parameter move for a fixed tree: local positions, translations, rotations,
+        the precisions, lengths and lambda."""
+        return [LocalPositions(), Translations(), Rotations3D(), NoisePrecisions(),
+                VerticalPrecisions(), JointPrecisions(), LengthPrecisions(), Growth()]
+
+    def default_kernel(self) -> Sequence:
+        """The Gibbs indicators, then every parameter move."""
+        return Sequence(GibbsIndicators(), *self.parameter_moves())
+
+    # -- simulation and starting states -----------------------------------------------------
+    def sample_prior(self, n_markers: int, n_frames: int, rng: np.random.Generator, *,
+                     tree=None, mask=None) -> tuple[Stick3DState, MarkerData]:
+        """Draw (state, data) from the joint (``tree`` fixes the tree, ``mask`` the gaps)."""
+        return simulate.sample_prior(self, n_markers, n_frames, rng, tree=tree, mask=mask)
+
+    def sample_data(self, state, rng, data: MarkerData | None = None,
+                    latents: bool = True) -> tuple[Stick3DState, MarkerData]:
+        """Redraw x given the rest, and y when ``latents``."""
+        return simulate.sample_data(self, state, rng, data, latents)
+
+    def init_state(self, data: MarkerData, rng, how: str = "single") -> Stick3DState:
+        """A starting state: ``"single"`` (one fitted stick) or ``"prior"``."""
+        return simulate.init_state(self, data, rng, how)
+
+    # -- summaries --------------------------------------------------------------------------
+    def statistics(self, state, data: MarkerData) -> dict[str, np.ndarray]:
+        """Label-invariant statistics of (state, data) for Geweke tests and traces."""
+        return summaries.statistics(self, state, data)
+
+    def trace_summaries(self, state, data: MarkerData) -> dict[str, np.ndarray]:
+        """Per-marker quantities comparable across draws."""
+        return summaries.trace_summaries(self, state, data)
+
+    def trace_dims(self, data) -> dict:
+        """Dimension names of the trace's posterior arrays."""
+        return summaries.trace_dims(self, data)
+
+    def describe_nodes(self, state, data) -> list[str]:
+        """Each stick's length in the data's units, for summaries."""
+        return summaries.describe_nodes(self, state, data)
+
+    def skeleton(self, state, data: MarkerData, units: str = "data"):
+        """The state as a skeleton of joints for export (docs/data.md)."""
+        return skeleton.skeleton(state, data, units)

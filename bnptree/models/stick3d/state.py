@@ -1,0 +1,83 @@
+"""The 3-D stick model's state (arrays, node 0 the root; docs/model.md section 10)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+__all__ = ["Stick3DState", "directions", "stick_lengths"]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Stick3DState:
+    """The sampler state of the 3-D stick model.
+
+    Attributes
+    ----------
+    parents : (K+1,) int, ``parents[0] == -1``
+    indicators : (I,) int in 1..K
+    s_x, s_yh, s_yv, s_T : (K+1,) float
+        Node precisions; the root uses only ``s_T[0]`` (its other entries are NaN).
+    T : (K+1, F, 3) float
+        Joint translations (root: zeros).
+    R : (K+1, F, 3, 3) float
+        Stick rotations (root: the identity).
+    y : (I, 3) float
+        Local marker positions (along the stick, then across it).
+    growth : float
+        lambda.
+    """
+
+    parents: np.ndarray
+    indicators: np.ndarray
+    s_x: np.ndarray
+    s_yh: np.ndarray
+    s_yv: np.ndarray
+    s_T: np.ndarray
+    T: np.ndarray
+    R: np.ndarray
+    y: np.ndarray
+    growth: float
+
+    @property
+    def n_nodes(self) -> int:
+        """K, the number of sticks (non-root nodes)."""
+        return self.parents.size - 1
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """Stick lengths ``6 / sqrt(s_yh)`` (root: 0)."""
+        return stick_lengths(self.s_yh)
+
+    # the paper's model: the scales are fixed at 1 (docs/model.md section 8)
+    omega = 1.0
+    nu = 1.0
+
+    def replace(self, **changes) -> Stick3DState:
+        """A new state with some fields replaced (the others shared)."""
+        return dataclasses.replace(self, **changes)
+
+    def copy(self) -> Stick3DState:
+        """A deep copy (every array copied)."""
+        return dataclasses.replace(self, **{
+            f.name: np.array(getattr(self, f.name)) if isinstance(getattr(self, f.name),
+                                                                  np.ndarray)
+            else getattr(self, f.name) for f in dataclasses.fields(self)})
+
+    def arrays(self) -> dict:
+        """All fields as a dict."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+def stick_lengths(s_yh) -> np.ndarray:
+    """``l = 6 / sqrt(s_yh)`` with the root's length 0."""
+    s = np.asarray(s_yh, dtype=float)
+    out = np.zeros_like(s)
+    out[1:] = 6.0 / np.sqrt(s[1:])
+    return out
+
+
+def directions(R) -> np.ndarray:
+    """Each stick's direction, the first column of its rotation (..., 3)."""
+    return np.asarray(R)[..., :, 0]

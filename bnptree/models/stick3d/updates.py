@@ -1,0 +1,90 @@
+"""Parameter updates of the 3-D stick model (docs/model.md sections 4 and 10): each takes
+``(model, state, data, rng)`` and returns ``(state, n_proposed, n_accepted)``.
+
+Translations are drawn by depth parity; rotations by depth parity x frame parity, whose
+sites share no factor of the joint (g couples R_kf only to R_rho,f+1 and R_c,f-1)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...core import tree as _tree
+from ...core.matrix_fisher import mf_draw
+from ..stick2d.updates import gamma_update, s_yh_get, s_yh_set, update_growth
+from .conditionals import (
+    T_conditional,
+    rotation_correction,
+    rotation_data_terms,
+    rotation_prior_terms,
+    s_T_conditional,
+    s_x_conditional,
+    s_yv_conditional,
+)
+from .likelihood import sample_latents
+
+__all__ = ["s_yh_get", "s_yh_set", "update_R", "update_T", "update_growth", "update_s_T",
+           "update_s_x", "update_s_yv", "update_y"]
+
+
+def update_y(model, state, data, rng):
+    """y_i | x_i, phi for every marker: Gaussian."""
+    I = state.indicators.size
+    return sample_latents(model, state, data, np.arange(I), rng), I, I
+
+
+def update_T(model, state, data, rng):
+    """T_k | rest for all frames, in two half-sweeps by depth parity."""
+    p = state.parents
+    K1 = p.size
+    depth = _tree.depths(p)
+    for parity in (1, 0):
+        nodes = np.flatnonzero((depth % 2 == parity) & (np.arange(K1) > 0))
+        if nodes.size == 0:
+            continue
+        mean, prec = T_conditional(model, state, data, nodes)
+        T = np.array(state.T)
+        T[nodes] = mean + rng.standard_normal(mean.shape) / np.sqrt(prec)[..., None]
+        state = state.replace(T=T)
+    n = (K1 - 1) * state.T.shape[1]
+    return state, n, n
+
+
+def update_R(model, state, data, rng, log_correction=rotation_correction):
+    """R_kf proposed from MF(A_kf) and accepted with min(1, exp(g(new) - g(old))), in four
+    blocks (depth parity x frame parity); sites in index order within a block.
+    ``log_correction(model, R, parents, rows, cols)`` is g."""
+    p = state.parents
+    K1, F = state.T.shape[:2]
+    if K1 == 1:
+        return state, 0, 0
+    depth = _tree.depths(p)
+    A0 = rotation_data_terms(model, state, data)
+    R = np.array(state.R)
+    frames = np.arange(F)
+    n_prop = n_acc = 0
+    for dpar in (1, 0):
+        rows = np.flatnonzero((depth % 2 == dpar) & (np.arange(K1) > 0))
+        if rows.size == 0:
+            continue
+        for fpar in (0, 1):
+            cols = frames[frames % 2 == fpar]
+            A = (rotation_prior_terms(model, R, p) + A0)[np.ix_(rows, cols)]
+            prop = np.empty(A.shape)
+            for a in range(rows.size):
+                for b in range(cols.size):
+                    prop[a, b] = mf_draw(rng, np.ascontiguousarray(A[a, b]))
+            n_prop += rows.size * cols.size
+            g_old = log_correction(model, R, p, rows, cols)
+            cand = np.array(R)
+            cand[np.ix_(rows, cols)] = prop
+            g_new = log_correction(model, cand, p, rows, cols)
+            accept = np.log(rng.random(g_old.shape)) < g_new - g_old
+            n_acc += int(accept.sum())
+            block = R[np.ix_(rows, cols)]
+            R[np.ix_(rows, cols)] = np.where(accept[..., None, None], prop, block)
+    return state.replace(R=R), n_prop, n_acc
+
+
+update_s_x = gamma_update("s_x", s_x_conditional, root=False)
+update_s_yv = gamma_update("s_yv", s_yv_conditional, root=False)
+update_s_T = gamma_update("s_T", s_T_conditional, root=True)
