@@ -163,3 +163,19 @@ def test_marker_layouts():
         load_bvh(WALK, layout="optical")
     with pytest.raises(ValueError, match="non-negative"):
         load_bvh(WALK, layout={"Head": -1})
+
+
+def test_3d_view_keeps_the_virtual_markers_and_projects_to_the_side_view():
+    raw3 = load_bvh(WALK, view="3d", normalize=False)
+    raw2 = load_bvh(WALK, normalize=False)
+    assert raw3.positions.shape == (40, 35, 3) and raw3.n_dims == 3
+    bvh = read_bvh(WALK)
+    frames = np.round(np.linspace(1, bvh.n_frames - 1, 35)).astype(int)
+    want, _, _ = virtual_markers(bvh, frames)
+    np.testing.assert_allclose(raw3.positions, want, atol=1e-9)
+    # the side view is a projection of the same markers
+    P = np.linalg.lstsq(raw3.positions.reshape(-1, 3), raw2.positions.reshape(-1, 2),
+                        rcond=None)[0]
+    np.testing.assert_allclose(raw3.positions.reshape(-1, 3) @ P, raw2.positions.reshape(-1, 2),
+                               atol=1e-8)
+    assert load_bvh(WALK, view="3d").positions.shape == (40, 35, 3)

@@ -11,6 +11,11 @@ from bnptree.models.stick3d import Rotations3D, StickFigure3DModel
 TREE = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 3, 3]))  # a chain and a fork
 COUPLED = StickFigure3DModel(kappa_rho=3.0, kappa_nd=3.0)  # rotations strongly tied
 RUN = dict(n_forward=4000, n_chains=400, n_steps=20)
+# the tree varying: lambda learned; for the chain reversal the root's joint precision wide
+# enough (a_0T = b_0T = 1) that turning a root child end for end is accepted (about 10% of
+# proposals on prior draws, none under the paper's a_0T = 100)
+STICK = StickFigure3DModel(growth_prior=(2.0, 2.0))
+WIDE_ROOT = StickFigure3DModel(growth_prior=(2.0, 2.0), a_0T=1.0, b_0T=1.0)
 
 
 class RotationsWithoutCorrection(Rotations3D):
@@ -30,7 +35,6 @@ CASES = {
     "s_T": (moves.JointPrecisions(), {}),
     "s_yh": (moves.LengthPrecisions(), {}),
     "indicators": (moves.GibbsIndicators(), dict(tree=None)),
-    "default-kernel": (COUPLED.default_kernel(), dict(tree=None)),
 }
 
 
@@ -40,6 +44,28 @@ def test_3d_move_leaves_the_joint_invariant(name):
     move, kw = CASES[name]
     res = geweke_test(COUPLED, move, seed=2, **RUN, **{"tree": TREE, **kw})
     assert res.passed(4.0), res.summary()
+
+
+STRUCTURE = {
+    "split-merge": (STICK, moves.SplitMerge()),
+    "split-merge-neighbour": (STICK, moves.NeighbourSplitMerge()),
+    "subtree": (STICK, moves.SubtreeMove()),
+    "reversal": (WIDE_ROOT, moves.ChainReversal()),
+    "default-kernel": (WIDE_ROOT, WIDE_ROOT.default_kernel()),
+}
+# each step of these costs several ms at this size; a Geweke chain is exact at every step,
+# and 400 chains keep the power
+SHORT = {"split-merge", "split-merge-neighbour", "default-kernel"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(STRUCTURE))
+def test_3d_structure_move_leaves_the_joint_invariant(name):
+    model, move = STRUCTURE[name]
+    run = dict(RUN, n_steps=10) if name in SHORT else RUN
+    res = geweke_test(model, move, n_markers=5, n_frames=2, seed=3, **run)
+    assert res.passed(4.0), res.summary()
+    assert "K" in res.names and "depth" in res.names
 
 
 @pytest.mark.slow

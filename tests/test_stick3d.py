@@ -146,7 +146,7 @@ def test_single_stick_start_fits_a_rigid_body():
     fitted = np.einsum("fab,ib->ifa", s.R[1], s.y) + s.T[1]
     assert np.abs(fitted - x).max() < 1e-3
     assert s.indicators.tolist() == [1] * 8 and np.isfinite(MODEL.log_joint(s, data))
-    assert np.all(s.y[:, 0] >= 0)
+    assert np.mean(s.y[:, 0]) == pytest.approx(0.5 * s.lengths[1], rel=0.05)
 
 
 def test_sampling_and_export_in_3d(tmp_path):
@@ -162,3 +162,56 @@ def test_sampling_and_export_in_3d(tmp_path):
     idx = [names.index(n) for n in sk.names]
     assert np.allclose(pos[:, idx], sk.positions, atol=1e-6)
     assert np.allclose(rot[:, idx], sk.rotations, atol=1e-6)
+
+
+def test_the_3d_arm_bends_out_of_every_plane():
+    data, truth = bnptree.data.articulated_arm_3d(seed=0)
+    assert data.positions.shape == (32, 33, 3) and data.labels.tolist() == truth.indicators.tolist()
+    c = truth.indicators
+    fitted = np.einsum("ifab,ib->ifa", truth.R[c], truth.y) + truth.T[c]
+    assert np.sqrt(np.mean((data.positions - fitted) ** 2)) == pytest.approx(0.03, rel=0.1)
+    # the sticks are a chain: each joint at its parent's end
+    ends = truth.T + truth.lengths[:, None, None] * truth.R[..., :, 0]
+    assert np.allclose(truth.T[2:], ends[1:-1])
+    # no plane holds the joints' motion: the smallest singular value of the centred joint
+    # positions over all frames is far from zero
+    pts = np.concatenate([truth.T[2:], ends[-1:]]).reshape(-1, 3)
+    assert np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)[-1] > 0.5
+    assert np.isfinite(StickFigure3DModel().log_joint(truth, data))
+
+
+def test_fit_with_the_3d_model_from_the_command_line(tmp_path):
+    import subprocess
+    import sys
+
+    data, _ = bnptree.data.articulated_arm_3d(seed=0, n_frames=5, markers_per_stick=3)
+    path = tmp_path / "arm3d.npz"
+    np.savez(path, positions=data.positions)
+    out = tmp_path / "fit"
+    r = subprocess.run([sys.executable, "-m", "bnptree", "fit", str(path), "--model", "stick3d",
+                        "--draws", "3", "--tune", "2", "--chains", "1", "--out", str(out),
+                        "--no-progress"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "D=3" in r.stdout and "rotations-3d" in r.stdout
+    trace = bnptree.load_trace(str(out / "trace"))
+    assert trace.map_state().R.shape[-2:] == (3, 3)
+    for f in ("map_stick_figure.png", "predictive_density.png", "posterior_samples.png",
+              "diagnostics.png", "map.gif"):
+        assert (out / "figures" / f).stat().st_size > 1000, f
+
+
+def test_3d_figures_show_3d_axes_and_both_projections():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from bnptree import plot
+
+    data, truth = bnptree.data.articulated_arm_3d(seed=0, n_frames=6, markers_per_stick=3)
+    fig = plot.plot_stick_figure(truth, data, [0, 3])
+    kinds = [ax.name for ax in fig.axes]
+    assert kinds.count("3d") == 2 and kinds.count("rectilinear") == 4
+    titles = [ax.get_title() for ax in fig.axes]
+    assert any("side view" in t for t in titles) and any("front view" in t for t in titles)
+    # each stick drawn once per panel, from its joint to its end
+    side = next(ax for ax in fig.axes if ax.get_title() == "side view, frame 0")
+    assert len(side.lines) == 4

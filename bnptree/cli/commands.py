@@ -87,7 +87,7 @@ def cmd_demo(args) -> int:
 
 
 def cmd_fit(args) -> int:
-    from ..data import load, occlude
+    from ..data import format_of, load, occlude
     from ..models import make_model
 
     options = {}
@@ -96,12 +96,16 @@ def cmd_fit(args) -> int:
         if not sep or not key:
             raise UserError(f"--option expects KEY=VALUE, got {item!r}")
         options[key] = _parse_value(value)
+    model = make_model(args.model, missing=args.missing)
+    if getattr(model, "n_dims", 2) == 3 and "view" not in options:
+        if "view" in format_of(args.data, args.format).options():
+            options["view"] = "3d"  # a 3-D model reads the recording in 3-D
     data = load(args.data, format=args.format, **options)
     if args.occlude is not None:
         data = occlude(data, width=args.occlude)
     print(f"bnptree fit: {args.data} ({data!r}), {args.chains} chains x "
           f"({args.tune} + {args.draws}) sweeps, missing data: {args.missing}")
-    return _run(make_model(args.model, missing=args.missing), data, args, args.out)
+    return _run(model, data, args, args.out)
 
 
 def _parse_value(text: str):

@@ -14,12 +14,13 @@ from .loaders import load_csv, load_hopkins, load_npz
 from .registry import Format, format_of, formats, load, reader
 from .trc import load_trc, read_trc
 
-_LAZY = {"articulated_arm": "synthetic", "bar_edges": "occlusion", "bar_mask": "occlusion",
-         "occlude": "occlusion"}
+_LAZY = {"articulated_arm": "synthetic", "articulated_arm_3d": "synthetic",
+         "bar_edges": "occlusion", "bar_mask": "occlusion", "occlude": "occlusion"}
 
-__all__ = ["Format", "articulated_arm", "bar_edges", "bar_mask", "format_of", "formats", "load",
-           "load_bvh", "load_c3d", "load_csv", "load_hopkins", "load_npz", "load_trc", "occlude",
-           "read_bvh", "read_trc", "reader", "write_bvh", "write_c3d"]
+__all__ = ["Format", "articulated_arm", "articulated_arm_3d", "bar_edges", "bar_mask",
+           "format_of", "formats", "load", "load_bvh", "load_c3d", "load_csv", "load_hopkins",
+           "load_npz", "load_trc", "occlude", "read_bvh", "read_trc", "reader", "write_bvh",
+           "write_c3d"]
 
 
 def __getattr__(name):

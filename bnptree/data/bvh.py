@@ -182,10 +182,12 @@ def read_bvh(path) -> BVH:
 
 def _view_axes(view, pos: np.ndarray, up: int) -> np.ndarray:
     """The 2 x 3 orthographic projection of ``view``: 'side' (the direction of travel is
-    horizontal), 'front' (perpendicular to it), or a given 2 x 3 matrix."""
-    view = check_view(view, ("side", "front"))
+    horizontal), 'front' (perpendicular to it), a given 2 x 3 matrix, or None for '3d'."""
+    view = check_view(view, ("side", "front", "3d"))
     if not isinstance(view, str):
         return view
+    if view == "3d":
+        return None
     ground = [a for a in range(3) if a != up]
     travel = pos[-1, 0, ground] - pos[0, 0, ground]
     if np.linalg.norm(travel) < 1e-9:
@@ -305,7 +307,8 @@ def load_bvh(path, *, n_markers: int = 40, n_frames: int | None = 35, start: int
     like optical markers; a marker is named ``<bone>-<n>``, a bone by the joint it starts at
     (``Spine1>Neck`` where a joint starts several). Frames ``start`` to ``stop`` (the CMU
     files' frame 0 is a T-pose) are subsampled evenly to ``n_frames`` (None keeps them all);
-    ``view`` projects orthographically ('side' by default, as the paper's walking man).
+    ``view`` projects orthographically ('side' by default, as the paper's walking man;
+    ``"3d"`` keeps the markers in 3-D, for the 3-D model).
     ``labels`` is the bone (1-based, in ``names`` order) each marker sits on. ``centre`` and
     ``scale`` are passed to ``MarkerData.from_raw`` (default: each frame centred, as the
     paper does for its walking man; ``scale="auto"`` gives the centred cloud radius 1).
@@ -330,7 +333,7 @@ def load_bvh(path, *, n_markers: int = 40, n_frames: int | None = 35, start: int
     raw3, labels, names = _place_markers(bvh, pos, rot, n_markers, min_bone, marker_offset,
                                          seed, layout)
     P = _view_axes(view, pos, AXES[up.upper()])
-    raw = np.einsum("ab,ifb->ifa", P, raw3)
+    raw = raw3 if P is None else np.einsum("ab,ifb->ifa", P, raw3)
     rate = 1.0 / bvh.frame_time if bvh.frame_time > 0 else None
     if normalize:
         return MarkerData.from_raw(raw, names=names, labels=labels, frame_rate=rate,

@@ -10,28 +10,29 @@ from ...core.distributions import LOG_2PI
 from .conditionals import T_conditional
 from .state import rotate, stick_lengths
 
-__all__ = ["flip_node", "launch_variants", "propose_attachment"]
+__all__ = ["flip_node", "gauss_iso", "launch_variants", "propose_attachment"]
 
 
 def propose_attachment(model, state, data, r: int, new_parent: int, rng, *,
-                       flip: bool = False):
+                       flip: bool = False, conditional=T_conditional, flipper=None):
     """Re-attach node r under ``new_parent`` with T_r redrawn from its Gaussian full
     conditional there (docs/model.md section 7); with ``flip``, the stick is also turned end
-    for end first (:meth:`flip_node`).
+    for end first (:meth:`flip_node`). ``conditional`` and ``flipper`` are the model's T
+    conditional and flip (the 3-D model passes its own).
 
     Returns ``(proposal, log q(T_new | new parent), log q(T_old | old parent))``.
     """
-    mean_old, prec_old = T_conditional(model, state, data, [r])
+    mean_old, prec_old = conditional(model, state, data, [r])
     moved = state.replace(parents=_tree.reattach(state.parents, r, new_parent))
     if flip:
-        moved = flip_node(model, moved, r)
-    mean_new, prec_new = T_conditional(model, moved, data, [r])
+        moved = (flip_node if flipper is None else flipper)(model, moved, r)
+    mean_new, prec_new = conditional(model, moved, data, [r])
     sd = 1.0 / np.sqrt(prec_new[0])[:, None]
     T_r = mean_new[0] + sd * rng.standard_normal(mean_new[0].shape)
     T = np.array(moved.T)
     T[r] = T_r
-    return (moved.replace(T=T), _gauss2(T_r, mean_new[0], prec_new[0]),
-            _gauss2(state.T[r], mean_old[0], prec_old[0]))
+    return (moved.replace(T=T), gauss_iso(T_r, mean_new[0], prec_new[0]),
+            gauss_iso(state.T[r], mean_old[0], prec_old[0]))
 
 
 def flip_node(model, state, r: int):
@@ -69,6 +70,9 @@ def launch_variants(model, state, data, nodes) -> list:
     return [state, flipped]
 
 
-def _gauss2(v, mean, prec) -> float:
-    """log density of independent isotropic 2-D Gaussians, v and mean (F, 2), prec (F,)."""
-    return float(np.sum(np.log(prec) - LOG_2PI - 0.5 * prec * np.sum((v - mean) ** 2, -1)))
+def gauss_iso(v, mean, prec) -> float:
+    """log density of independent isotropic D-dimensional Gaussians, v and mean (F, D),
+    prec (F,)."""
+    half_d = 0.5 * v.shape[-1]
+    return float(np.sum(half_d * (np.log(prec) - LOG_2PI)
+                        - 0.5 * prec * np.sum((v - mean) ** 2, -1)))

@@ -12,8 +12,9 @@ import numpy as np
 from ...core import tree as _tree
 from .state import stick_lengths
 
-__all__ = ["animate", "plot_imputed", "plot_posterior_samples", "plot_predictive_density",
-           "plot_stick_figure", "predictive_log_density", "stick_colours", "structure_frames"]
+__all__ = ["animate", "frame_axes", "plot_imputed", "plot_posterior_samples",
+           "plot_predictive_density", "plot_stick_figure", "pooled_draws",
+           "predictive_log_density", "stick_colours", "structure_frames"]
 
 MARKERS = "os^vD<>ph*"
 
@@ -59,7 +60,7 @@ def _panel_limits(data, frames, pad: float = 0.3):
     return [((c[0] - half, c[0] + half), (c[1] - half, c[1] + half)) for c in centre]
 
 
-def _frame_axes(ax, limits):
+def frame_axes(ax, limits):
     """Equal aspect within ``limits`` (a pair of (low, high)), few ticks."""
     from matplotlib.ticker import MaxNLocator
 
@@ -100,7 +101,7 @@ def plot_stick_figure(state, data, frames=None, ncols: int = 4, title: str | Non
             _draw_sticks(ax, overlay, data, int(f), ["0.55"] * overlay.parents.size,
                          lw=1.2, ls="--", circles=False)
         _draw_state(ax, state, data, int(f), colours)
-        _frame_axes(ax, lim)
+        frame_axes(ax, lim)
         ax.set_title(f"frame {f}", fontsize=9)
     for ax in axes.ravel()[frames.size:]:
         ax.axis("off")
@@ -144,7 +145,7 @@ def _draw_state(ax, state, data, f: int, colours=None, markers: bool = True):
     _draw_sticks(ax, state, data, f, colours)
 
 
-def _pooled_draws(trace, n: int | None, late: bool = False):
+def pooled_draws(trace, n: int | None, late: bool = False):
     """(chain, draw) pairs spread evenly over all chains' kept draws (all when n is None);
     ``late``: only from the second half of each chain, spread over chains and time."""
     first = trace.n_draws // 2 if late else 0
@@ -182,7 +183,7 @@ def predictive_log_density(trace, frame: int, grid: int = 80, n_draws: int | Non
     xs, ys = np.linspace(lo[0], hi[0], grid), np.linspace(lo[1], hi[1], grid)
     pts = (np.stack(np.meshgrid(xs, ys), -1) - data.offset[frame]) / data.scale  # model units
     dens = np.zeros(pts.shape[:2])
-    draws = _pooled_draws(trace, n_draws)
+    draws = pooled_draws(trace, n_draws)
     for c, d in draws:
         st = trace.state(c, d)
         K = st.parents.size - 1
@@ -227,7 +228,7 @@ def plot_predictive_density(trace, frames=None, grid: int = 80, n_draws: int | N
         filled = ax.contourf(xs, ys, logd, levels=np.linspace(top - 12, top, levels),
                              cmap="Greys", extend="min")
         ax.scatter(x[:, f, 0], x[:, f, 1], s=14, c=colours, edgecolor="k", lw=0.3)
-        _frame_axes(ax, ((xs[0], xs[-1]), (ys[0], ys[-1])))
+        frame_axes(ax, ((xs[0], xs[-1]), (ys[0], ys[-1])))
         ax.set_title(f"frame {f}", fontsize=9)
     bar = fig.colorbar(filled, ax=list(axes[0]), shrink=0.85)
     bar.set_label("log density of a marker (per squared data unit)", fontsize=8)
@@ -244,13 +245,13 @@ def plot_posterior_samples(trace, frame: int | None = None, n: int = 3):
 
     data = trace.data
     frame = int(structure_frames(data, 1)[0]) if frame is None else int(frame)
-    draws = _pooled_draws(trace, n, late=True)
+    draws = pooled_draws(trace, n, late=True)
     fig, axes = plt.subplots(1, len(draws), figsize=(3.4 * len(draws), 3.6), squeeze=False)
     limits = _panel_limits(data, [frame])[0]
     for ax, (c, d) in zip(axes[0], draws, strict=True):
         st = trace.state(c, d)
         _draw_state(ax, st, data, frame)
-        _frame_axes(ax, limits)
+        frame_axes(ax, limits)
         k = st.parents.size - 1
         ax.set_title(f"chain {c}, draw {d}: {k} stick{'s' if k != 1 else ''}", fontsize=9)
     fig.suptitle(f"posterior samples at frame {frame}", fontsize=10)
@@ -317,7 +318,7 @@ def animate(state, data, path: str, fps: int = 8):
     def frame(f):
         ax.clear()
         _draw_state(ax, state, data, int(f), colours)
-        _frame_axes(ax, limits[int(f)])
+        frame_axes(ax, limits[int(f)])
         ax.set_xticks([])
         ax.set_yticks([])
         ax.set_title(f"frame {f}", fontsize=9)

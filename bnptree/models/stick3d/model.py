@@ -18,8 +18,9 @@ from ...core.markers import MarkerData
 from ...core.prior import TreePrior
 from ...engine.blocks import Block
 from ...engine.kernel import Sequence
-from ...engine.moves import GibbsIndicators, Growth
+from ...engine.moves import Growth
 from ...engine.nodes import NodeArrays
+from ...engine.schedule import structure_moves
 from ..stick2d.hyper import StickHyperparameters
 from ..stick2d.moves import (
     JointPrecisions,
@@ -29,7 +30,7 @@ from ..stick2d.moves import (
     Translations,
     VerticalPrecisions,
 )
-from . import base, likelihood, simulate, skeleton, summaries
+from . import attachment, base, fits, likelihood, scan, simulate, skeleton, summaries
 from . import updates as U
 from .conditionals import s_yh_log_conditional
 from .moves import Rotations3D
@@ -47,6 +48,8 @@ class StickFigure3DModel:
         The paper's hyperparameters by default (kappa_rho and kappa_nd are the matrix Fisher
         concentrations); keyword arguments override single fields. Learned scales and the
         learned anchor (docs/model.md section 8) are 2-D only for now.
+    missing : {"marginalize"}
+        Unobserved entries are integrated out exactly (imputation is 2-D only).
 
     Examples
     --------
@@ -64,7 +67,11 @@ class StickFigure3DModel:
     n_dims = 3
     missing = "marginalize"
 
-    def __init__(self, hyper: StickHyperparameters | None = None, **overrides):
+    def __init__(self, hyper: StickHyperparameters | None = None, missing: str = "marginalize",
+                 **overrides):
+        if missing != "marginalize":
+            raise ValueError("the 3-D model integrates unobserved markers out "
+                             f"(missing='marginalize'), got missing={missing!r}")
         if hyper is None:
             hyper = StickHyperparameters(**overrides)
         elif overrides:
@@ -155,8 +162,28 @@ class StickFigure3DModel:
                 VerticalPrecisions(), JointPrecisions(), LengthPrecisions(), Growth()]
 
     def default_kernel(self) -> Sequence:
-        """The Gibbs indicators, then every parameter move."""
-        return Sequence(GibbsIndicators(), *self.parameter_moves())
+        """The structure moves (:func:`~bnptree.engine.schedule.structure_moves`: Gibbs
+        indicators, split-merge, its neighbour form, sub-tree moves, chain reversal), then
+        every parameter move."""
+        return Sequence(*structure_moves(self), *self.parameter_moves())
+
+    # -- structure-move support (docs/model.md sections 6-7) --------------------------------
+    def propose_attachment(self, state, data, r: int, new_parent: int, rng, *,
+                           flip: bool = False):
+        """Re-attach stick r under ``new_parent`` with T_r redrawn from its conditional."""
+        return attachment.propose_attachment(self, state, data, r, new_parent, rng, flip=flip)
+
+    def flip_node(self, state, r: int):
+        """Turn stick r end for end (an involution with unit Jacobian)."""
+        return attachment.flip_node(self, state, r)
+
+    def param_scan(self, state, data, nodes, markers, rng, *, target=None):
+        """A scan over ``nodes``' parameters (y integrated out) with its log density."""
+        return scan.param_scan(self, state, data, nodes, markers, rng, target=target)
+
+    def fit_nodes(self, state, data, nodes):
+        """Data-driven parameters for ``nodes`` (rigid fits)."""
+        return fits.fit_nodes(self, state, data, nodes)
 
     # -- simulation and starting states -----------------------------------------------------
     def sample_prior(self, n_markers: int, n_frames: int, rng: np.random.Generator, *,

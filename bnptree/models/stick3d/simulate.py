@@ -10,10 +10,11 @@ from ...core.markers import MarkerData
 from ...core.prior import TreePrior
 from ...engine.nodes import draw_nodes_in_tree_order
 from ..stick2d.hyper import rates
+from .fits import fit_sticks
 from .likelihood import require_3d, sample_latents
 from .state import Stick3DState, stick_lengths
 
-__all__ = ["init_state", "kabsch", "sample_data", "sample_prior"]
+__all__ = ["init_state", "sample_data", "sample_prior"]
 
 
 def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator, *,
@@ -68,70 +69,12 @@ def sample_data(model, state, rng, data: MarkerData | None = None,
     return state, data
 
 
-def kabsch(P, Q, w=None) -> np.ndarray:
-    """The rotation R minimising ``sum_n w_n |Q_n - R P_n|^2`` for centred point sets P, Q
-    (n, 3) (Kabsch 1976; det R = +1)."""
-    w = np.ones(P.shape[0]) if w is None else np.asarray(w, dtype=float)
-    H = (P * w[:, None]).T @ Q
-    U, _, Vt = np.linalg.svd(H)
-    d = np.sign(np.linalg.det(Vt.T @ U.T)) or 1.0
-    return Vt.T @ np.diag([1.0, 1.0, d]) @ U.T
-
-
-def _single_stick(model, data: MarkerData) -> Stick3DState:
-    """One stick holding every marker: its axes the principal axes of the markers in the
-    frame where most are seen, each frame's rotation the Kabsch fit to that frame (the
-    previous frame's where fewer than three markers are shared), y the markers' positions
-    in those axes shifted to start at 0 along the stick, T the least-squares joint."""
-    h = model.hyper
-    x, mask = data.positions, data.mask
-    I, F = mask.shape
-    ref = int(np.argmax(mask.sum(axis=0)))
-    obs = mask[:, ref]
-    c_ref = x[obs, ref].mean(axis=0)
-    V = np.linalg.svd(x[obs, ref] - c_ref)[2] if obs.sum() > 1 else np.eye(3)
-    P = V.T if np.linalg.det(V.T) > 0 else V.T @ np.diag([1.0, 1.0, -1.0])
-    R = np.empty((F, 3, 3))
-    for f in range(F):
-        both = mask[:, f] & obs
-        if both.sum() >= 3:
-            R[f] = kabsch(x[both, ref] - x[both, ref].mean(axis=0),
-                          x[both, f] - x[both, f].mean(axis=0)) @ P
-        else:
-            R[f] = R[f - 1] if f else P
-    first = np.where(obs, ref, np.argmax(mask, axis=1))
-    local = np.empty((I, 3))
-    for i in range(I):
-        f = first[i]
-        o = mask[:, f] & obs if (mask[:, f] & obs).any() else mask[:, f]
-        local[i] = R[f].T @ (x[i, f] - x[o, f].mean(axis=0))
-    y = local - np.array([local[:, 0].min(), 0.0, 0.0])
-    length = max(2.0 * float(y[:, 0].mean()), 1e-6 * (1.0 + float(np.abs(x[mask]).max())))
-    fitted = np.einsum("fab,ib->ifa", R, y)
-    T = np.array([np.mean(x[mask[:, f], f] - fitted[mask[:, f], f], axis=0)
-                  if mask[:, f].any() else np.zeros(3) for f in range(F)])
-    res = np.where(mask[..., None], x - fitted - T, 0.0)
-    var_x = float(np.sum(res**2) / max(1, 3 * mask.sum()))
-    var_v = float(np.mean(y[:, 1:] ** 2))
-    s_x = 1.0 / var_x if var_x > 1e-12 else h.a_sx / h.b_sx
-    s_yv = 1.0 / var_v if var_v > 1e-12 else h.a_syv / h.b_syv
-    nan = np.array([np.nan])
-    return Stick3DState(parents=np.array([-1, 0]), indicators=np.ones(I, dtype=np.int64),
-                        s_x=np.concatenate([nan, [s_x]]),
-                        s_yh=np.concatenate([nan, [36.0 / length**2]]),
-                        s_yv=np.concatenate([nan, [s_yv]]),
-                        s_T=np.array([h.a_0T / h.b_0T, h.a_sT / h.b_sT]),
-                        T=np.stack([np.zeros((F, 3)), T]),
-                        R=np.stack([np.broadcast_to(np.eye(3), (F, 3, 3)), R]), y=y,
-                        growth=h.growth)
-
-
 def init_state(model, data: MarkerData, rng, how: str = "single") -> Stick3DState:
     """A starting state: ``"single"`` (one stick holding every marker, fitted to them) or
     ``"prior"`` (tree and parameters from the prior, y from its conditional)."""
     require_3d(data)
     if how == "single":
-        return _single_stick(model, data)
+        return fit_sticks(model, data, np.array([-1, 0]), np.ones(data.n_markers, dtype=np.int64))
     if how == "prior":
         state, _ = sample_prior(model, data.n_markers, data.n_frames, rng)
         return sample_latents(model, state, data, np.arange(data.n_markers), rng)

@@ -1,6 +1,7 @@
-"""Figures (matplotlib): sampler diagnostics for any model, and the stick model's figures
-(:mod:`bnptree.models.stick2d.figures`: stick figures, predictive densities, posterior
-samples, imputed markers, animations).
+"""Figures (matplotlib): sampler diagnostics for any model, and the stick models' figures:
+stick figures, predictive densities, posterior samples, imputed markers and animations,
+from :mod:`bnptree.models.stick2d.figures` for 2-D data and :mod:`.figures3d` (3-D views
+with side and front projections) for 3-D data.
 
 Every function returns a ``matplotlib.figure.Figure`` (``animate`` writes a file);
 positions are drawn in the data's original units (``MarkerData.to_original``).
@@ -10,17 +11,46 @@ from __future__ import annotations
 
 import numpy as np
 
-from .models.stick2d.figures import (
-    animate,
-    plot_imputed,
-    plot_posterior_samples,
-    plot_predictive_density,
-    plot_stick_figure,
-    predictive_log_density,
-)
+from ..models.stick2d import figures as _figures2d
+from ..models.stick2d.figures import plot_imputed
+from . import figures3d as _figures3d
 
 __all__ = ["animate", "plot_diagnostics", "plot_imputed", "plot_posterior_samples",
            "plot_predictive_density", "plot_stick_figure", "predictive_log_density"]
+
+
+def _for(data):
+    """The figure module for ``data``'s dimension."""
+    return _figures3d if data.n_dims == 3 else _figures2d
+
+
+def plot_stick_figure(state, data, frames=None, ncols: int = 4, title: str | None = None,
+                      overlay=None):
+    """Stick figures at chosen frames (paper Fig. 2; in 3-D with side and front views)."""
+    return _for(data).plot_stick_figure(state, data, frames, ncols, title, overlay)
+
+
+def plot_predictive_density(trace, frames=None, grid: int = 80, n_draws: int | None = 50,
+                            levels: int = 12):
+    """The averaged predictive log-density at chosen frames (in 3-D: side and front views)."""
+    return _for(trace.data).plot_predictive_density(trace, frames, grid, n_draws, levels)
+
+
+def predictive_log_density(trace, frame: int, grid: int = 80, n_draws: int | None = 50, **kw):
+    """``(xs, ys, log_density)`` of a marker's predictive position at ``frame`` (in 3-D
+    through ``view="side"`` or ``"front"``)."""
+    return _for(trace.data).predictive_log_density(trace, frame, grid=grid, n_draws=n_draws,
+                                                   **kw)
+
+
+def plot_posterior_samples(trace, frame: int | None = None, n: int = 3):
+    """``n`` posterior draws side by side at one frame."""
+    return _for(trace.data).plot_posterior_samples(trace, frame, n)
+
+
+def animate(state, data, path: str, fps: int = 8):
+    """An animated GIF of a state's stick figure over all frames; returns ``path``."""
+    return _for(data).animate(state, data, path, fps)
 
 
 def plot_diagnostics(trace):

@@ -1,0 +1,152 @@
+"""Deterministic rigid fits of 3-D sticks to their markers (docs/model.md section 10): chain
+starts and split-merge launch states, from the data and the parts of the state a move
+leaves unchanged."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...core import tree as _tree
+from ..stick2d.hyper import rates
+from .base import joint_means
+from .likelihood import observations
+from .state import Stick3DState, stick_lengths
+
+__all__ = ["fit_geometry", "fit_nodes", "fit_sticks", "frame_with_axis", "kabsch"]
+
+
+def kabsch(P, Q, w=None) -> np.ndarray:
+    """The rotation R minimising ``sum_n w_n |Q_n - R P_n|^2`` for centred point sets P, Q
+    (n, 3) (Kabsch 1976; det R = +1)."""
+    w = np.ones(P.shape[0]) if w is None else np.asarray(w, dtype=float)
+    U, _, Vt = np.linalg.svd((P * w[:, None]).T @ Q)
+    d = 1.0 if np.linalg.det(Vt.T @ U.T) >= 0 else -1.0
+    return Vt.T @ np.diag([1.0, 1.0, d]) @ U.T
+
+
+def frame_with_axis(e) -> np.ndarray:
+    """A rotation whose first column is the unit vector ``e`` (the others completed from the
+    coordinate axis least aligned with it)."""
+    e = np.asarray(e, dtype=float)
+    ref = np.eye(3)[int(np.argmin(np.abs(e)))]
+    b = np.cross(e, ref)
+    b /= np.linalg.norm(b)
+    return np.column_stack([e, b, np.cross(e, b)])
+
+
+def _fill_frames(mean: np.ndarray) -> np.ndarray:
+    """Frames with no observed member filled from the nearest frame that has one."""
+    ok = ~np.isnan(mean[:, 0])
+    if ok.all():
+        return mean
+    if not ok.any():
+        return np.zeros_like(mean)
+    idx = np.flatnonzero(ok)
+    nearest = idx[np.abs(np.arange(mean.shape[0])[:, None] - idx[None, :]).argmin(axis=1)]
+    return mean[nearest]
+
+
+def fit_geometry(X, M, members, parent_end, prior_len: float):
+    """Rigid fit of one stick: ``(R (F, 3, 3), T (F, 3), s_yh, end (F, 3))``.
+
+    The stick's axes are the principal axes of its markers in the frame where most are seen
+    (the first pointing away from the parent's end), carried to every other frame by the
+    Kabsch rotation of the markers seen in both (the previous frame's where fewer than three
+    are); with fewer than three markers, the axis points from the parent's end to the
+    markers' centre. The length is six times the spread along the axis (the prior length
+    for fewer than three markers); tolerances are relative to ``prior_len``.
+    """
+    F = X.shape[1]
+    w = M[members]
+    n_f = w.sum(axis=0)
+    xs = X[members]
+    mean = np.full((F, 3), np.nan)
+    ok = n_f > 0
+    mean[ok] = np.einsum("nf,nfd->fd", w, xs)[ok] / n_f[ok, None]
+    mean = _fill_frames(mean)
+    away = mean - parent_end
+    R = np.empty((F, 3, 3))
+    seen = w > 0
+    if members.size >= 3:
+        ref = int(np.argmax(n_f))
+        obs = seen[:, ref]
+        c_ref = xs[obs, ref].mean(axis=0)
+        P = np.linalg.svd(xs[obs, ref] - c_ref)[2].T if obs.sum() > 1 else np.eye(3)
+        if np.dot(P[:, 0], away[ref]) < 0:
+            P[:, :2] = -P[:, :2]
+        if np.linalg.det(P) < 0:
+            P[:, 2] = -P[:, 2]
+        for f in range(F):
+            both = seen[:, f] & obs
+            if both.sum() >= 3:
+                R[f] = kabsch(xs[both, ref] - xs[both, ref].mean(axis=0),
+                              xs[both, f] - xs[both, f].mean(axis=0)) @ P
+            else:
+                R[f] = R[f - 1] if f else P
+    else:
+        for f in range(F):
+            d = np.linalg.norm(away[f])
+            e = away[f] / d if d > 1e-9 * prior_len else (R[f - 1][:, 0] if f else np.eye(3)[0])
+            R[f] = frame_with_axis(e)
+    e = R[..., :, 0]
+    proj = np.einsum("nfd,fd->nf", xs - mean[None], e)
+    total = w.sum()
+    spread = np.sqrt(np.sum(w * proj**2) / total) if total > 0 else 0.0
+    length = 6.0 * spread if members.size >= 3 and spread > 1e-6 * prior_len else prior_len
+    T = mean - 0.5 * length * e
+    return R, T, 36.0 / length**2, T + length * e
+
+
+def fit_sticks(model, data, parents, indicators) -> Stick3DState:
+    """Fit every stick of the tree (parents, indicators) to its markers, in tree order; y
+    are the markers' mean local coordinates, the precisions their conditional modes given
+    the fit."""
+    h = model.hyper
+    b = rates(h, Stick3DState)
+    p, c = _tree.validate(parents, indicators)
+    F, K1 = data.n_frames, p.size
+    X, M = data.filled, data.mask.astype(float)
+    R = np.broadcast_to(np.eye(3), (K1, F, 3, 3)).copy()
+    T = np.zeros((K1, F, 3))
+    s_yh = np.full(K1, np.nan)
+    ends = np.zeros((K1, F, 3))
+    prior_len = 6.0 / np.sqrt(h.a_syh / b.s_yh)
+    for k in _tree.topological_order(p)[1:]:
+        R[k], T[k], s_yh[k], ends[k] = fit_geometry(X, M, np.flatnonzero(c == k), ends[p[k]],
+                                                    prior_len)
+    local = np.einsum("ifad,ifa->ifd", R[c], X - T[c])
+    y = np.einsum("if,ifd->id", M, local) / np.maximum(M.sum(axis=1), 1)[:, None]
+    res = X - T[c] - np.einsum("ifab,ib->ifa", R[c], y)
+    s_x = np.full(K1, np.nan)
+    s_yv = np.full(K1, np.nan)
+    for k in range(1, K1):
+        m = c == k
+        sq = np.sum(M[m] * np.sum(res[m] ** 2, -1))
+        s_x[k] = (h.a_sx + 1.5 * M[m].sum()) / (b.s_x + 0.5 * sq)
+        s_yv[k] = (h.a_syv + m.sum()) / (b.s_yv + 0.5 * np.sum(y[m, 1:] ** 2))
+    ends_all = T + stick_lengths(s_yh)[:, None, None] * R[..., :, 0]
+    s_T = np.empty(K1)
+    for k in range(K1):
+        kids = np.flatnonzero(p == k)
+        shape, rate = (h.a_0T, b.root_T) if k == 0 else (h.a_sT, b.s_T)
+        s_T[k] = (shape + 1.5 * kids.size * F) / (rate + 0.5 * np.sum((T[kids] - ends_all[k]) ** 2))
+    return Stick3DState(parents=p, indicators=c, s_x=s_x, s_yh=s_yh, s_yv=s_yv, s_T=s_T, T=T,
+                        R=R, y=y, growth=h.growth)
+
+
+def fit_nodes(model, state, data, nodes) -> Stick3DState:
+    """Refit the geometry of ``nodes`` (parents first) to their current markers given
+    everything else; their other precisions at the prior means."""
+    h, b = model.hyper, rates(model.hyper, state)
+    X, M, _ = observations(model, state, data)
+    prior_len = 6.0 / np.sqrt(h.a_syh / b.s_yh)
+    changes = {f: np.array(getattr(state, f)) for f in ("R", "T", "s_yh", "s_x", "s_yv", "s_T")}
+    for k in nodes:
+        parent_end = joint_means(state.replace(**changes))[state.parents[k]]
+        R, T, syh, _ = fit_geometry(X, M, np.flatnonzero(state.indicators == k), parent_end,
+                                    prior_len)
+        changes["R"][k], changes["T"][k], changes["s_yh"][k] = R, T, syh
+        changes["s_x"][k] = h.a_sx / b.s_x
+        changes["s_yv"][k] = h.a_syv / b.s_yv
+        changes["s_T"][k] = h.a_sT / b.s_T
+    return state.replace(**changes)

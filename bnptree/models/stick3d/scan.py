@@ -1,0 +1,93 @@
+"""The split-merge parameter scan of the 3-D model with its density (docs/model.md sections
+6 and 10): for each node, y at its conditional mean, rotations from their matrix Fisher
+conditionals (even then odd frames), T from its Gaussian conditional, Gamma proposals for
+s_x and s_yv with y's expected statistics, log s_yh from a Laplace approximation, s_T from
+its conditional."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...core.distributions import LOG_2PI, gamma_logpdf, normal_logpdf
+from ...core.matrix_fisher import mf_draw, mf_log_normaliser
+from ..stick2d.conditionals import s_yh_laplace
+from ..stick2d.hyper import rates
+from .conditionals import T_conditional, rotation_data_terms, rotation_prior_terms, s_T_conditional
+from .likelihood import observations, y_conditional
+from .state import directions
+
+__all__ = ["param_scan"]
+
+_SCANNED = ("R", "T", "s_x", "s_yv", "s_T", "s_yh", "y")
+
+
+def _y_node(X, M, Fi, state, node, members):
+    k = np.full(members.size, node)
+    return y_conditional(X[members], M[members], Fi[members], state.s_x[k], state.s_yh[k],
+                         state.s_yv[k], state.T[k], state.R[k])
+
+
+def param_scan(model, state, data, nodes, markers, rng, *, target=None):
+    """One scan over the parameters of ``nodes`` (module docstring), returning ``(state,
+    log q)``: the log density of the values it produced; with ``target`` nothing is drawn,
+    the scan moves to the target's values and returns their density. ``markers`` is unused
+    (y is integrated out in the split-merge acceptance ratio)."""
+    h = model.hyper
+    state = state.replace(**{f: np.array(getattr(state, f), dtype=float) for f in _SCANNED})
+    X, M, Fi = observations(model, state, data)
+    r = rates(h, state)
+    F = state.T.shape[1]
+    logq = 0.0
+    for node in nodes:
+        node = int(node)
+        members = np.flatnonzero(state.indicators == node)
+        kids = np.flatnonzero(state.parents == node)
+        if members.size:
+            state.y[members] = _y_node(X, M, Fi, state, node, members)[0]
+        A0 = rotation_data_terms(model, state, data)[node]
+        for fpar in (0, 1):
+            A = rotation_prior_terms(model, state.R, state.parents)[node] + A0
+            for f in range(fpar, F, 2):
+                R_new = (target.R[node, f] if target is not None
+                         else mf_draw(rng, np.ascontiguousarray(A[f])))
+                logq += float(np.sum(A[f] * R_new) - mf_log_normaliser(
+                    np.ascontiguousarray(A[f])))
+                state.R[node, f] = R_new
+        mean, prec = T_conditional(model, state, data, [node])
+        T_new = (target.T[node] if target is not None
+                 else mean[0] + rng.standard_normal(mean[0].shape) / np.sqrt(prec[0])[:, None])
+        logq += float(np.sum(1.5 * (np.log(prec[0]) - LOG_2PI)
+                             - 0.5 * prec[0] * np.sum((T_new - mean[0]) ** 2, -1)))
+        state.T[node] = T_new
+        ym, ysd = _y_node(X, M, Fi, state, node, members)
+        res = (X[members] - np.einsum("fab,nb->nfa", state.R[node], ym) - state.T[node])
+        ss_x = np.sum(M[members] * (np.sum(res**2, -1) + np.sum(ysd**2, -1)[:, None]))
+        shapes_rates = {
+            "s_x": (h.a_sx + 1.5 * Fi[members].sum(), r.s_x + 0.5 * ss_x),
+            "s_yv": (h.a_syv + members.size,
+                     r.s_yv + 0.5 * np.sum(ym[:, 1:] ** 2 + ysd[:, 1:] ** 2)),
+        }
+        for field in ("s_x", "s_yv"):
+            shape, rate = shapes_rates[field]
+            v = (getattr(target, field)[node] if target is not None
+                 else rng.gamma(shape, 1.0 / rate))
+            logq += float(gamma_logpdf(v, shape, rate))
+            getattr(state, field)[node] = v
+        e = directions(state.R[node])
+        A_len = float(np.sum((state.T[kids] - state.T[node]) * e)) if kids.size else 0.0
+        terms = (float(members.size), float(ym[:, 0].sum()),
+                 float(np.sum(ym[:, 0] ** 2 + ysd[:, 0] ** 2)), A_len, float(kids.size * F),
+                 float(state.s_T[node]))
+        mode, sd = s_yh_laplace(model, state, terms, math.log(state.s_yh[node]))
+        u = (math.log(target.s_yh[node]) if target is not None
+             else mode + sd * rng.standard_normal())
+        logq += float(normal_logpdf(u, mode, sd**-2)) - u  # density of s_yh = e^u
+        state.s_yh[node] = math.exp(u)
+        shape_T, rate_T = s_T_conditional(model, state, data)
+        v = target.s_T[node] if target is not None else rng.gamma(shape_T[node],
+                                                                  1.0 / rate_T[node])
+        logq += float(gamma_logpdf(v, shape_T[node], rate_T[node]))
+        state.s_T[node] = v
+    return state, logq
