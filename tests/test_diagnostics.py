@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from bnptree import StickFigureModel, moves, parameter_kernel
+from bnptree import StickFigure3DModel, StickFigureModel, moves, parameter_kernel
 from bnptree.diagnostics import batch_means_se, emcee_crosscheck
 from bnptree.models.stick2d import conditionals as C
 
@@ -63,6 +63,41 @@ def test_emcee_crosscheck_catches_a_wrong_conditional():
     assert res.max_abs_z > 4.5, res.summary()
     worst = res.names[int(np.argmax(np.abs(res.z_mean)))]
     assert worst.startswith("log s_x")
+
+
+# the 3-D model (docs/model.md section 10): one stick, two frames, markers spread across the
+# stick (a_syv = 4) so that each rotation is well determined, rotations as rotation vectors
+MODEL_3D = StickFigure3DModel(a_sx=1000.0, b_sx=1.0, a_syv=4.0)
+
+
+@pytest.mark.slow
+def test_3d_parameter_moves_agree_with_emcee():
+    state, data = MODEL_3D.sample_prior(4, 2, np.random.default_rng(3), tree=TREE)
+    res = emcee_crosscheck(MODEL_3D, parameter_kernel(MODEL_3D), state, data, n_draws=6000,
+                           n_emcee_steps=3000, seed=1)
+    assert sum(n.startswith("R[") for n in res.names) == 18  # two rotations' entries
+    assert res.max_abs_z < 4.5, res.summary()
+    # the posterior sds agree (median over parameters within 10%; emcee mixes slowly in the
+    # rotation vectors, so single sds scatter more than in 2-D)
+    assert abs(np.median(res.kernel_sd / res.emcee_sd) - 1) < 0.1, res.summary()
+
+
+def test_3d_vector_round_trip():
+    state, data = MODEL_3D.sample_prior(4, 2, np.random.default_rng(3), tree=TREE)
+    v = MODEL_3D.to_vector(state)
+    st2, logjac = MODEL_3D.from_vector(state, v)
+    for f in ("s_x", "s_yh", "s_T", "T", "R", "y"):
+        np.testing.assert_allclose(getattr(st2, f), getattr(state, f), atol=1e-12)
+    from bnptree.core.rotations import haar_log_density, matrix_to_rotvec
+
+    want = (np.log(state.s_x[1]) + np.log(state.s_yh[1]) + np.log(state.s_yv[1])
+            + np.sum(np.log(state.s_T)) + np.sum(haar_log_density(matrix_to_rotvec(
+                state.R[1]))))
+    assert logjac == pytest.approx(want)
+    long = v.copy()
+    n_prec = 5 + state.T[1].size  # the precisions and T come first
+    long[n_prec: n_prec + 3] *= 4 * np.pi / np.linalg.norm(long[n_prec: n_prec + 3])
+    assert MODEL_3D.from_vector(state, long)[1] == -np.inf
 
 
 def test_crosscheck_vector_round_trip():

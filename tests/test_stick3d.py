@@ -75,6 +75,32 @@ def test_rotation_conditional_matches_the_log_joint():
             assert MODEL.log_joint(new, data) - base == pytest.approx(want, abs=1e-9)
 
 
+def test_rotation_with_the_joint_integrated_out():
+    """With T_kf integrated out (its Gaussian conditional's mean and normaliser), changing
+    R_kf changes the log joint by tr((A_T + A_prior)^T R) + g(R), A_T from
+    rotation_T_marginal_terms: the split-merge scan's rotation proposal."""
+    state, data = draw(12)
+    rng = np.random.default_rng(13)
+    for k in range(1, state.parents.size):
+        A_T = C.rotation_T_marginal_terms(MODEL, state, data, k)
+        for f in (0, 2, 3):
+            def integrated(R_kf, k=k, f=f):
+                R = np.array(state.R)
+                R[k, f] = R_kf
+                s = state.replace(R=R)
+                mean, prec = C.T_conditional(MODEL, s, data, [k])
+                T = np.array(s.T)
+                T[k, f] = mean[0, f]
+                s = s.replace(T=T)
+                A = C.rotation_prior_terms(MODEL, s.R, s.parents)[k, f]
+                g = C.rotation_correction(MODEL, s.R, s.parents, [k], [f])[0, 0]
+                return (MODEL.log_joint(s, data) + 1.5 * np.log(2 * np.pi / prec[0, f]),
+                        np.sum((A_T[f] + A) * R_kf) + g)
+            R0, R1 = matrix_fisher_sample(np.zeros((3, 3)), rng, size=2)
+            (j0, c0), (j1, c1) = integrated(R0), integrated(R1)
+            assert j1 - j0 == pytest.approx(c1 - c0, abs=1e-8)
+
+
 def test_translation_conditional_matches_the_log_joint():
     state, data = draw(5)
     nodes = np.array([1])

@@ -25,7 +25,8 @@ from numba import njit
 from .special import i0e1
 
 __all__ = ["bingham_coefficients", "matrix_fisher_logpdf", "matrix_fisher_sample",
-           "mf_draw", "mf_log_normaliser", "mf_log_normaliser_s", "proper_svd",
+           "mf_draw", "mf_log_normaliser", "mf_log_normaliser_many", "mf_log_normaliser_s",
+           "proper_svd",
            "quaternion_to_rotation", "rotation_angle"]
 
 # 8-point Gauss-Legendre nodes and weights on [-1, 1]
@@ -104,6 +105,15 @@ def mf_log_normaliser(F):
     """``log c(F)`` of a 3 x 3 matrix parameter."""
     _, s, _ = proper_svd(np.ascontiguousarray(F))
     return mf_log_normaliser_s(s[0], s[1], s[2])
+
+
+@njit(cache=True)
+def mf_log_normaliser_many(F):
+    """``log c`` of each parameter in F (n, 3, 3): (n,)."""
+    out = np.empty(F.shape[0])
+    for n in range(F.shape[0]):
+        out[n] = mf_log_normaliser(F[n])
+    return out
 
 
 @njit(cache=True)

@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 
+from ..core.rotations import rotvec_to_matrix
 from ..engine.protocols import VectorParameters
 from .geweke import batch_means_se
 
@@ -49,12 +50,19 @@ def _crosscheck_stats(model, state, vector) -> tuple[list[str], np.ndarray]:
     names, vals, pos = [], [], 0
     for field, idx, tr in model.continuous_fields(state):
         n = np.asarray(getattr(state, field))[idx].size
+        if tr == "rotation":
+            n //= 3  # a rotation vector for each 3 x 3 matrix
         v = vector[..., pos: pos + n]
         pos += n
         if tr == "angle":
             names += [f"cos {field}[{j}]" for j in range(n)] + [f"sin {field}[{j}]"
                                                                for j in range(n)]
             vals += [np.cos(v), np.sin(v)]
+        elif tr == "rotation":  # n // 3 rotation vectors: compare the matrices' entries
+            m = rotvec_to_matrix(v.reshape(v.shape[:-1] + (n // 3, 3)))
+            names += [f"{field}[{j}]{a}{b}" for j in range(n // 3) for a in range(3)
+                      for b in range(3)]
+            vals.append(m.reshape(v.shape[:-1] + (9 * (n // 3),)))
         else:
             label = {"log": f"log {field}", "frames": "anchor"}.get(tr, field)
             names += [f"{label}[{j}]" for j in range(n)]
@@ -79,7 +87,8 @@ def emcee_crosscheck(model, kernel, state, data, *, n_draws: int = 4000,
 
     The ``kernel`` (any move; it must keep the tree fixed) runs ``n_draws`` steps from
     ``state``. emcee's affine-invariant ensemble then samples the continuous parameters
-    (``model.to_vector``: log precisions, joints, angles, local positions) under
+    (``model.to_vector``: log precisions, joints, angles or rotation vectors, local
+    positions) under
     ``model.log_joint`` plus the log Jacobian, its walkers started at kernel draws. Means and
     second moments of every parameter (cos and sin for angles) are compared with batch-means
     standard errors. The model must be :class:`~bnptree.engine.protocols.VectorParameters`.

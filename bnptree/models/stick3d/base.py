@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.distributions import LOG_2PI, gamma_logpdf
-from ...core.matrix_fisher import matrix_fisher_sample, mf_log_normaliser
+from ...core.matrix_fisher import matrix_fisher_sample, mf_log_normaliser_many
 from ...core.prior import TreePrior
 from ...core.special import gamma_logpdf1
 from ...engine.nodes import NodeArrays
@@ -57,7 +57,7 @@ def sample_base(model, state, parents, rng) -> NodeArrays:
 def _log_c(F) -> np.ndarray:
     """log c of each 3 x 3 parameter in F (..., 3, 3)."""
     flat = np.ascontiguousarray(F, dtype=float).reshape(-1, 3, 3)
-    return np.array([mf_log_normaliser(a) for a in flat]).reshape(F.shape[:-2])
+    return mf_log_normaliser_many(flat).reshape(F.shape[:-2])
 
 
 def rotation_log_prior(model, R, R_parent) -> np.ndarray:

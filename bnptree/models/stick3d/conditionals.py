@@ -12,7 +12,8 @@ from .base import _log_c, joint_means
 from .likelihood import observations
 from .state import directions, stick_lengths
 
-__all__ = ["T_conditional", "rotation_correction", "rotation_data_terms",
+__all__ = ["T_conditional", "rotation_T_marginal_terms", "rotation_correction",
+           "rotation_data_terms",
            "rotation_prior_terms", "s_T_conditional", "s_x_conditional",
            "s_yh_log_conditional", "s_yv_conditional"]
 
@@ -59,6 +60,39 @@ def rotation_data_terms(model, state, data) -> np.ndarray:
     A = state.s_x[:, None, None, None] * data_term
     A[..., 0] += (state.s_T * stick_lengths(state.s_yh))[:, None, None] * child_T
     A[0] = 0.0
+    return A
+
+
+def rotation_T_marginal_terms(model, state, data, k: int) -> np.ndarray:
+    """The matrix Fisher parameter of R_kf's data and child terms with T_kf integrated out,
+    y held fixed (F, 3, 3); the prior's neighbour terms are added by the caller.
+
+    Every factor with T_kf (k's markers, its own prior about the parent's end, its children's
+    joints) is Gaussian in T_kf with a precision ``P = s_x n_kf + s_rho,T + |H_k| s_kT`` that
+    does not depend on R. With ``B0 = s_x sum_i x_if + s_rho,T e_rho,f + s_kT sum_c T_cf``
+    and ``B1 = s_x sum_i y_i + |H_k| s_kT L_k`` (sums over the markers seen in frame f), the
+    T-integral of ``exp(T . (B0 - R B1) - P |T|^2 / 2)`` is, since |R B1| = |B1|, a constant
+    times ``exp(-B0^T R B1 / P)``, which leaves
+    ``A = s_x sum_i x_if y_i^T + s_kT sum_c T_cf L_k^T - B0 B1^T / P``: a split-merge scan that
+    draws R from it and then T given R draws the pair from its joint conditional given y
+    (docs/model.md section 10)."""
+    X, M, _ = observations(model, state, data)
+    p = state.parents
+    members = np.flatnonzero(state.indicators == k)
+    kids = np.flatnonzero(p == k)
+    rho = p[k]
+    sx, sT, s_rho = state.s_x[k], state.s_T[k], state.s_T[rho]
+    L = np.array([stick_lengths(state.s_yh)[k], 0.0, 0.0])
+    end_rho = joint_means(state)[rho]  # (F, 3)
+    m = M[members]  # (n, F)
+    xs = X[members] * m[..., None]
+    ys = state.y[members]
+    P = sx * m.sum(axis=0) + s_rho + kids.size * sT  # (F,)
+    B0 = sx * xs.sum(axis=0) + s_rho * end_rho + sT * state.T[kids].sum(axis=0)  # (F, 3)
+    B1 = sx * (m.T @ ys) + kids.size * sT * L  # (F, 3)
+    A = sx * np.einsum("nfa,nb->fab", xs, ys) - np.einsum("fa,fb->fab", B0, B1) / P[:, None,
+                                                                                   None]
+    A[..., 0] += sT * L[0] * state.T[kids].sum(axis=0)
     return A
 
 

@@ -217,6 +217,18 @@ class StickFigure3DModel:
         """Each stick's length in the data's units, for summaries."""
         return summaries.describe_nodes(self, state, data)
 
+    def continuous_fields(self, state) -> list[tuple[str, tuple, str]]:
+        """The continuous parameters of a fixed tree: ``(field, index, transform)``."""
+        return summaries.continuous_fields(self, state)
+
+    def to_vector(self, state) -> np.ndarray:
+        """Pack :meth:`continuous_fields` into one vector (rotations as rotation vectors)."""
+        return summaries.to_vector(self, state)
+
+    def from_vector(self, state, vector):
+        """Unpack a vector into a state; returns it and the log Jacobian."""
+        return summaries.from_vector(self, state, vector)
+
     def skeleton(self, state, data: MarkerData, units: str = "data"):
         """The state as a skeleton of joints for export (docs/data.md)."""
         return skeleton.skeleton(state, data, units)

@@ -1,8 +1,8 @@
 """The split-merge parameter scan of the 3-D model with its density (docs/model.md sections
 6 and 10): for each node, y at its conditional mean, rotations from their matrix Fisher
-conditionals (even then odd frames), T from its Gaussian conditional, Gamma proposals for
-s_x and s_yv with y's expected statistics, log s_yh from a Laplace approximation, s_T from
-its conditional."""
+conditionals with T integrated out (even then odd frames), T from its Gaussian conditional
+given them, Gamma proposals for s_x and s_yv with y's expected statistics, log s_yh from a
+Laplace approximation, s_T from its conditional."""
 
 from __future__ import annotations
 
@@ -14,7 +14,12 @@ from ...core.distributions import LOG_2PI, gamma_logpdf, normal_logpdf
 from ...core.matrix_fisher import mf_draw, mf_log_normaliser
 from ..stick2d.conditionals import s_yh_laplace
 from ..stick2d.hyper import rates
-from .conditionals import T_conditional, rotation_data_terms, rotation_prior_terms, s_T_conditional
+from .conditionals import (
+    T_conditional,
+    rotation_prior_terms,
+    rotation_T_marginal_terms,
+    s_T_conditional,
+)
 from .likelihood import observations, y_conditional
 from .state import directions
 
@@ -46,7 +51,7 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
         kids = np.flatnonzero(state.parents == node)
         if members.size:
             state.y[members] = _y_node(X, M, Fi, state, node, members)[0]
-        A0 = rotation_data_terms(model, state, data)[node]
+        A0 = rotation_T_marginal_terms(model, state, data, node)
         for fpar in (0, 1):
             A = rotation_prior_terms(model, state.R, state.parents)[node] + A0
             for f in range(fpar, F, 2):

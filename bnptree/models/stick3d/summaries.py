@@ -6,9 +6,11 @@ import numpy as np
 
 from ...core import tree as _tree
 from ...core.markers import MarkerData
+from ...core.rotations import haar_log_density, matrix_to_rotvec, rotvec_to_matrix
 from .state import stick_lengths
 
-__all__ = ["describe_nodes", "statistics", "trace_dims", "trace_summaries"]
+__all__ = ["continuous_fields", "describe_nodes", "from_vector", "statistics", "to_vector",
+           "trace_dims", "trace_summaries"]
 
 
 def _cos_angle(A, B) -> np.ndarray:
@@ -70,3 +72,51 @@ def trace_dims(model, data) -> dict:
 def describe_nodes(model, state, data) -> list[str]:
     """``"length L"`` for every node (root first), L in the data's units."""
     return [f"length {v:.3g}" for v in stick_lengths(state.s_yh) * data.scale]
+
+
+# -- continuous parameters as a vector (the emcee cross-check) --------------------------
+def continuous_fields(model, state) -> list[tuple[str, tuple, str]]:
+    """The continuous parameters of a fixed tree: ``(field, index, transform)`` triples;
+    precisions as logs, rotations as rotation vectors (``"rotation"``), the rest as they are."""
+    nodes = slice(1, None)
+    return [("s_x", (nodes,), "log"), ("s_yh", (nodes,), "log"), ("s_yv", (nodes,), "log"),
+            ("s_T", (slice(None),), "log"), ("T", (nodes,), "identity"),
+            ("R", (nodes,), "rotation"), ("y", (slice(None),), "identity")]
+
+
+def to_vector(model, state) -> np.ndarray:
+    """Pack :func:`continuous_fields` into one vector."""
+    parts = []
+    for field, idx, tr in continuous_fields(model, state):
+        v = np.asarray(getattr(state, field), dtype=float)[idx]
+        if tr == "rotation":
+            v = matrix_to_rotvec(v)
+        parts.append((np.log(v) if tr == "log" else v).ravel())
+    return np.concatenate(parts)
+
+
+def from_vector(model, state, vector) -> tuple:
+    """Unpack a vector into a state; returns it and the log Jacobian: the logs of the
+    precisions, and for each rotation the Haar density in rotation-vector coordinates (the
+    log joint's rotation densities are with respect to the Haar measure); a rotation
+    vector longer than pi gives -inf."""
+    vector = np.asarray(vector, dtype=float)
+    fields = continuous_fields(model, state)
+    arrays = {f: np.array(getattr(state, f), dtype=float) for f, _, _ in fields}
+    shapes = [arrays[f][idx].shape[:-2] + (3,) if tr == "rotation" else arrays[f][idx].shape
+              for f, idx, tr in fields]
+    sizes = [int(np.prod(s)) for s in shapes]
+    if vector.shape != (sum(sizes),):
+        raise ValueError(f"vector has {vector.size} entries, the state needs {sum(sizes)}")
+    pos, logjac = 0, 0.0
+    for (field, idx, tr), shape, n in zip(fields, shapes, sizes, strict=True):
+        v = vector[pos: pos + n].reshape(shape)
+        pos += n
+        if tr == "log":
+            logjac += float(np.sum(v))
+            v = np.exp(v)
+        elif tr == "rotation":
+            logjac += float(np.sum(haar_log_density(v)))
+            v = rotvec_to_matrix(v)
+        arrays[field][idx] = v
+    return state.replace(**arrays), logjac
