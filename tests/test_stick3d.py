@@ -84,7 +84,7 @@ def test_rotation_with_the_joint_integrated_out():
     for k in range(1, state.parents.size):
         A_T = C.rotation_T_marginal_terms(MODEL, state, data, k)
         for f in (0, 2, 3):
-            def integrated(R_kf, k=k, f=f):
+            def integrated(R_kf, k=k, f=f, A_T=A_T):
                 R = np.array(state.R)
                 R[k, f] = R_kf
                 s = state.replace(R=R)
