@@ -22,7 +22,8 @@ def haar(n, seed):
 
 
 @pytest.mark.parametrize("s", [(1, 1, 1), (2, 0.5, -0.3), (3, 1, 0.2), (10, 5, -2),
-                               (50, 40, 30), (100, 1, -1), (0.01, 0, 0)])
+                               (50, 40, 30), (100, 1, -1), (0.01, 0, 0), (300, 200, 100),
+                               (300, 299, -298), (200, 0.5, 0.1)])
 def test_log_normaliser_matches_quadrature(s):
     assert mf.mf_log_normaliser_s(*s) == pytest.approx(reference_log_c(*s), rel=1e-12,
                                                        abs=1e-13)
@@ -163,3 +164,27 @@ def envelope_only(s, rng, n):
 def test_mean_test_rejects_the_envelope(s):
     z = diagonal_z(envelope_only(s, np.random.default_rng(10), 40_000), s)
     assert np.max(np.abs(z)) > 8, z
+
+
+@pytest.mark.parametrize("k1, k2", [(1.0, 1.0), (3.0, 0.5), (20.0, 10.0), (0.5, 200.0)])
+def test_pair_and_scaled_draws_follow_the_distribution(k1, k2):
+    """The decomposition-free draws from MF(k1 P + k2 Q) and MF(k Q): their means against
+    ``U diag(d log c / ds) V^T`` of the general parameter."""
+    P, Q = haar(2, 11)
+    rng = np.random.default_rng(12)
+    for F, draw in ((k1 * P + k2 * Q, lambda: mf.mf_draw_pair(rng, k1, P, k2, Q)),
+                    (k2 * Q, lambda: mf.mf_draw_scaled(rng, k2, Q))):
+        U, s, V = mf.proper_svd(F)
+        R = np.array([draw() for _ in range(20_000)])
+        assert np.allclose(np.linalg.det(R), 1.0)
+        want = U @ np.diag(diagonal_mean(s)) @ V.T
+        se = R.std(axis=0) / np.sqrt(R.shape[0])
+        assert np.all(np.abs(R.mean(axis=0) - want) < 4.5 * se + 1e-9)
+
+
+def test_draw_logpdf_matches_the_density():
+    F = np.array([[4.0, 1.0, 0.0], [0.5, 2.0, 0.3], [0.0, -0.2, 3.0]])
+    R, lq = mf.mf_draw_logpdf(np.random.default_rng(13), F, False, np.eye(3))
+    assert lq == pytest.approx(float(mf.matrix_fisher_logpdf(R, F)), rel=1e-12)
+    R2, lq2 = mf.mf_draw_logpdf(np.random.default_rng(13), F, True, R)
+    assert np.array_equal(R2, R) and lq2 == pytest.approx(lq, rel=1e-14)

@@ -24,10 +24,10 @@ from numba import njit
 
 from .special import i0e1
 
-__all__ = ["bingham_coefficients", "matrix_fisher_logpdf", "matrix_fisher_sample",
-           "mf_draw", "mf_log_normaliser", "mf_log_normaliser_many", "mf_log_normaliser_s",
-           "proper_svd",
-           "quaternion_to_rotation", "rotation_angle"]
+__all__ = ["bingham_coefficients", "matrix_fisher_logpdf", "matrix_fisher_sample", "mf_draw",
+           "mf_draw_logpdf", "mf_draw_pair", "mf_draw_scaled", "mf_log_normaliser",
+           "mf_log_normaliser_many", "mf_log_normaliser_pair", "mf_log_normaliser_pairs",
+           "mf_log_normaliser_s", "proper_svd", "quaternion_to_rotation", "rotation_angle"]
 
 # 8-point Gauss-Legendre nodes and weights on [-1, 1]
 _GL_X = np.array([-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
@@ -44,19 +44,21 @@ def _reduced(u, a, b, s3, top):
     """The integrand of c(s) times exp(-top), with ``a = |s1 - s2| / 2``, ``b = |s1 + s2| / 2``."""
     p = a * (1.0 - u)
     q = b * (1.0 + u)
-    return 0.5 * i0e1(p) * i0e1(q) * math.exp(p + q + s3 * u - top)
+    ip = 1.0 if p == 0.0 else i0e1(p)  # a = 0: two equal values (the pair parameters)
+    return 0.5 * ip * i0e1(q) * math.exp(p + q + s3 * u - top)
 
 
 @njit(cache=True)
-def _half(a, b, s3, top, end, scale):
-    """The integral over the half of [-1, 1] next to ``end`` (+1 or -1), in panels
-    [2^-(k+1), 2^-k] of the distance to the end, stopping where they no longer matter
-    (width below 1e-3 of the integrand's narrowest scale ``scale``)."""
+def _half(a, b, s3, top, end, scale, reach):
+    """The integral over the part of the half of [-1, 1] next to ``end`` (+1 or -1) within
+    distance ``reach`` of it, in panels [2^-(k+1), 2^-k] x reach of the distance to the end,
+    down to one that the integrand is smooth over (narrower than half of its narrowest
+    scale ``scale``), which runs to the end."""
     total = 0.0
-    hi = 1.0
+    hi = reach
     for _ in range(_PANELS):
         lo = 0.5 * hi
-        last = hi < 1e-3 * scale
+        last = hi < 0.5 * scale
         if last:
             lo = 0.0
         half = 0.5 * (hi - lo)
@@ -70,15 +72,34 @@ def _half(a, b, s3, top, end, scale):
     return total
 
 
+# parts of [-1, 1] where the integrand is below exp(-_NEGLIGIBLE) of its maximum are left out
+_NEGLIGIBLE = 50.0
+
+
 @njit(cache=True)
 def mf_log_normaliser_s(s1, s2, s3):
     """``log c(s)`` for proper singular values (any order and signs with an even number of
-    negatives give the same value), accurate from 0 to beyond 1e8."""
+    negatives give the same value), accurate from 0 to beyond 1e8.
+
+    The integrand is at most ``exp(E(u) - top) / 2`` with E linear, so next to the end
+    where E is largest only a distance ``_NEGLIGIBLE / |E'|`` matters, and the other half
+    only where E comes within ``_NEGLIGIBLE`` of the top."""
     a = 0.5 * abs(s1 - s2)
     b = 0.5 * abs(s1 + s2)
-    top = max(2.0 * b + s3, 2.0 * a - s3)  # the exponent's maximum, at u = 1 or u = -1
+    e_plus, e_minus = 2.0 * b + s3, 2.0 * a - s3  # the exponent at u = 1 and u = -1
+    top = max(e_plus, e_minus)
     scale = 1.0 / (1.0 + a + b + abs(s3))
-    total = _half(a, b, s3, top, 1.0, scale) + _half(a, b, s3, top, -1.0, scale)
+    slope = 0.5 * abs(e_plus - e_minus)  # |E'(u)|
+    reach = min(1.0, _NEGLIGIBLE / slope) if slope > 0.0 else 1.0
+    total = 0.0
+    if e_plus >= top:
+        total += _half(a, b, s3, top, 1.0, scale, reach)
+        if 0.5 * (e_plus + e_minus) - top > -_NEGLIGIBLE:  # the other half, u in [-1, 0]
+            total += _half(a, b, s3, top, -1.0, scale, 1.0)
+    else:
+        total += _half(a, b, s3, top, -1.0, scale, reach)
+        if 0.5 * (e_plus + e_minus) - top > -_NEGLIGIBLE:
+            total += _half(a, b, s3, top, 1.0, scale, 1.0)
     return top + math.log(total)
 
 
@@ -105,6 +126,25 @@ def mf_log_normaliser(F):
     """``log c(F)`` of a 3 x 3 matrix parameter."""
     _, s, _ = proper_svd(np.ascontiguousarray(F))
     return mf_log_normaliser_s(s[0], s[1], s[2])
+
+
+@njit(cache=True)
+def mf_log_normaliser_pair(k1, k2, cos_w):
+    """``log c(k1 P + k2 Q)`` for rotations P, Q at angle w (``cos_w = (tr(P^T Q) - 1) / 2``)
+    and k1, k2 >= 0: ``k1 I + k2 P^T Q`` has the proper singular values ``k1 + k2`` (along
+    the axis of P^T Q) and twice ``|k1 + k2 e^{iw}|``, so no decomposition is needed."""
+    r2 = k1 * k1 + k2 * k2 + 2.0 * k1 * k2 * min(1.0, max(-1.0, cos_w))
+    r = math.sqrt(max(r2, 0.0))
+    return mf_log_normaliser_s(r, r, k1 + k2)
+
+
+@njit(cache=True)
+def mf_log_normaliser_pairs(k1, k2, cos_w):
+    """:func:`mf_log_normaliser_pair` for each entry of the flat array ``cos_w``."""
+    out = np.empty(cos_w.size)
+    for n in range(cos_w.size):
+        out[n] = mf_log_normaliser_pair(k1, k2, cos_w[n])
+    return out
 
 
 @njit(cache=True)
@@ -199,6 +239,74 @@ def _bingham_draw(rng, c):
 def mf_draw(rng, F):
     """One rotation from MF(F)."""
     U, s, V = proper_svd(np.ascontiguousarray(F))
+    q = _bingham_draw(rng, bingham_coefficients(s))
+    return U @ quaternion_to_rotation(q) @ V.T
+
+
+@njit(cache=True)
+def mf_draw_logpdf(rng, F, has_target, target):
+    """One rotation from MF(F) (or ``target`` when ``has_target``) and its log density
+    ``tr(F^T R) - log c(F)``, with one decomposition of F."""
+    U, s, V = proper_svd(np.ascontiguousarray(F))
+    if has_target:
+        R = target.copy()
+    else:
+        R = U @ quaternion_to_rotation(_bingham_draw(rng, bingham_coefficients(s))) @ V.T
+    t = 0.0
+    for a in range(3):
+        for b in range(3):
+            t += F[a, b] * R[a, b]
+    return R, t - mf_log_normaliser_s(s[0], s[1], s[2])
+
+
+@njit(cache=True)
+def _axis_frame(n):
+    """A rotation whose last column is the unit vector n."""
+    ref = np.zeros(3)
+    j = 0
+    if abs(n[1]) < abs(n[j]):
+        j = 1
+    if abs(n[2]) < abs(n[j]):
+        j = 2
+    ref[j] = 1.0
+    e1 = np.cross(ref, n)
+    e1 /= np.sqrt(e1[0] ** 2 + e1[1] ** 2 + e1[2] ** 2)
+    e2 = np.cross(n, e1)
+    B = np.empty((3, 3))
+    B[:, 0], B[:, 1], B[:, 2] = e1, e2, n
+    return B
+
+
+@njit(cache=True)
+def mf_draw_scaled(rng, k, Q):
+    """One rotation from MF(k Q) for a rotation Q and k >= 0 (U = Q, V = I, s = (k, k, k))."""
+    s = np.array([k, k, k])
+    return Q @ quaternion_to_rotation(_bingham_draw(rng, bingham_coefficients(s)))
+
+
+@njit(cache=True)
+def mf_draw_pair(rng, k1, P, k2, Q):
+    """One rotation from MF(k1 P + k2 Q) for rotations P, Q and k1, k2 >= 0, without a
+    numerical decomposition: with ``P^T Q`` a turn by w about the unit axis n,
+    ``k1 I + k2 P^T Q`` is a turn by ``phi = arg(k1 + k2 e^{iw})`` about n times the
+    symmetric ``|k1 + k2 e^{iw}| (I - n n^T) + (k1 + k2) n n^T``, which gives U, s and V
+    directly (the Bingham form takes s in any order)."""
+    D = P.T @ Q
+    cw = min(1.0, max(-1.0, 0.5 * (D[0, 0] + D[1, 1] + D[2, 2] - 1.0)))
+    axis = np.array([D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]])
+    norm = np.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
+    if norm < 1e-9:  # w near 0 or pi: the general decomposition
+        return mf_draw(rng, k1 * P + k2 * Q)
+    n = axis / norm
+    sw = 0.5 * norm  # sin w
+    zr, zi = k1 + k2 * cw, k2 * sw
+    r = np.sqrt(zr * zr + zi * zi)
+    phi = math.atan2(zi, zr)
+    V = _axis_frame(n)
+    c, s_ = math.cos(phi), math.sin(phi)
+    Rz = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+    U = P @ V @ Rz  # P Rot(n, phi) V = P V Rz
+    s = np.array([r, r, k1 + k2])
     q = _bingham_draw(rng, bingham_coefficients(s))
     return U @ quaternion_to_rotation(q) @ V.T
 

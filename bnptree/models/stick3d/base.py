@@ -6,16 +6,23 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core import backend
 from ...core.distributions import LOG_2PI, gamma_logpdf
-from ...core.matrix_fisher import matrix_fisher_sample, mf_log_normaliser_many
+from ...core.matrix_fisher import (
+    mf_draw_pair,
+    mf_draw_scaled,
+    mf_log_normaliser_pair,
+    mf_log_normaliser_pairs,
+)
 from ...core.prior import TreePrior
 from ...core.special import gamma_logpdf1
 from ...engine.nodes import NodeArrays
 from ..stick2d.hyper import rates
+from .kernels import rotation_chain
 from .state import directions, stick_lengths
 
-__all__ = ["joint_means", "log_base", "log_prior", "rotation_log_prior", "sample_base",
-           "sample_rotation_chain"]
+__all__ = ["cos_angle", "joint_means", "log_base", "log_c_pair", "log_prior",
+           "rotation_log_prior", "sample_base", "sample_rotation_chain"]
 
 
 def joint_means(state) -> np.ndarray:
@@ -25,14 +32,20 @@ def joint_means(state) -> np.ndarray:
 
 def sample_rotation_chain(model, R_parent, rng) -> np.ndarray:
     """R_k1 ~ MF(kappa_rho R_rho,1), then R_kf ~ MF(kappa_nd R_k,f-1 + kappa_rho R_rho,f)
-    frame by frame, for B nodes (frames outer, nodes inner)."""
+    frame by frame, for B nodes (frames outer, nodes inner; the compiled backend runs
+    :func:`.kernels.rotation_chain`, the same draws)."""
     h = model.hyper
+    if backend.compiled():
+        return rotation_chain(np.ascontiguousarray(R_parent, dtype=float), float(h.kappa_rho),
+                              float(h.kappa_nd), rng)
     B, F = R_parent.shape[:2]
     R = np.empty((B, F, 3, 3))
-    R[:, 0] = matrix_fisher_sample(h.kappa_rho * R_parent[:, 0], rng)
-    for f in range(1, F):
-        R[:, f] = matrix_fisher_sample(h.kappa_nd * R[:, f - 1] + h.kappa_rho * R_parent[:, f],
-                                       rng)
+    Rp = np.ascontiguousarray(R_parent, dtype=float)
+    for f in range(F):
+        for b in range(B):
+            R[b, f] = (mf_draw_scaled(rng, h.kappa_rho, Rp[b, 0]) if f == 0 else
+                       mf_draw_pair(rng, h.kappa_nd, np.ascontiguousarray(R[b, f - 1]),
+                                    h.kappa_rho, Rp[b, f]))
     return R
 
 
@@ -54,20 +67,30 @@ def sample_base(model, state, parents, rng) -> NodeArrays:
     return out
 
 
-def _log_c(F) -> np.ndarray:
-    """log c of each 3 x 3 parameter in F (..., 3, 3)."""
-    flat = np.ascontiguousarray(F, dtype=float).reshape(-1, 3, 3)
-    return mf_log_normaliser_many(flat).reshape(F.shape[:-2])
+def cos_angle(P, Q) -> np.ndarray:
+    """cos of the angle between rotations (..., 3, 3): ``(tr(P^T Q) - 1) / 2``."""
+    return 0.5 * (np.einsum("...ab,...ab->...", P, Q) - 1.0)
+
+
+def log_c_pair(k1: float, k2: float, P, Q) -> np.ndarray:
+    """log c(k1 P + k2 Q) for rotations P, Q (..., 3, 3), by their angle alone."""
+    cw = np.ascontiguousarray(cos_angle(P, Q), dtype=float)
+    return mf_log_normaliser_pairs(float(k1), float(k2), cw.ravel()).reshape(cw.shape)
 
 
 def rotation_log_prior(model, R, R_parent) -> np.ndarray:
-    """log G(R_k | R_parent) per node (B,), the chain's normalised factors."""
+    """log G(R_k | R_parent) per node (B,), the chain's normalised factors:
+    ``tr(A_f^T R_f) - log c(A_f)`` with ``A_1 = kappa_rho R_rho,1`` and
+    ``A_f = kappa_nd R_f-1 + kappa_rho R_rho,f``."""
     h = model.hyper
     first = h.kappa_rho * R_parent[:, 0]
-    lp = np.einsum("bij,bij->b", first, R[:, 0]) - _log_c(first)
+    lp = (np.einsum("bij,bij->b", first, R[:, 0])
+          - float(mf_log_normaliser_pair(0.0, h.kappa_rho, 1.0)))
     if R.shape[1] > 1:
         A = h.kappa_nd * R[:, :-1] + h.kappa_rho * R_parent[:, 1:]
-        lp = lp + np.sum(np.einsum("bfij,bfij->bf", A, R[:, 1:]) - _log_c(A), axis=1)
+        lp = lp + np.sum(np.einsum("bfij,bfij->bf", A, R[:, 1:])
+                         - log_c_pair(h.kappa_nd, h.kappa_rho, R[:, :-1], R_parent[:, 1:]),
+                         axis=1)
     return lp
 
 

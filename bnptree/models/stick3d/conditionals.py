@@ -8,7 +8,7 @@ import numpy as np
 
 from ..stick2d.conditionals import group_sum
 from ..stick2d.hyper import rates
-from .base import _log_c, joint_means
+from .base import joint_means, log_c_pair
 from .likelihood import observations
 from .state import directions, stick_lengths
 
@@ -120,14 +120,14 @@ def rotation_correction(model, R, parents, rows=None, cols=None) -> np.ndarray:
     nxt = cols < F - 1
     if nxt.any():
         c1 = cols[nxt]
-        g[:, nxt] -= _log_c(h.kappa_nd * R[np.ix_(rows, c1)]
-                            + h.kappa_rho * R[np.ix_(par[rows], c1 + 1)])
+        g[:, nxt] -= log_c_pair(h.kappa_nd, h.kappa_rho, R[np.ix_(rows, c1)],
+                                R[np.ix_(par[rows], c1 + 1)])
     prv = cols > 0
     if prv.any():
         c0 = cols[prv]
         for n, k in enumerate(rows):
             for kid in np.flatnonzero(parents == k):
-                g[n, prv] -= _log_c(h.kappa_nd * R[kid, c0 - 1] + h.kappa_rho * R[k, c0])
+                g[n, prv] -= log_c_pair(h.kappa_nd, h.kappa_rho, R[kid, c0 - 1], R[k, c0])
     g[rows == 0] = 0.0
     return g
 

@@ -18,7 +18,7 @@ from ...core.markers import MarkerData
 from ...core.prior import TreePrior
 from ...engine.blocks import Block
 from ...engine.kernel import Sequence
-from ...engine.moves import Growth
+from ...engine.moves import GibbsIndicators, Growth
 from ...engine.nodes import NodeArrays
 from ...engine.schedule import structure_moves
 from ..stick2d.hyper import StickHyperparameters
@@ -36,7 +36,9 @@ from .conditionals import s_yh_log_conditional
 from .moves import Rotations3D
 from .state import Stick3DState
 
-__all__ = ["StickFigure3DModel"]
+__all__ = ["GIBBS_REFRESH", "StickFigure3DModel"]
+
+GIBBS_REFRESH = 4
 
 
 class StickFigure3DModel:
@@ -164,8 +166,12 @@ class StickFigure3DModel:
     def default_kernel(self) -> Sequence:
         """The structure moves (:func:`~bnptree.engine.schedule.structure_moves`: Gibbs
         indicators, split-merge, its neighbour form, sub-tree moves, chain reversal), then
-        every parameter move."""
-        return Sequence(*structure_moves(self), *self.parameter_moves())
+        every parameter move. The indicators draw their auxiliary sticks afresh
+        :data:`GIBBS_REFRESH` times a sweep (an auxiliary 3-D stick costs F matrix Fisher
+        draws; reusing them in between keeps the sweep exact, docs/moves.md)."""
+        moves = [GibbsIndicators(refresh=GIBBS_REFRESH) if isinstance(m, GibbsIndicators)
+                 else m for m in structure_moves(self)]
+        return Sequence(*moves, *self.parameter_moves())
 
     # -- structure-move support (docs/model.md sections 6-7) --------------------------------
     def propose_attachment(self, state, data, r: int, new_parent: int, rng, *,

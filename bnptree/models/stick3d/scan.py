@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from ...core import backend
 from ...core.distributions import LOG_2PI, gamma_logpdf, normal_logpdf
 from ...core.matrix_fisher import mf_draw, mf_log_normaliser
 from ..stick2d.conditionals import s_yh_laplace
@@ -20,6 +21,7 @@ from .conditionals import (
     rotation_T_marginal_terms,
     s_T_conditional,
 )
+from .kernels import scan_rotations
 from .likelihood import observations, y_conditional
 from .state import directions
 
@@ -32,6 +34,28 @@ def _y_node(X, M, Fi, state, node, members):
     k = np.full(members.size, node)
     return y_conditional(X[members], M[members], Fi[members], state.s_x[k], state.s_yh[k],
                          state.s_yv[k], state.T[k], state.R[k])
+
+
+def _rotations(model, state, A0, node, rng, target) -> float:
+    """The rotations of ``node`` (in place on ``state.R``), even then odd frames, from
+    MF(prior terms + A0) with their log density (the compiled backend runs
+    :func:`.kernels.scan_rotations`, the same draws)."""
+    h = model.hyper
+    if backend.compiled():
+        R_target = state.R[node] if target is None else target.R[node]
+        return float(scan_rotations(state.R, np.ascontiguousarray(A0), *backend.ints(
+            state.parents), int(node), float(h.kappa_rho), float(h.kappa_nd),
+            backend.generator(rng), target is not None, np.ascontiguousarray(R_target)))
+    logq = 0.0
+    F = state.R.shape[1]
+    for fpar in (0, 1):
+        A = rotation_prior_terms(model, state.R, state.parents)[node] + A0
+        for f in range(fpar, F, 2):
+            R_new = (target.R[node, f] if target is not None
+                     else mf_draw(rng, np.ascontiguousarray(A[f])))
+            logq += float(np.sum(A[f] * R_new) - mf_log_normaliser(np.ascontiguousarray(A[f])))
+            state.R[node, f] = R_new
+    return logq
 
 
 def param_scan(model, state, data, nodes, markers, rng, *, target=None):
@@ -52,14 +76,7 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
         if members.size:
             state.y[members] = _y_node(X, M, Fi, state, node, members)[0]
         A0 = rotation_T_marginal_terms(model, state, data, node)
-        for fpar in (0, 1):
-            A = rotation_prior_terms(model, state.R, state.parents)[node] + A0
-            for f in range(fpar, F, 2):
-                R_new = (target.R[node, f] if target is not None
-                         else mf_draw(rng, np.ascontiguousarray(A[f])))
-                logq += float(np.sum(A[f] * R_new) - mf_log_normaliser(
-                    np.ascontiguousarray(A[f])))
-                state.R[node, f] = R_new
+        logq += _rotations(model, state, A0, node, rng, target)
         mean, prec = T_conditional(model, state, data, [node])
         T_new = (target.T[node] if target is not None
                  else mean[0] + rng.standard_normal(mean[0].shape) / np.sqrt(prec[0])[:, None])

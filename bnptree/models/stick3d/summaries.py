@@ -7,15 +7,11 @@ import numpy as np
 from ...core import tree as _tree
 from ...core.markers import MarkerData
 from ...core.rotations import haar_log_density, matrix_to_rotvec, rotvec_to_matrix
+from .base import cos_angle
 from .state import stick_lengths
 
 __all__ = ["continuous_fields", "describe_nodes", "from_vector", "statistics", "to_vector",
            "trace_dims", "trace_summaries"]
-
-
-def _cos_angle(A, B) -> np.ndarray:
-    """cos of the angle of ``A^T B`` for rotation arrays (..., 3, 3): (tr - 1) / 2."""
-    return 0.5 * (np.einsum("...ab,...ab->...", A, B) - 1.0)
 
 
 def statistics(model, state, data: MarkerData) -> dict[str, np.ndarray]:
@@ -27,8 +23,8 @@ def statistics(model, state, data: MarkerData) -> dict[str, np.ndarray]:
     K = p.size - 1
     counts = _tree.node_counts(c, K + 1)
     R = state.R
-    rel = _cos_angle(R[p.clip(0)], R)
-    step = _cos_angle(R[:, :-1], R[:, 1:])
+    rel = cos_angle(R[p.clip(0)], R)
+    step = cos_angle(R[:, :-1], R[:, 1:])
     return {
         "K": np.array(float(K)),
         "depth": np.array(float(_tree.tree_depth(p))),

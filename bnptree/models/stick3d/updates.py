@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core import backend
 from ...core import tree as _tree
 from ...core.matrix_fisher import mf_draw
 from ..stick2d.updates import gamma_update, s_yh_get, s_yh_set, update_growth
@@ -20,6 +21,7 @@ from .conditionals import (
     s_x_conditional,
     s_yv_conditional,
 )
+from .kernels import rotation_update
 from .likelihood import sample_latents
 
 __all__ = ["s_yh_get", "s_yh_set", "update_R", "update_T", "update_growth", "update_s_T",
@@ -52,7 +54,8 @@ def update_T(model, state, data, rng):
 def update_R(model, state, data, rng, log_correction=rotation_correction):
     """R_kf proposed from MF(A_kf) and accepted with min(1, exp(g(new) - g(old))), in four
     blocks (depth parity x frame parity); sites in index order within a block.
-    ``log_correction(model, R, parents, rows, cols)`` is g."""
+    ``log_correction(model, R, parents, rows, cols)`` is g; with the exact g the compiled
+    backend runs :func:`.kernels.rotation_update` (the same draws)."""
     p = state.parents
     K1, F = state.T.shape[:2]
     if K1 == 1:
@@ -60,6 +63,11 @@ def update_R(model, state, data, rng, log_correction=rotation_correction):
     depth = _tree.depths(p)
     A0 = rotation_data_terms(model, state, data)
     R = np.array(state.R)
+    if backend.compiled() and log_correction is rotation_correction:
+        h = model.hyper
+        n_prop, n_acc = rotation_update(R, np.ascontiguousarray(A0), *backend.ints(p, depth),
+                                        float(h.kappa_rho), float(h.kappa_nd), rng)
+        return state.replace(R=R), int(n_prop), int(n_acc)
     frames = np.arange(F)
     n_prop = n_acc = 0
     for dpar in (1, 0):

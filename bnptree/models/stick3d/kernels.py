@@ -1,0 +1,149 @@
+"""Compiled kernels of the 3-D stick model (docs/performance.md): the rotation chain of the
+base distribution and the rotation update. Each takes arrays, scalars and the chain's
+Generator and makes the same draws in the same order as the numpy code it replaces
+(:func:`.base.sample_rotation_chain`, :func:`.updates.update_R`, the rotations of
+:func:`.scan.param_scan`), which stays as its test oracle."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ...core.matrix_fisher import (
+    mf_draw,
+    mf_draw_logpdf,
+    mf_draw_pair,
+    mf_draw_scaled,
+    mf_log_normaliser_pair,
+)
+
+__all__ = ["rotation_chain", "rotation_update", "scan_rotations"]
+
+
+@njit(cache=True)
+def rotation_chain(R_parent, kappa_rho, kappa_nd, rng):
+    """R_k1 ~ MF(kappa_rho R_rho,1), R_kf ~ MF(kappa_nd R_k,f-1 + kappa_rho R_rho,f) for B
+    nodes (B, F, 3, 3): frames outer, nodes inner."""
+    B, F = R_parent.shape[0], R_parent.shape[1]
+    R = np.empty((B, F, 3, 3))
+    for f in range(F):
+        for b in range(B):
+            if f == 0:
+                R[b, f] = mf_draw_scaled(rng, kappa_rho, np.ascontiguousarray(R_parent[b, 0]))
+            else:
+                R[b, f] = mf_draw_pair(rng, kappa_nd, np.ascontiguousarray(R[b, f - 1]),
+                                       kappa_rho, np.ascontiguousarray(R_parent[b, f]))
+    return R
+
+
+@njit(cache=True)
+def _cos(P, Q):
+    """cos of the angle between two rotations."""
+    t = 0.0
+    for a in range(3):
+        for b in range(3):
+            t += P[a, b] * Q[a, b]
+    return 0.5 * (t - 1.0)
+
+
+@njit(cache=True)
+def _g(R, parents, k, f, kappa_rho, kappa_nd):
+    """g(R_kf) (docs/model.md section 10) with the rotations in R."""
+    K1, F = R.shape[0], R.shape[1]
+    g = 0.0
+    if f < F - 1:
+        g -= mf_log_normaliser_pair(kappa_nd, kappa_rho, _cos(R[k, f], R[parents[k], f + 1]))
+    if f > 0:
+        for c in range(1, K1):
+            if parents[c] == k:
+                g -= mf_log_normaliser_pair(kappa_nd, kappa_rho, _cos(R[c, f - 1], R[k, f]))
+    return g
+
+
+@njit(cache=True)
+def rotation_update(R, A0, parents, depth, kappa_rho, kappa_nd, rng):
+    """The rotation update in place on R (K+1, F, 3, 3): for each block (depth parity 1
+    then 0, frame parity 0 then 1), every site's proposal from MF(prior terms + A0) in
+    row-major order, then one uniform per site; returns (proposed, accepted)."""
+    K1, F = R.shape[0], R.shape[1]
+    n_prop = 0
+    n_acc = 0
+    for dpar in (1, 0):
+        rows = [k for k in range(1, K1) if depth[k] % 2 == dpar]
+        if len(rows) == 0:
+            continue
+        for fpar in (0, 1):
+            cols = [f for f in range(F) if f % 2 == fpar]
+            n = len(rows) * len(cols)
+            prop = np.empty((n, 3, 3))
+            g_old = np.empty(n)
+            j = 0
+            for k in rows:
+                for f in cols:
+                    A = A0[k, f] + kappa_rho * R[parents[k], f]
+                    if f > 0:
+                        A = A + kappa_nd * R[k, f - 1]
+                    if f < F - 1:
+                        A = A + kappa_nd * R[k, f + 1]
+                    for c in range(1, K1):
+                        if parents[c] == k:
+                            A = A + kappa_rho * R[c, f]
+                    prop[j] = mf_draw(rng, np.ascontiguousarray(A))
+                    j += 1
+            j = 0
+            for k in rows:
+                for f in cols:
+                    g_old[j] = _g(R, parents, k, f, kappa_rho, kappa_nd)
+                    j += 1
+            old = np.empty((n, 3, 3))
+            j = 0
+            for k in rows:
+                for f in cols:
+                    old[j] = R[k, f]
+                    R[k, f] = prop[j]
+                    j += 1
+            g_new = np.empty(n)
+            j = 0
+            for k in rows:
+                for f in cols:
+                    g_new[j] = _g(R, parents, k, f, kappa_rho, kappa_nd)
+                    j += 1
+            j = 0
+            for k in rows:
+                for f in cols:
+                    n_prop += 1
+                    if math.log(rng.random()) < g_new[j] - g_old[j]:
+                        n_acc += 1
+                    else:
+                        R[k, f] = old[j]
+                    j += 1
+    return n_prop, n_acc
+
+
+@njit(cache=True)
+def scan_rotations(R, A0, parents, node, kappa_rho, kappa_nd, rng, has_target, R_target):
+    """The split-merge scan's rotations of ``node`` in place on R: even then odd frames,
+    each from MF(prior terms + A0[f]) (or set to ``R_target[f]`` when ``has_target``);
+    returns the log density of the values taken."""
+    K1, F = R.shape[0], R.shape[1]
+    logq = 0.0
+    for fpar in (0, 1):
+        prior = np.zeros((F, 3, 3))
+        for f in range(fpar, F, 2):
+            A = A0[f] + kappa_rho * R[parents[node], f]
+            if f > 0:
+                A = A + kappa_nd * R[node, f - 1]
+            if f < F - 1:
+                A = A + kappa_nd * R[node, f + 1]
+            for c in range(1, K1):
+                if parents[c] == node:
+                    A = A + kappa_rho * R[c, f]
+            prior[f] = A
+        for f in range(fpar, F, 2):
+            new, lq = mf_draw_logpdf(rng, np.ascontiguousarray(prior[f]), has_target,
+                                     np.ascontiguousarray(R_target[f]))
+            logq += lq
+            R[node, f] = new
+    return logq

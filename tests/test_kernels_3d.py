@@ -1,0 +1,52 @@
+"""The 3-D model's compiled kernels against the numpy code they replace: the same draws
+from the same seed (docs/performance.md)."""
+
+import numpy as np
+import pytest
+
+from bnptree.core import backend
+from bnptree.models.stick3d import StickFigure3DModel, base, updates
+
+MODEL = StickFigure3DModel(kappa_rho=2.0, kappa_nd=3.0)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_rotation_update_kernel_matches_numpy(seed):
+    state, data = MODEL.sample_prior(7, 5, np.random.default_rng(seed))
+    out = {}
+    for name in ("numba", "numpy"):
+        with backend.use(name):
+            out[name] = updates.update_R(MODEL, state, data, np.random.default_rng(9))
+    (a, pa, aa), (b, pb, ab) = out["numba"], out["numpy"]
+    assert (pa, aa) == (pb, ab) and pa == (state.parents.size - 1) * 5
+    np.testing.assert_allclose(a.R, b.R, atol=1e-12)
+
+
+def test_rotation_chain_kernel_matches_numpy():
+    state, _ = MODEL.sample_prior(7, 6, np.random.default_rng(4))
+    parents = np.array([0, 1, 1, 0])
+    parents = parents[parents < state.parents.size]
+    out = {}
+    for name in ("numba", "numpy"):
+        with backend.use(name):
+            out[name] = base.sample_rotation_chain(MODEL, state.R[parents],
+                                                   np.random.default_rng(5))
+    np.testing.assert_allclose(out["numba"], out["numpy"], atol=1e-12)
+
+
+def test_scan_kernel_matches_numpy():
+    from bnptree.models.stick3d import scan
+
+    state, data = MODEL.sample_prior(7, 5, np.random.default_rng(6))
+    nodes = np.arange(1, state.parents.size)
+    out = {}
+    for name in ("numba", "numpy"):
+        with backend.use(name):
+            drawn, lq = scan.param_scan(MODEL, state, data, nodes, None, np.random.default_rng(7))
+            _, lq_target = scan.param_scan(MODEL, state, data, nodes, None, None, target=drawn)
+            out[name] = (drawn, lq, lq_target)
+    (a, la, ta), (b, lb, tb) = out["numba"], out["numpy"]
+    for f in ("R", "T", "s_x", "s_yh", "s_yv", "s_T"):
+        np.testing.assert_allclose(getattr(a, f), getattr(b, f), atol=1e-10)
+    assert la == pytest.approx(lb, abs=1e-8) and ta == pytest.approx(tb, abs=1e-8)
+    assert la == pytest.approx(ta, abs=1e-8)  # the density of the values drawn
