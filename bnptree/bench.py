@@ -9,7 +9,8 @@ every move of the default kernel and of a full sweep, compiled and numpy, on the
 full-sweep time over a scaling series in I x F (and its fitted exponent) and in K; the
 kernels' compile cost (a fresh process with an empty and with a warm on-disk cache); on
 the arm from the single-node start, the median over seeds of the seconds until the true
-4-stick chain is first reached, and ESS per second of lp and n_sticks (ArviZ); the peak
+4-stick chain is first reached, and ESS per second of lp and n_sticks (ArviZ); the 3-D
+model's kernels and its full sweep beside the 2-D sweep on the CMU walk; the peak
 memory of the largest case. ``--quick`` runs a small version of every section in well under
 a minute (CI runs it as a smoke test, not as a timed test).
 """
@@ -158,6 +159,70 @@ def kernel_table(model, data, state, repeat, rng):
     side_by_side("rotations move", lambda: Rotations().step(state, model, data, rng), repeat)
 
 
+WALK = os.path.join("data", "walks", "cmu_07_01.c3d")
+
+
+def _walk_views():
+    """The CMU walk's side view and 3-D markers (41 markers, 35 frames) when the shared data
+    are here (``$BNPTREE_SHARED``, else ../shared), else None."""
+    root = os.environ.get("BNPTREE_SHARED", os.path.join(os.getcwd(), "..", "shared"))
+    path = os.path.join(root, WALK)
+    if not os.path.exists(path):
+        return None
+    from .data import load
+
+    try:
+        return load(path, n_frames=35), load(path, n_frames=35, view="3d")
+    except ValueError:  # no C3D reader installed
+        return None
+
+
+def three_d_table(repeat, rng) -> None:
+    """The 3-D model beside the 2-D one on the walk (or, without the shared data, on
+    walk-sized draws): its kernels against their oracles and the full sweep of each model on
+    the same tree (the body parts' sticks under the root)."""
+    import bnptree
+    from bnptree.models.stick2d.fits import fit_sticks as fit_2d
+    from bnptree.models.stick3d import StickFigure3DModel, base, scan, updates
+    from bnptree.models.stick3d.fits import fit_sticks as fit_3d
+
+    from .diagnostics import body_parts
+
+    m2, m3 = bnptree.StickFigureModel(), StickFigure3DModel()
+    views = _walk_views()
+    if views is not None:
+        d2, d3 = views
+        parts = body_parts(d3.names)
+        where = "the CMU walk, 41 markers x 35 frames"
+    else:
+        tree = (np.array([-1, 0, 0, 0, 0, 0, 0, 0]), np.repeat(np.arange(1, 8), 6)[:41])
+        _, d2 = m2.sample_prior(41, 35, rng, tree=tree)
+        _, d3 = m3.sample_prior(41, 35, rng, tree=tree)
+        parts = tree[1]
+        where = "walk-sized draws (I = 41, F = 35; the shared data are not here)"
+    tree = (np.concatenate([[-1], np.zeros(int(parts.max()), dtype=int)]), parts)
+    s2, s3 = fit_2d(m2, d2, *tree), fit_3d(m3, d3, *tree)
+    for _ in range(3):  # parameter sweeps only: both states keep the parts' tree
+        s2, _ = bnptree.parameter_kernel(m2).step(s2, m2, d2, rng)
+        s3, _ = bnptree.parameter_kernel(m3).step(s3, m3, d3, rng)
+    k2, k3 = m2.default_kernel(), m3.default_kernel()
+    print(f"\n3-D model on {where} (ms per call)")
+    print(f"  {'kernel or move':34s} {'compiled':>10s} {'numpy':>10s} {'ratio':>8s}")
+    nodes = np.arange(1, s3.parents.size)
+    side_by_side("rotation update (every site)",
+                 lambda: updates.update_R(m3, s3, d3, rng), repeat)
+    side_by_side("rotation chains (8 auxiliary sticks)",
+                 lambda: base.sample_rotation_chain(m3, s3.R[np.zeros(8, dtype=int)], rng),
+                 repeat)
+    side_by_side("split-merge scan (every stick)",
+                 lambda: scan.param_scan(m3, s3, d3, nodes, None, rng), repeat)
+    f3, _ = side_by_side(f"3-D full sweep (K = {s3.n_nodes})", lambda: k3.step(s3, m3, d3, rng),
+                         repeat)
+    f2, _ = side_by_side(f"2-D full sweep, side view (K = {s2.n_nodes})",
+                         lambda: k2.step(s2, m2, d2, rng), repeat)
+    print(f"  3-D sweep / 2-D sweep (compiled): {f3 / f2:.2f}")
+
+
 def compile_cost(quick: bool) -> None:
     """Import and first full sweep in a fresh process: with an empty on-disk cache
     (compiling every kernel), then with the cache it left."""
@@ -240,6 +305,7 @@ def main(quick: bool = False) -> None:
         g_state, g_data = model.sample_prior(58, 30, rng, tree=chain_tree(58, 10))
         g_state = warmed_state(model, g_data, (g_state.parents, g_state.indicators), rng, 3)
         per_move_table("giraffe size (I = 58, F = 30)", model, g_data, g_state, repeat, rng)
+    three_d_table(repeat, rng)
 
     print("\nfull sweep against I x F (chain of 4 sticks)")
     sizes_I = [32, 64] if quick else [32, 128, 512, 2000]

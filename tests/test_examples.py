@@ -78,7 +78,8 @@ def test_benchmark_quick_mode_runs():
     assert r.returncode == 0, r.stderr[-2000:]
     assert "full sweep" in r.stdout and "cores:" in r.stdout and "BLAS threads" in r.stdout
     for section in ("kernels on the arm", "per move", "against I x F", "fitted exponent",
-                    "compile cost", "single-node start", "ESS/s", "peak resident memory"):
+                    "compile cost", "single-node start", "ESS/s", "peak resident memory",
+                    "3-D model on", "3-D sweep / 2-D sweep"):
         assert section in r.stdout, section
     # every kernel and move row carries a compiled and a numpy time and their ratio
     rows = re.findall(r" (\d+\.\d+) +(\d+\.\d+) +(\d+\.\d+)x$", r.stdout, re.M)

@@ -50,3 +50,18 @@ def test_scan_kernel_matches_numpy():
         np.testing.assert_allclose(getattr(a, f), getattr(b, f), atol=1e-10)
     assert la == pytest.approx(lb, abs=1e-8) and ta == pytest.approx(tb, abs=1e-8)
     assert la == pytest.approx(ta, abs=1e-8)  # the density of the values drawn
+
+
+def test_warm_up_compiles_what_a_run_uses():
+    """After the 3-D model's warm-up a short run compiles no new kernel variant."""
+    import bnptree
+    from bnptree.engine.protocols import Compiled
+    from bnptree.models.stick3d import kernels
+
+    assert isinstance(MODEL, Compiled)
+    MODEL.warm_up()
+    before = {name: len(getattr(kernels, name).signatures) for name in kernels.__all__}
+    state, data = MODEL.sample_prior(8, 4, np.random.default_rng(8))
+    bnptree.sample(MODEL, data, draws=2, tune=2, chains=1, seed=3, progress=False)
+    after = {name: len(getattr(kernels, name).signatures) for name in kernels.__all__}
+    assert after == before

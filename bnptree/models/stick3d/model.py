@@ -191,6 +191,17 @@ class StickFigure3DModel:
         """Data-driven parameters for ``nodes`` (rigid fits)."""
         return fits.fit_nodes(self, state, data, nodes)
 
+    def warm_up(self) -> None:
+        """Compile (or load from the on-disk cache) every kernel before a run: each called
+        once on a toy problem with a real run's argument types (scratch Generator)."""
+        rng = np.random.default_rng(0)
+        tree = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 2, 3, 3]))
+        state, data = self.sample_prior(6, 4, rng, tree=tree)  # the rotation chains
+        self.log_joint(state, data)  # log c of pairs
+        drawn, _ = self.param_scan(state, data, np.array([1, 2, 3]), None, rng)
+        self.param_scan(state, data, np.array([1, 2, 3]), None, rng, target=drawn)
+        U.update_R(self, state, data, rng)
+
     # -- simulation and starting states -----------------------------------------------------
     def sample_prior(self, n_markers: int, n_frames: int, rng: np.random.Generator, *,
                      tree=None, mask=None) -> tuple[Stick3DState, MarkerData]:
