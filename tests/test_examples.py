@@ -50,7 +50,20 @@ def _walker(out, cwd):
         assert os.path.getsize(os.path.join(cwd, "walker-figures", name)) > 10_000, name
 
 
-CHECKS = {"custom_move.py": _custom_move, "toy_model.py": _toy_model,
+def _arm3d(out, cwd):
+    # the tree's posterior, the MAP segmentation, both log joints, figures and the BVH file
+    assert "posterior of the number of sticks: K =" in out, out
+    assert re.search(r"adjusted Rand index [\d.]+", out), out
+    assert re.search(r"highest -?[\d.]+; the true tree after \d+ parameter sweeps -?[\d.]+",
+                     out), out
+    for name in ("arm3d_map.png", "arm3d_density.png"):
+        assert os.path.getsize(os.path.join(cwd, name)) > 10_000, name
+    from bnptree.data import read_bvh
+
+    assert "stick1" in read_bvh(os.path.join(cwd, "arm3d.bvh")).names
+
+
+CHECKS = {"arm3d.py": _arm3d, "custom_move.py": _custom_move, "toy_model.py": _toy_model,
           "custom_schedule.py": _custom_schedule, "tree_clustering.py": _tree_clustering,
           "walker.py": _walker}
 
