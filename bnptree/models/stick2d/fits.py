@@ -90,7 +90,7 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
     mean = np.full((F, 2), np.nan)
     ok = n_f > 0
     mean[ok] = np.einsum("nf,nfd->fd", w, xs)[ok] / n_f[ok, None]
-    mean = _fill_frames(mean)
+    mean = fill_frames(mean)
     d = xs - mean[None]
     cov = np.einsum("nf,nfd,nfe->fde", w, d, d)
     evals, evecs = np.linalg.eigh(cov)
@@ -202,7 +202,7 @@ def align_rotations(model, state, data, nodes, half_width: float = 0.5,
     return state
 
 
-def _fill_frames(mean: np.ndarray) -> np.ndarray:
+def fill_frames(mean: np.ndarray) -> np.ndarray:
     """Fill frames with no observed member from the nearest frame that has one."""
     ok = ~np.isnan(mean[:, 0])
     if ok.all():

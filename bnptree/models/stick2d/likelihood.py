@@ -95,7 +95,7 @@ def log_lik_own(model, state, data) -> np.ndarray:
     """log p(x_i | phi_{c_i}) with y integrated out, for every marker (I,)."""
     c = state.indicators
     params = {f: getattr(state, f)[c][:, None] for f in model.node_fields}
-    return log_lik_table(model, state, data, params, paired=True)[:, 0]
+    return model.log_lik_table(state, data, params, paired=True)[:, 0]
 
 
 def log_lik_data(model, state, data: MarkerData) -> np.ndarray:

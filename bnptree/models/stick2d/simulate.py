@@ -13,7 +13,8 @@ from .hyper import rates
 from .likelihood import initial_imputation, require_2d, sample_latents
 from .state import StickState, rotate, stick_lengths
 
-__all__ = ["init_state", "initial_anchor", "initial_scales", "sample_data", "sample_prior"]
+__all__ = ["draw_tree", "init_state", "initial_anchor", "initial_scales", "sample_data",
+           "sample_prior"]
 
 
 # -- simulation -----------------------------------------------------------------------
@@ -31,16 +32,7 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
     I, F = int(n_markers), int(n_frames)
     if I < 1 or F < 2:
         raise ValueError(f"need n_markers >= 1 and n_frames >= 2, got {I}, {F}")
-    if h.growth_prior is not None and tree is None:
-        growth = float(rng.gamma(h.growth_prior[0], 1.0 / h.growth_prior[1]))
-    else:
-        growth = h.growth
-    if tree is None:
-        parents, indicators = TreePrior(growth).sample(I, rng)
-    else:
-        parents, indicators = _tree.validate(*tree)
-        if indicators.size != I:
-            raise ValueError(f"tree has {indicators.size} data, expected {I}")
+    growth, parents, indicators = draw_tree(h, I, rng, tree)
     if scales is not None:
         omega, nu = (float(v) for v in scales)
     elif h.learns_scale:
@@ -71,6 +63,22 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
         x[~m] = np.nan
         data = MarkerData(x)
     return sample_data(model, state, rng, data=data, latents=True)
+
+
+def draw_tree(hyper, n_markers: int, rng, tree=None):
+    """``(growth, parents, indicators)``: lambda from its prior (when it has one and the
+    tree is not given) and the tree from the tree prior, or the given ``tree``, checked."""
+    if hyper.growth_prior is not None and tree is None:
+        growth = float(rng.gamma(hyper.growth_prior[0], 1.0 / hyper.growth_prior[1]))
+    else:
+        growth = hyper.growth
+    if tree is None:
+        parents, indicators = TreePrior(growth).sample(n_markers, rng)
+    else:
+        parents, indicators = _tree.validate(*tree)
+        if indicators.size != n_markers:
+            raise ValueError(f"tree has {indicators.size} data, expected {n_markers}")
+    return growth, parents, indicators
 
 
 def sample_data(model, state, rng, data: MarkerData | None = None,

@@ -7,11 +7,43 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["StickState", "rotate", "rotate_t", "stick_lengths"]
+__all__ = ["ArrayState", "StickState", "rotate", "rotate_t", "stick_lengths"]
+
+
+class ArrayState:
+    """What the stick models' states share (frozen dataclasses of arrays with ``parents``
+    and ``s_yh``): K, the stick lengths, copies and replacements."""
+
+    @property
+    def n_nodes(self) -> int:
+        """K, the number of sticks (non-root nodes)."""
+        return self.parents.size - 1
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """Stick lengths ``6 / sqrt(s_yh)`` (root: 0)."""
+        return stick_lengths(self.s_yh)
+
+    def copy(self) -> ArrayState:
+        """A deep copy (every array copied)."""
+        return dataclasses.replace(
+            self, **{f.name: (np.array(getattr(self, f.name))
+                              if isinstance(getattr(self, f.name), np.ndarray)
+                              else getattr(self, f.name))
+                     for f in dataclasses.fields(self)})
+
+    def replace(self, **changes) -> ArrayState:
+        """A new state with some fields replaced (the others shared)."""
+        return dataclasses.replace(self, **changes)
+
+    def arrays(self) -> dict:
+        """All fields as a dict (arrays and the float growth); None fields omitted."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if getattr(self, f.name) is not None}
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class StickState:
+class StickState(ArrayState):
     """The sampler state as arrays (docs/architecture.md; node 0 is the root).
 
     Attributes
@@ -50,37 +82,10 @@ class StickState:
     nu: float = 1.0
     x_missing: np.ndarray | None = None
 
-    @property
-    def n_nodes(self) -> int:
-        """K, the number of sticks (non-root nodes)."""
-        return self.parents.size - 1
-
-    @property
-    def lengths(self) -> np.ndarray:
-        """Stick lengths ``6 / sqrt(s_yh)`` (root: 0)."""
-        return stick_lengths(self.s_yh)
-
-    def copy(self) -> StickState:
-        """A deep copy (every array copied)."""
-        return dataclasses.replace(
-            self, **{f.name: (np.array(getattr(self, f.name))
-                              if isinstance(getattr(self, f.name), np.ndarray)
-                              else getattr(self, f.name))
-                     for f in dataclasses.fields(self)})
-
     @staticmethod
     def scales(omega: float = 1.0, nu: float = 1.0):
         """Just the scales, where only they are needed (:func:`~.hyper.rates`)."""
         return _Scales(omega, nu)
-
-    def replace(self, **changes) -> StickState:
-        """A new state with some fields replaced (the others shared)."""
-        return dataclasses.replace(self, **changes)
-
-    def arrays(self) -> dict:
-        """All fields as a dict (arrays and the float growth); None fields omitted."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
-                if getattr(self, f.name) is not None}
 
 
 def stick_lengths(s_yh) -> np.ndarray:

@@ -28,7 +28,7 @@ from .conditionals import (
     theta_proposal_terms,
 )
 from .kernels import rotations
-from .likelihood import observations, sample_latents
+from .likelihood import observations
 from .state import rotate
 
 __all__ = [
@@ -49,13 +49,16 @@ __all__ = [
 
 
 def update_y(model, state, data, rng):
-    """y_i | x_i, phi for every marker: Gaussian (docs/model.md section 4)."""
+    """y_i | x_i, phi for every marker: Gaussian (docs/model.md section 4; the model's
+    ``sample_latents``)."""
     I = state.indicators.size
-    return sample_latents(model, state, data, np.arange(I), rng), I, I
+    return model.sample_latents(state, data, np.arange(I), rng), I, I
 
 
-def update_T(model, state, data, rng):
-    """T_k | rest for all frames, in two vectorised half-sweeps by depth parity."""
+def update_T(model, state, data, rng, conditional=T_conditional):
+    """T_k | rest for all frames, in two vectorised half-sweeps by depth parity
+    (``conditional(model, state, data, nodes) -> (mean, precision)``; the 3-D model passes
+    its own)."""
     p = state.parents
     K1 = p.size
     depth = _tree.depths(p)
@@ -63,7 +66,7 @@ def update_T(model, state, data, rng):
         nodes = np.flatnonzero((depth % 2 == parity) & (np.arange(K1) > 0))
         if nodes.size == 0:
             continue
-        mean, prec = T_conditional(model, state, data, nodes)
+        mean, prec = conditional(model, state, data, nodes)
         T = np.array(state.T)
         T[nodes] = mean + rng.standard_normal(mean.shape) / np.sqrt(prec)[..., None]
         state = state.replace(T=T)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...core import tree as _tree
+from ..stick2d.fits import fill_frames
 from ..stick2d.hyper import rates
 from .base import joint_means
 from .likelihood import observations
@@ -34,18 +35,6 @@ def frame_with_axis(e) -> np.ndarray:
     return np.column_stack([e, b, np.cross(e, b)])
 
 
-def _fill_frames(mean: np.ndarray) -> np.ndarray:
-    """Frames with no observed member filled from the nearest frame that has one."""
-    ok = ~np.isnan(mean[:, 0])
-    if ok.all():
-        return mean
-    if not ok.any():
-        return np.zeros_like(mean)
-    idx = np.flatnonzero(ok)
-    nearest = idx[np.abs(np.arange(mean.shape[0])[:, None] - idx[None, :]).argmin(axis=1)]
-    return mean[nearest]
-
-
 def fit_geometry(X, M, members, parent_end, prior_len: float):
     """Rigid fit of one stick: ``(R (F, 3, 3), T (F, 3), s_yh, end (F, 3))``.
 
@@ -63,7 +52,7 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
     mean = np.full((F, 3), np.nan)
     ok = n_f > 0
     mean[ok] = np.einsum("nf,nfd->fd", w, xs)[ok] / n_f[ok, None]
-    mean = _fill_frames(mean)
+    mean = fill_frames(mean)
     away = mean - parent_end
     R = np.empty((F, 3, 3))
     seen = w > 0

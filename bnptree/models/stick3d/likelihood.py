@@ -19,6 +19,7 @@ import numpy as np
 from ...core.distributions import LOG_2PI
 from ...core.markers import MarkerData
 from ...engine.nodes import NodeArrays
+from ..stick2d.likelihood import log_lik_own
 from .state import stick_lengths
 
 __all__ = ["log_lik_data", "log_lik_own", "log_lik_table", "observations", "require_3d",
@@ -87,13 +88,6 @@ def log_lik_table(model, state, data, params: NodeArrays | None = None, markers=
     if params is None:
         params = {f: getattr(state, f)[1:] for f in model.node_fields}
     return woodbury_log_lik(X, M, Fi, params, paired)
-
-
-def log_lik_own(model, state, data) -> np.ndarray:
-    """log p(x_i | phi_{c_i}) with y integrated out, for every marker (I,)."""
-    c = state.indicators
-    params = {f: getattr(state, f)[c][:, None] for f in model.node_fields}
-    return log_lik_table(model, state, data, params, paired=True)[:, 0]
 
 
 def log_lik_data(model, state, data: MarkerData) -> np.ndarray:

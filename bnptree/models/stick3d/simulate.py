@@ -5,11 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...core import tree as _tree
 from ...core.markers import MarkerData
-from ...core.prior import TreePrior
 from ...engine.nodes import draw_nodes_in_tree_order
 from ..stick2d.hyper import rates
+from ..stick2d.simulate import draw_tree
 from .fits import fit_sticks
 from .likelihood import require_3d, sample_latents
 from .state import Stick3DState, stick_lengths
@@ -25,16 +24,7 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
     I, F = int(n_markers), int(n_frames)
     if I < 1 or F < 2:
         raise ValueError(f"need n_markers >= 1 and n_frames >= 2, got {I}, {F}")
-    if h.growth_prior is not None and tree is None:
-        growth = float(rng.gamma(h.growth_prior[0], 1.0 / h.growth_prior[1]))
-    else:
-        growth = h.growth
-    if tree is None:
-        parents, indicators = TreePrior(growth).sample(I, rng)
-    else:
-        parents, indicators = _tree.validate(*tree)
-        if indicators.size != I:
-            raise ValueError(f"tree has {indicators.size} data, expected {I}")
+    growth, parents, indicators = draw_tree(h, I, rng, tree)
     K = parents.size - 1
     nan = np.full(K + 1, np.nan)
     s_T = nan.copy()

@@ -6,11 +6,13 @@ import dataclasses
 
 import numpy as np
 
+from ..stick2d.state import ArrayState, stick_lengths
+
 __all__ = ["Stick3DState", "directions", "stick_lengths"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class Stick3DState:
+class Stick3DState(ArrayState):
     """The sampler state of the 3-D stick model.
 
     Attributes
@@ -40,42 +42,9 @@ class Stick3DState:
     y: np.ndarray
     growth: float
 
-    @property
-    def n_nodes(self) -> int:
-        """K, the number of sticks (non-root nodes)."""
-        return self.parents.size - 1
-
-    @property
-    def lengths(self) -> np.ndarray:
-        """Stick lengths ``6 / sqrt(s_yh)`` (root: 0)."""
-        return stick_lengths(self.s_yh)
-
     # the paper's model: the scales are fixed at 1 (docs/model.md section 8)
     omega = 1.0
     nu = 1.0
-
-    def replace(self, **changes) -> Stick3DState:
-        """A new state with some fields replaced (the others shared)."""
-        return dataclasses.replace(self, **changes)
-
-    def copy(self) -> Stick3DState:
-        """A deep copy (every array copied)."""
-        return dataclasses.replace(self, **{
-            f.name: np.array(getattr(self, f.name)) if isinstance(getattr(self, f.name),
-                                                                  np.ndarray)
-            else getattr(self, f.name) for f in dataclasses.fields(self)})
-
-    def arrays(self) -> dict:
-        """All fields as a dict."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-
-
-def stick_lengths(s_yh) -> np.ndarray:
-    """``l = 6 / sqrt(s_yh)`` with the root's length 0."""
-    s = np.asarray(s_yh, dtype=float)
-    out = np.zeros_like(s)
-    out[1:] = 6.0 / np.sqrt(s[1:])
-    return out
 
 
 def directions(R) -> np.ndarray:

@@ -11,7 +11,8 @@ import numpy as np
 from ...core import backend
 from ...core import tree as _tree
 from ...core.matrix_fisher import mf_draw
-from ..stick2d.updates import gamma_update, s_yh_get, s_yh_set, update_growth
+from ..stick2d.updates import gamma_update, s_yh_get, s_yh_set, update_growth, update_y
+from ..stick2d.updates import update_T as _update_T
 from .conditionals import (
     T_conditional,
     rotation_correction,
@@ -22,33 +23,15 @@ from .conditionals import (
     s_yv_conditional,
 )
 from .kernels import rotation_update
-from .likelihood import sample_latents
 
 __all__ = ["s_yh_get", "s_yh_set", "update_R", "update_T", "update_growth", "update_s_T",
            "update_s_x", "update_s_yv", "update_y"]
 
 
-def update_y(model, state, data, rng):
-    """y_i | x_i, phi for every marker: Gaussian."""
-    I = state.indicators.size
-    return sample_latents(model, state, data, np.arange(I), rng), I, I
-
-
 def update_T(model, state, data, rng):
-    """T_k | rest for all frames, in two half-sweeps by depth parity."""
-    p = state.parents
-    K1 = p.size
-    depth = _tree.depths(p)
-    for parity in (1, 0):
-        nodes = np.flatnonzero((depth % 2 == parity) & (np.arange(K1) > 0))
-        if nodes.size == 0:
-            continue
-        mean, prec = T_conditional(model, state, data, nodes)
-        T = np.array(state.T)
-        T[nodes] = mean + rng.standard_normal(mean.shape) / np.sqrt(prec)[..., None]
-        state = state.replace(T=T)
-    n = (K1 - 1) * state.T.shape[1]
-    return state, n, n
+    """T_k | rest for all frames, in two half-sweeps by depth parity (the 2-D update with
+    the 3-D conditional)."""
+    return _update_T(model, state, data, rng, conditional=T_conditional)
 
 
 def update_R(model, state, data, rng, log_correction=rotation_correction):
