@@ -63,7 +63,17 @@ def _arm3d(out, cwd):
     assert "stick1" in read_bvh(os.path.join(cwd, "arm3d.bvh")).names
 
 
-CHECKS = {"arm3d.py": _arm3d, "custom_move.py": _custom_move, "toy_model.py": _toy_model,
+def _walker3d(out, cwd):
+    # both views scored per limb, the upper-arm markers counted, the 3-D figure and skeleton
+    for view in ("3d", "side"):
+        assert f"{view}: MarkerData(" in out, out
+    assert out.count("a stick of its own in") == 8, out
+    assert out.count("upper-arm markers off the torso's stick: LUPA") == 2, out
+    assert os.path.getsize(os.path.join(cwd, "walker3d-figures", "walk3d_map.png")) > 10_000
+    assert os.path.getsize(os.path.join(cwd, "walker3d-figures", "walk3d.bvh")) > 1_000
+
+
+CHECKS = {"arm3d.py": _arm3d, "walker3d.py": _walker3d, "custom_move.py": _custom_move, "toy_model.py": _toy_model,
           "custom_schedule.py": _custom_schedule, "tree_clustering.py": _tree_clustering,
           "walker.py": _walker}
 

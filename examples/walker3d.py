@@ -1,0 +1,75 @@
+"""The CMU walk in 3-D beside its side view: how often each limb has a stick of its own,
+how often a stick holds two limbs, and how often the upper-arm markers (LUPA/RUPA,
+LELB/RELB) are off the torso's stick; the 3-D figures and the MAP skeleton as BVH.
+
+    python examples/walker3d.py [--fast] [--out DIR]
+
+Reads ../shared/data/walks/cmu_07_01.c3d ($BNPTREE_SHARED replaces ../shared); 4 chains x
+(150 + 150) sweeps from one stick for each model, seed 1.
+"""
+
+import os
+import sys
+
+import numpy as np
+
+import bnptree
+from bnptree.data import load
+from bnptree.diagnostics import BODY_PARTS, LIMBS, body_parts, label_scores
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SHARED = os.environ.get("BNPTREE_SHARED", os.path.join(HERE, "..", "..", "shared"))
+WALK = os.path.join(SHARED, "data", "walks", "cmu_07_01.c3d")
+UPPER_ARM = ("LUPA", "RUPA", "LELB", "RELB")
+
+
+def off_torso(trace, parts, names) -> dict:
+    """Per upper-arm marker, the fraction of draws in which it is not on the stick that
+    holds most of the torso's markers."""
+    torso = parts == BODY_PARTS.index("torso") + 1
+    rows = [names.index(n) for n in UPPER_ARM if n in names]
+    off = np.zeros(len(rows))
+    n = 0
+    for c in range(trace.n_chains):
+        for s in trace.states(c):
+            stick = np.bincount(s.indicators[torso]).argmax()
+            off += s.indicators[rows] != stick
+            n += 1
+    return {names[r]: v / n for r, v in zip(rows, off, strict=True)}
+
+
+def main(fast: bool = False, out: str = "walker3d-figures") -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from bnptree import plot
+
+    draws, tune, chains = (3, 2, 2) if fast else (150, 150, 4)
+    os.makedirs(out, exist_ok=True)
+    for view, model in (("3d", bnptree.StickFigure3DModel()),
+                        ("side", bnptree.StickFigureModel())):
+        data = load(WALK, n_frames=8 if fast else 35, view=view)
+        parts = body_parts(data.names)
+        trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=1,
+                               progress=not fast)
+        K = np.asarray(trace.posterior["n_sticks"])
+        scores = label_scores(trace, parts, BODY_PARTS, exclusive=LIMBS)
+        print(f"{view}: {data!r}; sticks {K.min()}-{K.max()} (mean {K.mean():.1f})")
+        for limb in LIMBS:
+            print(f"  {limb}: a stick of its own in {scores.own_stick[limb]:.0%} of draws, "
+                  f"a stick shared with another limb in {scores.shared[limb]:.0%}")
+        off = off_torso(trace, parts, list(data.names))
+        print("  upper-arm markers off the torso's stick: "
+              + ", ".join(f"{n} {v:.0%}" for n, v in off.items()))
+        if view == "3d":
+            best = trace.map_state()
+            plot.plot_stick_figure(best, data).savefig(os.path.join(out, "walk3d_map.png"),
+                                                       dpi=80)
+            path = bnptree.export_bvh(trace, os.path.join(out, "walk3d.bvh"))
+            print(f"  wrote {out}/walk3d_map.png and {path}")
+
+
+if __name__ == "__main__":
+    args = sys.argv[1:]
+    main(fast="--fast" in args,
+         out=args[args.index("--out") + 1] if "--out" in args else "walker3d-figures")
