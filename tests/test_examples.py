@@ -73,9 +73,9 @@ def _walker3d(out, cwd):
     assert os.path.getsize(os.path.join(cwd, "walker3d-figures", "walk3d.bvh")) > 1_000
 
 
-CHECKS = {"arm3d.py": _arm3d, "walker3d.py": _walker3d, "custom_move.py": _custom_move, "toy_model.py": _toy_model,
-          "custom_schedule.py": _custom_schedule, "tree_clustering.py": _tree_clustering,
-          "walker.py": _walker}
+CHECKS = {"arm3d.py": _arm3d, "walker3d.py": _walker3d, "custom_move.py": _custom_move,
+          "toy_model.py": _toy_model, "custom_schedule.py": _custom_schedule,
+          "tree_clustering.py": _tree_clustering, "walker.py": _walker}
 
 
 @pytest.mark.parametrize("script", sorted(f for f in os.listdir(EXAMPLES) if f.endswith(".py")))
