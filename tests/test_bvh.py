@@ -170,7 +170,8 @@ def test_3d_view_keeps_the_virtual_markers_and_projects_to_the_side_view():
     raw2 = load_bvh(WALK, normalize=False)
     assert raw3.positions.shape == (40, 35, 3) and raw3.n_dims == 3
     bvh = read_bvh(WALK)
-    frames = np.round(np.linspace(1, bvh.n_frames - 1, 35)).astype(int)
+    frames = np.arange(1, bvh.n_frames)  # the reader's default: frames 1.. spread to 35
+    frames = frames[np.round(np.linspace(0, frames.size - 1, 35)).astype(int)]
     want, _, _ = virtual_markers(bvh, frames)
     np.testing.assert_allclose(raw3.positions, want, atol=1e-9)
     # the side view is a projection of the same markers
