@@ -2,10 +2,11 @@
 how often a stick holds two limbs, and how often the upper-arm markers (LUPA/RUPA,
 LELB/RELB) are off the torso's stick; the 3-D figures and the MAP skeleton as BVH.
 
-    python examples/walker3d.py [--fast] [--out DIR]
+    python examples/walker3d.py [--fast] [--b-sx B] [--out DIR]
 
 Reads ../shared/data/walks/cmu_07_01.c3d ($BNPTREE_SHARED replaces ../shared); 4 chains x
-(150 + 150) sweeps from one stick for each model, seed 1.
+(150 + 150) sweeps from one stick for each model, seed 1. ``--b-sx`` sets the noise prior's
+rate for both models (the paper's 1 by default).
 """
 
 import os
@@ -38,7 +39,7 @@ def off_torso(trace, parts, names) -> dict:
     return {names[r]: v / n for r, v in zip(rows, off, strict=True)}
 
 
-def main(fast: bool = False, out: str = "walker3d-figures") -> None:
+def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -46,15 +47,16 @@ def main(fast: bool = False, out: str = "walker3d-figures") -> None:
 
     draws, tune, chains = (3, 2, 2) if fast else (150, 150, 4)
     os.makedirs(out, exist_ok=True)
-    for view, model in (("3d", bnptree.StickFigure3DModel()),
-                        ("side", bnptree.StickFigureModel())):
+    for view, model in (("3d", bnptree.StickFigure3DModel(b_sx=b_sx)),
+                        ("side", bnptree.StickFigureModel(b_sx=b_sx))):
         data = load(WALK, n_frames=8 if fast else 35, view=view)
         parts = body_parts(data.names)
         trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=1,
                                progress=not fast)
         K = np.asarray(trace.posterior["n_sticks"])
         scores = label_scores(trace, parts, BODY_PARTS, exclusive=LIMBS)
-        print(f"{view}: {data!r}; sticks {K.min()}-{K.max()} (mean {K.mean():.1f})")
+        print(f"{view}: {data!r}, b_sx = {b_sx:g}; sticks {K.min()}-{K.max()} "
+              f"(mean {K.mean():.1f})")
         for limb in LIMBS:
             print(f"  {limb}: a stick of its own in {scores.own_stick[limb]:.0%} of draws, "
                   f"a stick shared with another limb in {scores.shared[limb]:.0%}")
@@ -72,4 +74,5 @@ def main(fast: bool = False, out: str = "walker3d-figures") -> None:
 if __name__ == "__main__":
     args = sys.argv[1:]
     main(fast="--fast" in args,
-         out=args[args.index("--out") + 1] if "--out" in args else "walker3d-figures")
+         out=args[args.index("--out") + 1] if "--out" in args else "walker3d-figures",
+         b_sx=float(args[args.index("--b-sx") + 1]) if "--b-sx" in args else 1.0)
