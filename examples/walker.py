@@ -2,12 +2,14 @@
 database, seen from the side, and how often the posterior gives each limb a stick of its
 own; then the paper's Figs. 7 and 11 for the walker.
 
-    python examples/walker.py [--fast] [--trc] [--out DIR]
+    python examples/walker.py [--fast] [--trc] [--unit-free] [--out DIR]
 
 Reads ../shared/data/walks/cmu_07_01.c3d (41 markers), or with --trc OpenSim's example
 walk opensim_markers_walk.trc ($BNPTREE_SHARED replaces ../shared). Body parts come from
 the standard marker names (bnptree.diagnostics.body_parts); the shoulder markers count
-with the torso.
+with the torso. ``--unit-free`` fits the positions as recorded (each frame centred, not
+rescaled) with learned scales and anchor (StickFigureModel.unit_free(), docs/model.md
+section 8) instead of the paper's model on the rescaled walk.
 """
 
 import os
@@ -32,17 +34,18 @@ def limb_criteria(scores) -> dict:
     return {limb: (scores.own_stick[limb], scores.shared[limb]) for limb in LIMBS}
 
 
-def main(fast: bool = False, trc: bool = False, out: str = "walker-figures") -> None:
+def main(fast: bool = False, trc: bool = False, out: str = "walker-figures",
+         unit_free: bool = False) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     from bnptree.plot import plot_imputed, plot_posterior_samples, plot_predictive_density
 
     path = os.path.join(WALKS, "opensim_markers_walk.trc" if trc else "cmu_07_01.c3d")
-    data = load(path, n_frames=8 if fast else 35)
+    data = load(path, n_frames=8 if fast else 35, **({"scale": 1} if unit_free else {}))
     parts = body_parts(data.names)
     print(f"walker: {os.path.basename(path)}, {data!r}")
-    model = bnptree.StickFigureModel()
+    model = bnptree.StickFigureModel.unit_free() if unit_free else bnptree.StickFigureModel()
     draws, tune, chains = (4, 2, 2) if fast else (200, 300, 4)
     trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=1,
                            progress=not fast)
@@ -58,7 +61,8 @@ def main(fast: bool = False, trc: bool = False, out: str = "walker-figures") -> 
         os.path.join(out, "fig7_density.png"), dpi=90)
     # Fig. 11: a bar passes over the walker; the hidden markers are imputed
     hidden = occlude(data, width=WIDTH)
-    occluded = bnptree.sample(bnptree.StickFigureModel(missing="impute"), hidden,
+    imputing = (bnptree.StickFigureModel.unit_free if unit_free else bnptree.StickFigureModel)
+    occluded = bnptree.sample(imputing(missing="impute"), hidden,
                               draws=draws, tune=tune, chains=chains, seed=2,
                               progress=not fast)
     gone = ~hidden.mask
@@ -75,4 +79,5 @@ def main(fast: bool = False, trc: bool = False, out: str = "walker-figures") -> 
 if __name__ == "__main__":
     args = sys.argv[1:]
     main(fast="--fast" in args, trc="--trc" in args,
-         out=args[args.index("--out") + 1] if "--out" in args else "walker-figures")
+         out=args[args.index("--out") + 1] if "--out" in args else "walker-figures",
+         unit_free="--unit-free" in args)
