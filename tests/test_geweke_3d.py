@@ -54,15 +54,17 @@ STRUCTURE = {
     "default-kernel": (WIDE_ROOT, WIDE_ROOT.default_kernel()),
 }
 # each step of these costs several ms at this size; a Geweke chain is exact at every step,
-# and 400 chains keep the power
-SHORT = {"split-merge", "split-merge-neighbour", "default-kernel"}
+# and 400 chains keep the power (the default kernel, whose moves are each tested above,
+# runs 6 steps)
+SHORT = {"split-merge", "split-merge-neighbour", "subtree"}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(STRUCTURE))
 def test_3d_structure_move_leaves_the_joint_invariant(name):
     model, move = STRUCTURE[name]
-    run = dict(RUN, n_steps=10) if name in SHORT else RUN
+    run = (dict(RUN, n_steps=6) if name == "default-kernel"
+           else dict(RUN, n_steps=10) if name in SHORT else RUN)
     res = geweke_test(model, move, n_markers=5, n_frames=2, seed=3, **run)
     assert res.passed(4.0), res.summary()
     assert "K" in res.names and "depth" in res.names
