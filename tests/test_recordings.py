@@ -109,3 +109,13 @@ def test_bnptree_fit_reads_each_walk_with_no_options(path, tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     assert "MarkerData(I=41, F=35, D=2" in r.stdout
     assert (out / "summary.txt").exists()
+
+
+def test_view_none_keeps_3d_like_view_3d():
+    from bnptree.data import load_bvh
+
+    bvh = os.path.join(WALKS, "..", "cmu", "35_01.bvh")
+    a, b = load_bvh(bvh, view=None), load_bvh(bvh, view="3d")
+    assert a.n_dims == 3 and np.array_equal(a.positions, b.positions)
+    for path in (TRC, C3D):
+        assert np.array_equal(load(path, view=None).positions, load(path, view="3d").positions)

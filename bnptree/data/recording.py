@@ -63,9 +63,11 @@ def up_axis(xyz) -> int:
 
 
 def check_view(view, names=VIEWS):
-    """A given 2 x 3 projection matrix as an array, or a view name from ``names``; a
-    ValueError otherwise."""
+    """A given 2 x 3 projection matrix as an array, or a view name from ``names`` (None
+    means ``"3d"``: no projection); a ValueError otherwise."""
     options = f"{', '.join(names)} or a 2 x 3 matrix"
+    if view is None and "3d" in names:
+        return "3d"
     if not isinstance(view, str):
         P = np.asarray(view, dtype=float)
         if P.shape != (2, 3):
