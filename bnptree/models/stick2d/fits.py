@@ -112,12 +112,20 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
             v = -v
         ang[f] = np.arctan2(v[1], v[0])
     e = np.stack([np.cos(ang), np.sin(ang)], -1)
+    return (ang, *segment_along(d, w, members.size, mean, e, prior_len))
+
+
+def segment_along(d, w, n_members: int, mean, e, prior_len: float):
+    """A stick along the unit directions ``e`` (F, D) through the markers' centres ``mean``
+    (F, D), given their offsets ``d`` (n, F, D) from them with weights ``w`` (n, F):
+    ``(T, s_yh, end)`` with the length six times the spread along the axis (y_1 ~ N(l/2,
+    (l/6)^2) under the model; ``prior_len`` for fewer than 3 markers or no spread)."""
     proj = np.einsum("nfd,fd->nf", d, e)
     total = w.sum()
     spread = np.sqrt(np.sum(w * proj**2) / total) if total > 0 else 0.0
-    length = 6.0 * spread if members.size >= 3 and spread > 1e-6 * prior_len else prior_len
+    length = 6.0 * spread if n_members >= 3 and spread > 1e-6 * prior_len else prior_len
     T = mean - 0.5 * length * e
-    return ang, T, 36.0 / length**2, T + length * e
+    return T, 36.0 / length**2, T + length * e
 
 
 def fit_nodes(model, state, data, nodes) -> StickState:

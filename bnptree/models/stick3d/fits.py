@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...core import tree as _tree
-from ..stick2d.fits import fill_frames
+from ..stick2d.fits import fill_frames, segment_along
 from ..stick2d.hyper import rates
 from .base import joint_means
 from .likelihood import observations
@@ -77,13 +77,7 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
             d = np.linalg.norm(away[f])
             e = away[f] / d if d > 1e-9 * prior_len else (R[f - 1][:, 0] if f else np.eye(3)[0])
             R[f] = frame_with_axis(e)
-    e = R[..., :, 0]
-    proj = np.einsum("nfd,fd->nf", xs - mean[None], e)
-    total = w.sum()
-    spread = np.sqrt(np.sum(w * proj**2) / total) if total > 0 else 0.0
-    length = 6.0 * spread if members.size >= 3 and spread > 1e-6 * prior_len else prior_len
-    T = mean - 0.5 * length * e
-    return R, T, 36.0 / length**2, T + length * e
+    return (R, *segment_along(xs - mean[None], w, members.size, mean, R[..., :, 0], prior_len))
 
 
 def fit_sticks(model, data, parents, indicators) -> Stick3DState:
