@@ -342,15 +342,8 @@ def matrix_fisher_logpdf(R, F) -> np.ndarray:
     measure, broadcast over leading axes."""
     F = _check_parameter(F)
     R = np.asarray(R, dtype=float)
-    logc = np.vectorize(lambda *s: mf_log_normaliser_s(*s))(*np.moveaxis(
-        _proper_singular_values(F), -1, 0))
+    logc = mf_log_normaliser_many(np.ascontiguousarray(F.reshape(-1, 3, 3))).reshape(F.shape[:-2])
     return np.einsum("...ab,...ab->...", F, R) - logc
-
-
-def _proper_singular_values(F) -> np.ndarray:
-    s = np.linalg.svd(F, compute_uv=False)
-    s[..., 2] *= np.sign(np.linalg.det(F)) + (np.linalg.det(F) == 0)
-    return s
 
 
 def rotation_angle(R) -> np.ndarray:
