@@ -33,6 +33,7 @@ from .state import rotate
 
 __all__ = [
     "gamma_update",
+    "parity_blocks",
     "update_anchor",
     "s_yh_elements",
     "s_yh_get",
@@ -74,6 +75,20 @@ def update_T(model, state, data, rng, conditional=T_conditional):
     return state, n, n
 
 
+def parity_blocks(depth, n_frames: int):
+    """The sites of the angle or rotation updates in conditionally independent blocks:
+    ``(rows, cols)`` for non-root nodes of depth parity 1 then 0 (parities without nodes
+    left out), each with the frames of parity 0 then 1."""
+    depth = np.asarray(depth)
+    frames = np.arange(n_frames)
+    for dpar in (1, 0):
+        rows = np.flatnonzero((depth % 2 == dpar) & (np.arange(depth.size) > 0))
+        if rows.size == 0:
+            continue
+        for fpar in (0, 1):
+            yield rows, frames[frames % 2 == fpar]
+
+
 def update_theta(model, state, data, rng, log_correction=None):
     """theta_kf: eq. (19) as an independence proposal, MH-corrected by g (docs/model.md
     section 4).
@@ -103,27 +118,21 @@ def update_theta(model, state, data, rng, log_correction=None):
     depth = _tree.depths(p)
     a0, b0 = theta_proposal_terms(model, state, data)
     theta = np.array(state.theta)
-    frames = np.arange(F)
     n_prop = n_acc = 0
-    for dpar in (1, 0):
-        rows = np.flatnonzero((depth % 2 == dpar) & (np.arange(K1) > 0))
-        if rows.size == 0:
-            continue
-        for fpar in (0, 1):
-            cols = frames[frames % 2 == fpar]
-            a, b = theta_prior_terms(model, theta, p)
-            a = (a + a0)[np.ix_(rows, cols)]
-            b = (b + b0)[np.ix_(rows, cols)]
-            prop = vonmises_sample(np.arctan2(b, a), np.hypot(a, b), rng)
-            n_prop += prop.size
-            g_old = log_correction(model, theta, p)[np.ix_(rows, cols)]
-            cand = np.array(theta)
-            cand[np.ix_(rows, cols)] = prop
-            g_new = log_correction(model, cand, p)[np.ix_(rows, cols)]
-            accept = np.log(rng.random(prop.shape)) < g_new - g_old
-            n_acc += int(accept.sum())
-            block = theta[np.ix_(rows, cols)]
-            theta[np.ix_(rows, cols)] = np.where(accept, prop, block)
+    for rows, cols in parity_blocks(depth, F):
+        a, b = theta_prior_terms(model, theta, p)
+        a = (a + a0)[np.ix_(rows, cols)]
+        b = (b + b0)[np.ix_(rows, cols)]
+        prop = vonmises_sample(np.arctan2(b, a), np.hypot(a, b), rng)
+        n_prop += prop.size
+        g_old = log_correction(model, theta, p)[np.ix_(rows, cols)]
+        cand = np.array(theta)
+        cand[np.ix_(rows, cols)] = prop
+        g_new = log_correction(model, cand, p)[np.ix_(rows, cols)]
+        accept = np.log(rng.random(prop.shape)) < g_new - g_old
+        n_acc += int(accept.sum())
+        block = theta[np.ix_(rows, cols)]
+        theta[np.ix_(rows, cols)] = np.where(accept, prop, block)
     return state.replace(theta=theta), n_prop, n_acc
 
 

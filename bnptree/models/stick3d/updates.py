@@ -11,7 +11,14 @@ import numpy as np
 from ...core import backend
 from ...core import tree as _tree
 from ...core.matrix_fisher import mf_draw
-from ..stick2d.updates import gamma_update, s_yh_get, s_yh_set, update_growth, update_y
+from ..stick2d.updates import (
+    gamma_update,
+    parity_blocks,
+    s_yh_get,
+    s_yh_set,
+    update_growth,
+    update_y,
+)
 from ..stick2d.updates import update_T as _update_T
 from .conditionals import (
     T_conditional,
@@ -51,28 +58,22 @@ def update_R(model, state, data, rng, log_correction=rotation_correction):
         n_prop, n_acc = rotation_update(R, np.ascontiguousarray(A0), *backend.ints(p, depth),
                                         float(h.kappa_rho), float(h.kappa_nd), rng)
         return state.replace(R=R), int(n_prop), int(n_acc)
-    frames = np.arange(F)
     n_prop = n_acc = 0
-    for dpar in (1, 0):
-        rows = np.flatnonzero((depth % 2 == dpar) & (np.arange(K1) > 0))
-        if rows.size == 0:
-            continue
-        for fpar in (0, 1):
-            cols = frames[frames % 2 == fpar]
-            A = (rotation_prior_terms(model, R, p) + A0)[np.ix_(rows, cols)]
-            prop = np.empty(A.shape)
-            for a in range(rows.size):
-                for b in range(cols.size):
-                    prop[a, b] = mf_draw(rng, np.ascontiguousarray(A[a, b]))
-            n_prop += rows.size * cols.size
-            g_old = log_correction(model, R, p, rows, cols)
-            cand = np.array(R)
-            cand[np.ix_(rows, cols)] = prop
-            g_new = log_correction(model, cand, p, rows, cols)
-            accept = np.log(rng.random(g_old.shape)) < g_new - g_old
-            n_acc += int(accept.sum())
-            block = R[np.ix_(rows, cols)]
-            R[np.ix_(rows, cols)] = np.where(accept[..., None, None], prop, block)
+    for rows, cols in parity_blocks(depth, F):
+        A = (rotation_prior_terms(model, R, p) + A0)[np.ix_(rows, cols)]
+        prop = np.empty(A.shape)
+        for a in range(rows.size):
+            for b in range(cols.size):
+                prop[a, b] = mf_draw(rng, np.ascontiguousarray(A[a, b]))
+        n_prop += rows.size * cols.size
+        g_old = log_correction(model, R, p, rows, cols)
+        cand = np.array(R)
+        cand[np.ix_(rows, cols)] = prop
+        g_new = log_correction(model, cand, p, rows, cols)
+        accept = np.log(rng.random(g_old.shape)) < g_new - g_old
+        n_acc += int(accept.sum())
+        block = R[np.ix_(rows, cols)]
+        R[np.ix_(rows, cols)] = np.where(accept[..., None, None], prop, block)
     return state.replace(R=R), n_prop, n_acc
 
 
