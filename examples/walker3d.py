@@ -2,11 +2,13 @@
 how often a stick holds two limbs, and how often the upper-arm markers (LUPA/RUPA,
 LELB/RELB) are off the torso's stick; the 3-D figures and the MAP skeleton as BVH.
 
-    python examples/walker3d.py [--fast] [--b-sx B] [--out DIR]
+    python examples/walker3d.py [--fast] [--b-sx B] [--unit-free] [--out DIR]
 
 Reads ../shared/data/walks/cmu_07_01.c3d ($BNPTREE_SHARED replaces ../shared); 4 chains x
 (150 + 150) sweeps from one stick for each model, seed 1. ``--b-sx`` sets the noise prior's
-rate for both models (the paper's 1 by default).
+rate for both models (the paper's 1 by default). ``--unit-free`` fits the positions as
+recorded (each frame centred, not rescaled) with learned scales and anchor (docs/model.md
+section 8), in 3-D and in the side view.
 """
 
 import os
@@ -39,7 +41,8 @@ def off_torso(trace, parts, names) -> dict:
     return {names[r]: v / n for r, v in zip(rows, off, strict=True)}
 
 
-def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0) -> None:
+def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
+         unit_free: bool = False) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -47,9 +50,10 @@ def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0) -
 
     draws, tune, chains = (3, 2, 2) if fast else (150, 150, 4)
     os.makedirs(out, exist_ok=True)
-    for view, model in (("3d", bnptree.StickFigure3DModel(b_sx=b_sx)),
-                        ("side", bnptree.StickFigureModel(b_sx=b_sx))):
-        data = load(WALK, n_frames=8 if fast else 35, view=view)
+    for view, cls in (("3d", bnptree.StickFigure3DModel), ("side", bnptree.StickFigureModel)):
+        model = cls.unit_free(b_sx=b_sx) if unit_free else cls(b_sx=b_sx)
+        data = load(WALK, n_frames=8 if fast else 35, view=view,
+                    **({"scale": 1} if unit_free else {}))
         parts = body_parts(data.names)
         trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=1,
                                progress=not fast)
@@ -75,4 +79,5 @@ if __name__ == "__main__":
     args = sys.argv[1:]
     main(fast="--fast" in args,
          out=args[args.index("--out") + 1] if "--out" in args else "walker3d-figures",
-         b_sx=float(args[args.index("--b-sx") + 1]) if "--b-sx" in args else 1.0)
+         b_sx=float(args[args.index("--b-sx") + 1]) if "--b-sx" in args else 1.0,
+         unit_free="--unit-free" in args)

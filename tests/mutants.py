@@ -65,5 +65,5 @@ class AnchorWithoutFrames(Anchor):
     def step(self, state, model, data, rng):
         mean, prec = anchor_conditional(model, state)
         T = np.array(state.T)
-        T[0] = mean + rng.standard_normal(2) / np.sqrt(prec / state.T.shape[1])
+        T[0] = mean + rng.standard_normal(mean.shape) / np.sqrt(prec / state.T.shape[1])
         return state.replace(T=T), MoveInfo.single(self.name, 1, 1)

@@ -170,7 +170,7 @@ def test_rhat_text_for_stuck_chains():
 def test_fit_lists_models_and_formats_from_their_registries(arm_file):
     r = run("fit", "--help")
     assert r.returncode == 0
-    assert "--model {stick2d,stick2d-free,stick3d}" in r.stdout
+    assert "--model {stick2d,stick2d-free,stick3d,stick3d-free}" in r.stdout
     for name in ("bvh", "c3d", "csv", "hopkins", "npz", "trc"):
         assert f"{name} (." in r.stdout, name
     # a reader option the format does not take names the format's options

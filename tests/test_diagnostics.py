@@ -68,14 +68,24 @@ def test_emcee_crosscheck_catches_a_wrong_conditional():
 # the 3-D model (docs/model.md section 10): one stick, two frames, markers spread across the
 # stick (a_syv = 4) so that each rotation is well determined, rotations as rotation vectors
 MODEL_3D = StickFigure3DModel(a_sx=1000.0, b_sx=1.0, a_syv=4.0)
+# and with the learned scales and anchor (docs/model.md section 8): every continuous
+# parameter of the 3-D model is compared. The anchor prior is narrow (sd 0.15): with the
+# markers spread across the stick, the figure's common translation (anchor, T and y moving
+# together) is otherwise held only by y's wide prior, and both samplers then mix slowly
+# along it (at sd 0.5, 20000 draws, translation means differ by ~3 batch-means SEs)
+MODEL_3D_FREE = StickFigure3DModel(a_sx=1000.0, b_sx=1.0, a_syv=4.0, scale_prior=(20.0, 20.0),
+                                   anchor_sd=0.15)
 
 
 @pytest.mark.slow
 def test_3d_parameter_moves_agree_with_emcee():
-    state, data = MODEL_3D.sample_prior(4, 2, np.random.default_rng(3), tree=TREE)
-    res = emcee_crosscheck(MODEL_3D, parameter_kernel(MODEL_3D), state, data, n_draws=6000,
+    model = MODEL_3D_FREE
+    state, data = model.sample_prior(4, 2, np.random.default_rng(3), tree=TREE)
+    res = emcee_crosscheck(model, parameter_kernel(model), state, data, n_draws=6000,
                            n_emcee_steps=3000, seed=1)
     assert sum(n.startswith("R[") for n in res.names) == 18  # two rotations' entries
+    for name in ("log omega", "log nu", "anchor"):
+        assert any(n.startswith(name) for n in res.names), res.names
     assert res.max_abs_z < 4.5, res.summary()
     # the posterior sds agree (median over parameters within 10%; emcee mixes slowly in the
     # rotation vectors, so single sds scatter more than in 2-D)
@@ -118,3 +128,18 @@ def test_batch_means_se_of_iid_draws():
     np.testing.assert_allclose(se, [1 / np.sqrt(20000), 3 / np.sqrt(20000)], rtol=0.3)
     with pytest.raises(ValueError):
         batch_means_se(np.zeros(10))
+
+
+def test_3d_vector_round_trip_with_scales_and_anchor():
+    state, data = MODEL_3D_FREE.sample_prior(4, 2, np.random.default_rng(3), tree=TREE)
+    v = MODEL_3D_FREE.to_vector(state)
+    assert v.size == MODEL_3D.to_vector(state).size + 2 + 3  # log omega, log nu, the anchor
+    np.testing.assert_allclose(v[-3:], state.T[0, 0])
+    moved = v.copy()
+    moved[-5:] += [0.1, -0.2, 1.0, 2.0, 3.0]
+    st2, logjac = MODEL_3D_FREE.from_vector(state, moved)
+    assert st2.omega == pytest.approx(state.omega * np.exp(0.1))
+    assert st2.nu == pytest.approx(state.nu * np.exp(-0.2))
+    np.testing.assert_allclose(st2.T[0], np.broadcast_to(state.T[0, 0] + [1.0, 2.0, 3.0],
+                                                          (2, 3)))
+    assert logjac == pytest.approx(MODEL_3D_FREE.from_vector(state, v)[1] + 0.1 - 0.2)

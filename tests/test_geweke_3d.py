@@ -3,8 +3,9 @@ sections 9-10), and the rotation update without its correction g, which must fai
 
 import numpy as np
 import pytest
+from mutants import AnchorWithoutFrames
 
-from bnptree import moves
+from bnptree import Repeat, moves, parameter_kernel
 from bnptree.diagnostics import geweke_test
 from bnptree.models.stick3d import Rotations3D, StickFigure3DModel
 
@@ -16,6 +17,12 @@ RUN = dict(n_forward=4000, n_chains=400, n_steps=20)
 # proposals on prior draws, none under the paper's a_0T = 100)
 STICK = StickFigure3DModel(growth_prior=(2.0, 2.0))
 WIDE_ROOT = StickFigure3DModel(growth_prior=(2.0, 2.0), a_0T=1.0, b_0T=1.0)
+# the learned scales and anchor (docs/model.md section 8), with priors narrow enough for
+# forward draws and data near the origin
+ANCHORED = StickFigure3DModel(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0),
+                              anchor_sd=1.5)
+FREE = StickFigure3DModel(growth_prior=(2.0, 2.0), a_0T=1.0, b_0T=1.0,
+                          scale_prior=(20.0, 20.0), anchor_sd=1.5)
 
 
 class RotationsWithoutCorrection(Rotations3D):
@@ -35,6 +42,9 @@ CASES = {
     "s_T": (moves.JointPrecisions(), {}),
     "s_yh": (moves.LengthPrecisions(), {}),
     "indicators": (moves.GibbsIndicators(), dict(tree=None)),
+    "scales": (Repeat(moves.Scales(), 3), dict(model=ANCHORED)),
+    "anchor": (Repeat(moves.Anchor(), 3), dict(model=ANCHORED)),
+    "parameter-kernel-scales-anchor": (parameter_kernel(ANCHORED), dict(model=ANCHORED)),
 }
 
 
@@ -42,8 +52,13 @@ CASES = {
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_3d_move_leaves_the_joint_invariant(name):
     move, kw = CASES[name]
-    res = geweke_test(COUPLED, move, seed=2, **RUN, **{"tree": TREE, **kw})
+    kw = {"tree": TREE, "model": COUPLED, **kw}
+    res = geweke_test(kw.pop("model"), move, seed=2, **RUN, **kw)
     assert res.passed(4.0), res.summary()
+    if "scales" in name:
+        assert {"log_omega", "log_nu"} <= set(res.names)
+    if "anchor" in name:
+        assert any(n.startswith("T_from_anchor") for n in res.names)
 
 
 STRUCTURE = {
@@ -52,6 +67,7 @@ STRUCTURE = {
     "subtree": (STICK, moves.SubtreeMove()),
     "reversal": (WIDE_ROOT, moves.ChainReversal()),
     "default-kernel": (WIDE_ROOT, WIDE_ROOT.default_kernel()),
+    "default-kernel-scales-anchor": (FREE, FREE.default_kernel()),
 }
 # each step of these costs several ms at this size; a Geweke chain is exact at every step,
 # and 400 chains keep the power (the default kernel, whose moves are each tested above,
@@ -63,7 +79,7 @@ SHORT = {"split-merge", "split-merge-neighbour", "subtree"}
 @pytest.mark.parametrize("name", sorted(STRUCTURE))
 def test_3d_structure_move_leaves_the_joint_invariant(name):
     model, move = STRUCTURE[name]
-    run = (dict(RUN, n_steps=6) if name == "default-kernel"
+    run = (dict(RUN, n_steps=6) if name.startswith("default-kernel")
            else dict(RUN, n_steps=10) if name in SHORT else RUN)
     res = geweke_test(model, move, n_markers=5, n_frames=2, seed=3, **run)
     assert res.passed(4.0), res.summary()
@@ -75,3 +91,10 @@ def test_3d_rotations_without_the_correction_fail():
     res = geweke_test(COUPLED, RotationsWithoutCorrection(), seed=2, tree=TREE, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith(("mean_cos", "cos_"))
+
+
+@pytest.mark.slow
+def test_3d_anchor_without_the_frame_count_fails():
+    res = geweke_test(ANCHORED, Repeat(AnchorWithoutFrames(), 3), seed=2, tree=TREE, **RUN)
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].startswith("T_from_anchor")

@@ -155,8 +155,66 @@ def test_base_distribution_draws_rotations_and_joints():
     assert np.isfinite(MODEL.log_joint(state, data))
     with pytest.raises(ValueError, match="3-D marker data"):
         MODEL.log_lik_own(state, bnptree.MarkerData(np.zeros((6, 4, 2))))
-    with pytest.raises(ValueError, match="2-D only"):
-        StickFigure3DModel(scale_prior=(1.0, 1.0))
+
+
+FREE = StickFigure3DModel(kappa_rho=3.0, kappa_nd=2.0, scale_prior=(3.0, 2.0), anchor_sd=2.0)
+
+
+def test_scale_and_anchor_conditionals_match_the_log_joint():
+    """The Gamma conditionals of omega and nu and the Gaussian conditional of the anchor
+    (docs/model.md section 8) in 3-D: moving each alone changes the log joint by the
+    difference of its conditional log density."""
+    from bnptree.models.stick2d.conditionals import anchor_conditional, scales_conditional
+
+    state, data = draw(12, model=FREE)
+    assert state.T[0].shape == (4, 3) and np.allclose(state.T[0], state.T[0, 0])
+    a_w, b_w, a_n, b_n = scales_conditional(FREE, state)
+    for field, (a, b) in (("omega", (a_w, b_w)), ("nu", (a_n, b_n))):
+        v0 = getattr(state, field)
+        new = state.replace(**{field: 1.7 * v0})
+        want = (stats.gamma.logpdf(1.7 * v0, a, scale=1 / b)
+                - stats.gamma.logpdf(v0, a, scale=1 / b))
+        assert FREE.log_joint(new, data) - FREE.log_joint(state, data) == pytest.approx(
+            want, abs=1e-8)
+    mean, prec = anchor_conditional(FREE, state)
+    T = np.array(state.T)
+    T[0] = state.T[0, 0] + np.array([0.3, -0.2, 0.5])
+    want = np.sum(stats.norm.logpdf(T[0, 0], mean, prec ** -0.5)
+                  - stats.norm.logpdf(state.T[0, 0], mean, prec ** -0.5))
+    assert FREE.log_joint(state.replace(T=T), data) - FREE.log_joint(state, data) == (
+        pytest.approx(want, abs=1e-8))
+
+
+def test_unit_free_3d_chain_is_the_same_chain_rescaled():
+    """With learned scales and anchor the 3-D model is equivariant: the same motion in
+    other units, turned and moved, gives the same chain, transformed."""
+    from bnptree.data import articulated_arm_3d
+    from bnptree.models.stick3d.fits import frame_with_axis
+
+    base, _ = articulated_arm_3d(seed=0, n_frames=11)
+    turn = frame_with_axis(np.array([1.0, 2.0, 2.0]) / 3.0)
+    model = StickFigure3DModel.unit_free()
+
+    def chain(scale, n=8):
+        x = scale * (np.einsum("ab,ifb->ifa", turn, base.positions) + [3.0, -7.0, 2.0])
+        data = bnptree.MarkerData(x)
+        rng = np.random.default_rng(1)
+        kernel = model.default_kernel()
+        state = model.init_state(data, rng)
+        for _ in range(n):
+            state, _ = kernel.step(state, model, data, rng)
+        return state
+
+    ref = chain(1.0)
+    assert ref.n_nodes > 1
+    for scale in (0.01, 1000.0):
+        st = chain(scale)
+        np.testing.assert_array_equal(st.parents, ref.parents)
+        np.testing.assert_array_equal(st.indicators, ref.indicators)
+        np.testing.assert_allclose(st.lengths / scale, ref.lengths, rtol=1e-6)
+        np.testing.assert_allclose(st.T[0] / scale, ref.T[0], rtol=1e-6, atol=1e-9)
+        np.testing.assert_allclose(st.R, ref.R, atol=1e-6)
+        assert np.isclose(st.omega / scale**2, ref.omega, rtol=1e-6)
 
 
 def test_single_stick_start_fits_a_rigid_body():
@@ -188,6 +246,24 @@ def test_sampling_and_export_in_3d(tmp_path):
     idx = [names.index(n) for n in sk.names]
     assert np.allclose(pos[:, idx], sk.positions, atol=1e-6)
     assert np.allclose(rot[:, idx], sk.rotations, atol=1e-6)
+
+
+def test_sampling_with_learned_scales_and_anchor_in_3d():
+    """The unit-free 3-D model through ``sample``: the scales are held for the first half
+    of the warm-up, then move; the trace keeps them and its states rebuild exactly."""
+    model = StickFigure3DModel.unit_free()
+    state, data = draw(13, tree=None)
+    raw = bnptree.MarkerData(250.0 * data.positions + np.array([10.0, -40.0, 5.0]))
+    trace = bnptree.sample(model, raw, draws=3, tune=4, chains=1, seed=2, progress=False)
+    counts = trace.move_counts()
+    assert {"scales", "anchor", "rotations-3d"} <= set(counts)
+    omega = np.asarray(trace.posterior["omega"]).ravel()
+    assert omega.size == 3 and np.all(np.isfinite(omega)) and np.all(omega > 0)
+    last = list(trace.states(0))[-1]
+    assert last.omega == pytest.approx(omega[-1])
+    assert np.isfinite(model.log_joint(last, trace.data))
+    # the anchor starts where the data are, not at the origin
+    assert np.linalg.norm(last.T[0, 0] - raw.positions.mean(axis=(0, 1))) < np.ptp(raw.positions)
 
 
 def test_the_3d_arm_bends_out_of_every_plane():

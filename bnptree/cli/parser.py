@@ -131,7 +131,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the model to fit: stick2d, the paper's; stick2d-free, with learned "
                    "scales and anchor, for positions in their own units (with --option "
                    "scale=1; docs/model.md section 8); stick3d, the model in 3-D (readers "
-                   "with a view option then read in 3-D; docs/model.md section 10)")
+                   "with a view option then read in 3-D; docs/model.md section 10); "
+                   "stick3d-free, the 3-D model with learned scales and anchor")
     f.add_argument("--missing", choices=("marginalize", "impute"), default="marginalize",
                    help="how unobserved markers are handled (docs/model.md section 3)")
     f.add_argument("--occlude", type=_positive_float, default=None, metavar="WIDTH",

@@ -14,6 +14,7 @@ MARKER_MODELS = {
     "stick2d-free": ("bnptree.models.stick2d", "StickFigureModel.unit_free"),
     # the 3-D model (docs/model.md section 10): for recordings read with view="3d"
     "stick3d": ("bnptree.models.stick3d", "StickFigure3DModel"),
+    "stick3d-free": ("bnptree.models.stick3d", "StickFigure3DModel.unit_free"),
 }
 
 

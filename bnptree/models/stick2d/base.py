@@ -19,6 +19,7 @@ __all__ = [
     "log_base",
     "log_prior",
     "sample_base",
+    "scale_anchor_log_prior",
     "sample_theta_chain",
     "theta_log_prior",
 ]
@@ -111,6 +112,17 @@ def log_base(model, state, nodes=None) -> np.ndarray:
 
 
 # -- density --------------------------------------------------------------------------
+def scale_anchor_log_prior(h, state, lp: float = 0.0) -> float:
+    """``lp`` plus the log priors of the scales omega and nu and of the anchor T_0, each
+    when learned (docs/model.md section 8; any D)."""
+    if h.learns_scale:
+        a, b = map(float, h.scale_prior)
+        lp += gamma_logpdf1(float(state.omega), a, b) + gamma_logpdf1(float(state.nu), a, b)
+    if h.learns_anchor:
+        lp += float(np.sum(normal_logpdf(state.T[0, 0], 0.0, h.anchor_sd ** -2)))
+    return lp
+
+
 def log_prior(model, state) -> float:
     """log p(tree, lambda, scales, phi): the tree prior, the priors of lambda and of the scales
     omega and nu and of the anchor (when learned), the root's s_T and the base density of
@@ -119,10 +131,6 @@ def log_prior(model, state) -> float:
     lp = TreePrior(state.growth).log_prob(state.parents, state.indicators)
     if h.growth_prior is not None:
         lp += gamma_logpdf1(float(state.growth), *map(float, h.growth_prior))
-    if h.learns_scale:
-        a, b = map(float, h.scale_prior)
-        lp += gamma_logpdf1(float(state.omega), a, b) + gamma_logpdf1(float(state.nu), a, b)
-    if h.learns_anchor:
-        lp += float(np.sum(normal_logpdf(state.T[0, 0], 0.0, h.anchor_sd ** -2)))
+    lp = scale_anchor_log_prior(h, state, lp)
     lp += gamma_logpdf1(float(state.s_T[0]), float(h.a_0T), float(rates(h, state).root_T))
     return lp + float(np.sum(log_base(model, state)))

@@ -13,8 +13,8 @@ from .hyper import rates
 from .likelihood import initial_imputation, require_2d, sample_latents
 from .state import StickState, rotate, stick_lengths
 
-__all__ = ["draw_tree", "init_state", "initial_anchor", "initial_scales", "sample_data",
-           "sample_prior"]
+__all__ = ["draw_anchor", "draw_scales", "draw_tree", "init_state", "initial_anchor",
+           "initial_scales", "sample_data", "sample_prior"]
 
 
 # -- simulation -----------------------------------------------------------------------
@@ -33,21 +33,13 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
     if I < 1 or F < 2:
         raise ValueError(f"need n_markers >= 1 and n_frames >= 2, got {I}, {F}")
     growth, parents, indicators = draw_tree(h, I, rng, tree)
-    if scales is not None:
-        omega, nu = (float(v) for v in scales)
-    elif h.learns_scale:
-        omega, nu = (float(v) for v in rng.gamma(h.scale_prior[0], 1.0 / h.scale_prior[1], 2))
-    else:
-        omega = nu = 1.0
+    omega, nu = draw_scales(h, rng, scales)
     K = parents.size - 1
     nan = np.full(K + 1, np.nan)
     s_T = nan.copy()
     s_T[0] = rng.gamma(h.a_0T, 1.0 / rates(h, StickState.scales(omega, nu)).root_T)
     T = np.zeros((K + 1, F, 2))
-    if anchor is not None:
-        T[0] = np.asarray(anchor, dtype=float)
-    elif h.learns_anchor:
-        T[0] = h.anchor_sd * rng.standard_normal(2)
+    T[0] = draw_anchor(h, rng, anchor, 2)
     state = StickState(parents=parents, indicators=indicators, s_x=nan.copy(),
                        s_yh=nan.copy(), s_yv=nan.copy(), s_T=s_T,
                        T=T, theta=np.zeros((K + 1, F)),
@@ -63,6 +55,28 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
         x[~m] = np.nan
         data = MarkerData(x)
     return sample_data(model, state, rng, data=data, latents=True)
+
+
+def draw_scales(hyper, rng, scales=None) -> tuple[float, float]:
+    """``(omega, nu)``: the given ``scales``, else from their prior when learned, else 1."""
+    if scales is not None:
+        omega, nu = (float(v) for v in scales)
+    elif hyper.learns_scale:
+        a, b = hyper.scale_prior
+        omega, nu = (float(v) for v in rng.gamma(a, 1.0 / b, 2))
+    else:
+        omega = nu = 1.0
+    return omega, nu
+
+
+def draw_anchor(hyper, rng, anchor, n_dims: int) -> np.ndarray:
+    """The root's position (n_dims,): the given ``anchor``, else from its N(0, anchor_sd^2 I)
+    prior when learned, else the origin."""
+    if anchor is not None:
+        return np.asarray(anchor, dtype=float)
+    if hyper.learns_anchor:
+        return hyper.anchor_sd * rng.standard_normal(n_dims)
+    return np.zeros(n_dims)
 
 
 def draw_tree(hyper, n_markers: int, rng, tree=None):
@@ -126,7 +140,7 @@ def initial_anchor(model, data: MarkerData) -> np.ndarray:
     figure turns about if it has one; else the origin. It moves with the data, so a chain
     on translated, turned or rescaled data is the same chain transformed."""
     if not model.hyper.learns_anchor:
-        return np.zeros(2)
+        return np.zeros(data.n_dims)
     x = data.positions
     spread = np.nansum(np.nanvar(x, axis=1), axis=-1)
     return np.nanmean(x[int(np.argmin(spread))], axis=0)

@@ -36,6 +36,11 @@ class ArrayState:
         """A new state with some fields replaced (the others shared)."""
         return dataclasses.replace(self, **changes)
 
+    @staticmethod
+    def scales(omega: float = 1.0, nu: float = 1.0):
+        """Just the scales, where only they are needed (:func:`~.hyper.rates`)."""
+        return _Scales(omega, nu)
+
     def arrays(self) -> dict:
         """All fields as a dict (arrays and the float growth); None fields omitted."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
@@ -81,11 +86,6 @@ class StickState(ArrayState):
     omega: float = 1.0
     nu: float = 1.0
     x_missing: np.ndarray | None = None
-
-    @staticmethod
-    def scales(omega: float = 1.0, nu: float = 1.0):
-        """Just the scales, where only they are needed (:func:`~.hyper.rates`)."""
-        return _Scales(omega, nu)
 
 
 def stick_lengths(s_yh) -> np.ndarray:

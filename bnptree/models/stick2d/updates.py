@@ -193,7 +193,7 @@ def update_anchor(model, state, data, rng):
         return state, 0, 0
     mean, prec = anchor_conditional(model, state)
     T = np.array(state.T)
-    T[0] = mean + rng.standard_normal(2) / np.sqrt(prec)
+    T[0] = mean + rng.standard_normal(mean.shape) / np.sqrt(prec)
     return state.replace(T=T), 1, 1
 
 

@@ -17,6 +17,7 @@ from ...core.matrix_fisher import (
 from ...core.prior import TreePrior
 from ...core.special import gamma_logpdf1
 from ...engine.nodes import NodeArrays
+from ..stick2d.base import scale_anchor_log_prior
 from ..stick2d.hyper import rates
 from .kernels import rotation_chain
 from .state import directions, stick_lengths
@@ -111,11 +112,12 @@ def log_base(model, state, nodes=None) -> np.ndarray:
 
 
 def log_prior(model, state) -> float:
-    """log p(tree, lambda, phi): the tree prior, lambda's prior, the root's s_T and every
-    node's base density."""
+    """log p(tree, lambda, scales, phi): the tree prior, the priors of lambda and of the
+    scales and anchor (when learned), the root's s_T and every node's base density."""
     h = model.hyper
     lp = TreePrior(state.growth).log_prob(state.parents, state.indicators)
     if h.growth_prior is not None:
         lp += gamma_logpdf1(float(state.growth), *map(float, h.growth_prior))
+    lp = scale_anchor_log_prior(h, state, lp)
     lp += gamma_logpdf1(float(state.s_T[0]), float(h.a_0T), float(rates(h, state).root_T))
     return lp + float(np.sum(log_base(model, state)))

@@ -80,19 +80,22 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
     return (R, *segment_along(xs - mean[None], w, members.size, mean, R[..., :, 0], prior_len))
 
 
-def fit_sticks(model, data, parents, indicators) -> Stick3DState:
+def fit_sticks(model, data, parents, indicators, *, omega: float = 1.0, nu: float = 1.0,
+               anchor=(0.0, 0.0, 0.0)) -> Stick3DState:
     """Fit every stick of the tree (parents, indicators) to its markers, in tree order; y
     are the markers' mean local coordinates, the precisions their conditional modes given
-    the fit."""
+    the fit, with the scales ``omega`` and ``nu`` and the root at ``anchor``."""
     h = model.hyper
-    b = rates(h, Stick3DState)
+    b = rates(h, Stick3DState.scales(omega, nu))
     p, c = _tree.validate(parents, indicators)
     F, K1 = data.n_frames, p.size
     X, M = data.filled, data.mask.astype(float)
     R = np.broadcast_to(np.eye(3), (K1, F, 3, 3)).copy()
     T = np.zeros((K1, F, 3))
+    T[0] = np.asarray(anchor, dtype=float)
     s_yh = np.full(K1, np.nan)
     ends = np.zeros((K1, F, 3))
+    ends[0] = T[0]
     prior_len = 6.0 / np.sqrt(h.a_syh / b.s_yh)
     for k in _tree.topological_order(p)[1:]:
         R[k], T[k], s_yh[k], ends[k] = fit_geometry(X, M, np.flatnonzero(c == k), ends[p[k]],
@@ -114,7 +117,7 @@ def fit_sticks(model, data, parents, indicators) -> Stick3DState:
         shape, rate = (h.a_0T, b.root_T) if k == 0 else (h.a_sT, b.s_T)
         s_T[k] = (shape + 1.5 * kids.size * F) / (rate + 0.5 * np.sum((T[kids] - ends_all[k]) ** 2))
     return Stick3DState(parents=p, indicators=c, s_x=s_x, s_yh=s_yh, s_yv=s_yv, s_T=s_T, T=T,
-                        R=R, y=y, growth=h.growth)
+                        R=R, y=y, growth=h.growth, omega=float(omega), nu=float(nu))
 
 
 def fit_nodes(model, state, data, nodes) -> Stick3DState:

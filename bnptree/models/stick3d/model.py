@@ -2,9 +2,10 @@
 rotation matrices under a matrix Fisher chain in place of angles under a von Mises chain.
 
 Node k is a stick with precisions ``s_x, s_yh, s_yv, s_T``, length ``l_k = 6 / sqrt(s_yh)``
-along its local x axis, per-frame joints ``T_kf`` and rotations ``R_kf``; the root sits at
-the origin with R = I. Marker i has a local position ``y_i`` and is observed at
-``x_if = R_kf y_i + T_kf + noise``. The scales are the paper's (fixed).
+along its local x axis, per-frame joints ``T_kf`` and rotations ``R_kf``; the root has
+R = I and sits at the anchor T_0. Marker i has a local position ``y_i`` and is observed at
+``x_if = R_kf y_i + T_kf + noise``. The scales and the root's position are the paper's
+(fixed) or learned (docs/model.md section 8), as in 2-D.
 """
 
 from __future__ import annotations
@@ -21,12 +22,14 @@ from ...engine.kernel import Sequence
 from ...engine.moves import GibbsIndicators, Growth
 from ...engine.nodes import NodeArrays
 from ...engine.schedule import structure_moves
-from ..stick2d.hyper import StickHyperparameters
+from ..stick2d.hyper import VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR, StickHyperparameters
 from ..stick2d.moves import (
+    Anchor,
     JointPrecisions,
     LengthPrecisions,
     LocalPositions,
     NoisePrecisions,
+    Scales,
     Translations,
     VerticalPrecisions,
 )
@@ -48,8 +51,9 @@ class StickFigure3DModel:
     ----------
     hyper : StickHyperparameters, optional
         The paper's hyperparameters by default (kappa_rho and kappa_nd are the matrix Fisher
-        concentrations); keyword arguments override single fields. Learned scales and the
-        learned anchor (docs/model.md section 8) are 2-D only for now.
+        concentrations); keyword arguments override single fields. With ``scale_prior`` and
+        ``anchor_sd`` the model learns the scales omega, nu and the anchor T_0 as in 2-D
+        (docs/model.md section 8; :meth:`unit_free`).
     missing : {"marginalize"}
         Unobserved entries are integrated out exactly (imputation is 2-D only).
 
@@ -64,7 +68,6 @@ class StickFigure3DModel:
 
     node_fields = ("s_x", "s_yh", "s_yv", "s_T", "T", "R")
     datum_fields = ("y",)
-    scalar_fields = ("growth",)
     state_class = Stick3DState
     n_dims = 3
     missing = "marginalize"
@@ -80,13 +83,22 @@ class StickFigure3DModel:
             hyper = dataclasses.replace(hyper, **overrides)
         if not isinstance(hyper, StickHyperparameters):
             raise ValueError(f"hyper must be StickHyperparameters, got {type(hyper)!r}")
-        if hyper.learns_scale or hyper.learns_anchor:
-            raise ValueError("the 3-D model has the paper's fixed scales and the root at the "
-                             "origin (scale_prior and anchor_sd are 2-D only)")
         self.hyper = hyper
+
+    @classmethod
+    def unit_free(cls, **overrides) -> StickFigure3DModel:
+        """The 3-D model with learned scales and anchor under vague priors (docs/model.md
+        section 8): free of the data's units and placement, for positions as recorded."""
+        return cls(StickHyperparameters(**{"scale_prior": VAGUE_SCALE_PRIOR,
+                                           "anchor_sd": VAGUE_ANCHOR_SD, **overrides}))
 
     def __repr__(self) -> str:
         return f"StickFigure3DModel({self.hyper!r})"
+
+    @property
+    def scalar_fields(self) -> tuple[str, ...]:
+        """lambda, and the scales when they are learned."""
+        return ("growth", "omega", "nu") if self.hyper.learns_scale else ("growth",)
 
     def tree_prior(self, state=None) -> TreePrior:
         """The tree prior at the state's lambda (default: the hyperparameter's)."""
@@ -154,14 +166,25 @@ class StickFigure3DModel:
             "s_yh": Block("s_yh", "slice", elements=lambda s: range(1, s.parents.size),
                           log_conditional=bind(s_yh_log_conditional), get=U.s_yh_get,
                           set=U.s_yh_set, width=0.5),
+            "scales": Block("scales", "conjugate", update=bind(U.update_scales)),
+            "anchor": Block("anchor", "conjugate", update=bind(U.update_anchor)),
             "growth": Block("growth", "kernel", update=bind(U.update_growth)),
         }
 
     def parameter_moves(self) -> list:
         """Every parameter move for a fixed tree: local positions, translations, rotations,
-        the precisions, lengths and lambda."""
+        the precisions, lengths, the scales and the anchor (when learned) and lambda."""
+        scales = [Scales()] if self.hyper.learns_scale else []
+        scales += [Anchor()] if self.hyper.learns_anchor else []
         return [LocalPositions(), Translations(), Rotations3D(), NoisePrecisions(),
-                VerticalPrecisions(), JointPrecisions(), LengthPrecisions(), Growth()]
+                VerticalPrecisions(), JointPrecisions(), LengthPrecisions(), *scales, Growth()]
+
+    def warmup_kernel(self) -> Sequence | None:
+        """With learned scales, the default kernel without the scales move for the first
+        half of the warm-up, as in 2-D (docs/model.md section 8); None otherwise."""
+        if not self.hyper.learns_scale:
+            return None
+        return Sequence(*(m for m in self.default_kernel().moves if not isinstance(m, Scales)))
 
     def default_kernel(self) -> Sequence:
         """The structure moves (:func:`~bnptree.engine.schedule.structure_moves`: Gibbs
@@ -196,7 +219,8 @@ class StickFigure3DModel:
         once on a toy problem with a real run's argument types (scratch Generator)."""
         rng = np.random.default_rng(0)
         tree = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 2, 3, 3]))
-        state, data = self.sample_prior(6, 4, rng, tree=tree)  # the rotation chains
+        state, data = self.sample_prior(6, 4, rng, tree=tree, scales=(1.0, 1.0),
+                                        anchor=np.zeros(3))  # the rotation chains
         self.log_joint(state, data)  # log c of pairs
         drawn, _ = self.param_scan(state, data, np.array([1, 2, 3]), None, rng)
         self.param_scan(state, data, np.array([1, 2, 3]), None, rng, target=drawn)
@@ -204,9 +228,12 @@ class StickFigure3DModel:
 
     # -- simulation and starting states -----------------------------------------------------
     def sample_prior(self, n_markers: int, n_frames: int, rng: np.random.Generator, *,
-                     tree=None, mask=None) -> tuple[Stick3DState, MarkerData]:
-        """Draw (state, data) from the joint (``tree`` fixes the tree, ``mask`` the gaps)."""
-        return simulate.sample_prior(self, n_markers, n_frames, rng, tree=tree, mask=mask)
+                     tree=None, mask=None, scales=None,
+                     anchor=None) -> tuple[Stick3DState, MarkerData]:
+        """Draw (state, data) from the joint (``tree`` fixes the tree, ``mask`` the gaps,
+        ``scales`` the scales, ``anchor`` the root's position)."""
+        return simulate.sample_prior(self, n_markers, n_frames, rng, tree=tree, mask=mask,
+                                     scales=scales, anchor=anchor)
 
     def sample_data(self, state, rng, data: MarkerData | None = None,
                     latents: bool = True) -> tuple[Stick3DState, MarkerData]:

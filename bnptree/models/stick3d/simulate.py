@@ -8,7 +8,13 @@ import numpy as np
 from ...core.markers import MarkerData
 from ...engine.nodes import draw_nodes_in_tree_order
 from ..stick2d.hyper import rates
-from ..stick2d.simulate import draw_tree
+from ..stick2d.simulate import (
+    draw_anchor,
+    draw_scales,
+    draw_tree,
+    initial_anchor,
+    initial_scales,
+)
 from .fits import fit_sticks
 from .likelihood import require_3d, sample_latents
 from .state import Stick3DState, stick_lengths
@@ -17,22 +23,28 @@ __all__ = ["init_state", "sample_data", "sample_prior"]
 
 
 def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator, *,
-                 tree=None, mask=None) -> tuple[Stick3DState, MarkerData]:
-    """Draw (state, data) from the joint: tree, node parameters in tree order, y, x
-    (``tree=(parents, indicators)`` holds the tree fixed, ``mask`` (I, F) the gaps)."""
+                 tree=None, mask=None, scales=None,
+                 anchor=None) -> tuple[Stick3DState, MarkerData]:
+    """Draw (state, data) from the joint: tree, scales and anchor (when learned), node
+    parameters in tree order, y, x (``tree=(parents, indicators)`` holds the tree fixed,
+    ``scales=(omega, nu)`` the scales, ``anchor`` (3,) the root's position, ``mask`` (I, F)
+    the gaps)."""
     h = model.hyper
     I, F = int(n_markers), int(n_frames)
     if I < 1 or F < 2:
         raise ValueError(f"need n_markers >= 1 and n_frames >= 2, got {I}, {F}")
     growth, parents, indicators = draw_tree(h, I, rng, tree)
+    omega, nu = draw_scales(h, rng, scales)
     K = parents.size - 1
     nan = np.full(K + 1, np.nan)
     s_T = nan.copy()
-    s_T[0] = rng.gamma(h.a_0T, 1.0 / rates(h, Stick3DState).root_T)
+    s_T[0] = rng.gamma(h.a_0T, 1.0 / rates(h, Stick3DState.scales(omega, nu)).root_T)
     R = np.broadcast_to(np.eye(3), (K + 1, F, 3, 3)).copy()
+    T = np.zeros((K + 1, F, 3))
+    T[0] = draw_anchor(h, rng, anchor, 3)
     state = Stick3DState(parents=parents, indicators=indicators, s_x=nan.copy(),
-                         s_yh=nan.copy(), s_yv=nan.copy(), s_T=s_T, T=np.zeros((K + 1, F, 3)),
-                         R=R, y=np.zeros((I, 3)), growth=growth)
+                         s_yh=nan.copy(), s_yv=nan.copy(), s_T=s_T, T=T,
+                         R=R, y=np.zeros((I, 3)), growth=growth, omega=omega, nu=nu)
     state = draw_nodes_in_tree_order(model, state, rng)
     x = np.zeros((I, F, 3))
     if mask is not None:
@@ -61,11 +73,16 @@ def sample_data(model, state, rng, data: MarkerData | None = None,
 
 def init_state(model, data: MarkerData, rng, how: str = "single") -> Stick3DState:
     """A starting state: ``"single"`` (one stick holding every marker, fitted to them) or
-    ``"prior"`` (tree and parameters from the prior, y from its conditional)."""
+    ``"prior"`` (tree and parameters from the prior, y from its conditional), with the
+    scales and anchor (when learned) from the data as in 2-D."""
     require_3d(data)
+    omega, nu = initial_scales(model, data)
+    anchor = initial_anchor(model, data)
     if how == "single":
-        return fit_sticks(model, data, np.array([-1, 0]), np.ones(data.n_markers, dtype=np.int64))
+        return fit_sticks(model, data, np.array([-1, 0]), np.ones(data.n_markers, dtype=np.int64),
+                          omega=omega, nu=nu, anchor=anchor)
     if how == "prior":
-        state, _ = sample_prior(model, data.n_markers, data.n_frames, rng)
+        state, _ = sample_prior(model, data.n_markers, data.n_frames, rng, scales=(omega, nu),
+                                anchor=anchor)
         return sample_latents(model, state, data, np.arange(data.n_markers), rng)
     raise ValueError(f"unknown init {how!r}; use 'single' or 'prior'")

@@ -22,13 +22,16 @@ class Stick3DState(ArrayState):
     s_x, s_yh, s_yv, s_T : (K+1,) float
         Node precisions; the root uses only ``s_T[0]`` (its other entries are NaN).
     T : (K+1, F, 3) float
-        Joint translations (root: zeros).
+        Joint translations (root: the anchor, the same in every frame; zeros in the paper's
+        model).
     R : (K+1, F, 3, 3) float
         Stick rotations (root: the identity).
     y : (I, 3) float
         Local marker positions (along the stick, then across it).
     growth : float
         lambda.
+    omega, nu : float
+        The learned scales (docs/model.md section 8); 1 in the paper's model.
     """
 
     parents: np.ndarray
@@ -41,10 +44,8 @@ class Stick3DState(ArrayState):
     R: np.ndarray
     y: np.ndarray
     growth: float
-
-    # the paper's model: the scales are fixed at 1 (docs/model.md section 8)
-    omega = 1.0
-    nu = 1.0
+    omega: float = 1.0
+    nu: float = 1.0
 
 
 def directions(R) -> np.ndarray:

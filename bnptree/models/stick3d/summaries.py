@@ -16,21 +16,24 @@ __all__ = ["continuous_fields", "describe_nodes", "from_vector", "statistics", "
 
 def statistics(model, state, data: MarkerData) -> dict[str, np.ndarray]:
     """Label-invariant statistics for Geweke tests: K, depth, root children, largest node,
-    lambda, the root's s_T; per marker its stick's precisions, length, joint and direction
-    per frame (and one off-diagonal rotation entry), cos of the angle relative to the parent
-    stick and of the frame-to-frame turn; y and the mean of x."""
+    lambda, the scales, the root's s_T (and the anchor, when learned); per marker its
+    stick's precisions, length, joint and direction per frame (and one off-diagonal
+    rotation entry), cos of the angle relative to the parent stick and of the frame-to-frame
+    turn; y and the mean of x."""
     p, c = state.parents, state.indicators
     K = p.size - 1
     counts = _tree.node_counts(c, K + 1)
     R = state.R
     rel = cos_angle(R[p.clip(0)], R)
     step = cos_angle(R[:, :-1], R[:, 1:])
-    return {
+    out = {
         "K": np.array(float(K)),
         "depth": np.array(float(_tree.tree_depth(p))),
         "root_children": np.array(float(np.sum(p[1:] == 0))),
         "largest_node": np.array(float(counts.max())),
         "growth": np.array(float(state.growth)),
+        "log_omega": np.array(np.log(state.omega)),
+        "log_nu": np.array(np.log(state.nu)),
         "s_T_root": np.array(float(state.s_T[0])),
         "s_x": state.s_x[c],
         "log_s_yh": np.log(state.s_yh[c]),
@@ -47,6 +50,10 @@ def statistics(model, state, data: MarkerData) -> dict[str, np.ndarray]:
         "y": state.y,
         "x_mean": np.nanmean(data.positions, axis=1),
     }
+    if model.hyper.learns_anchor:
+        out["anchor"] = state.T[0, 0]
+        out["T_from_anchor"] = state.T[c] - state.T[0]
+    return out
 
 
 def trace_summaries(model, state, data: MarkerData) -> dict[str, np.ndarray]:
@@ -73,11 +80,17 @@ def describe_nodes(model, state, data) -> list[str]:
 # -- continuous parameters as a vector (the emcee cross-check) --------------------------
 def continuous_fields(model, state) -> list[tuple[str, tuple, str]]:
     """The continuous parameters of a fixed tree: ``(field, index, transform)`` triples;
-    precisions as logs, rotations as rotation vectors (``"rotation"``), the rest as they are."""
+    precisions and scales as logs, rotations as rotation vectors (``"rotation"``), the
+    anchor as ``"frames"`` (one 3-vector, the same in every frame), the rest as they are."""
     nodes = slice(1, None)
-    return [("s_x", (nodes,), "log"), ("s_yh", (nodes,), "log"), ("s_yv", (nodes,), "log"),
-            ("s_T", (slice(None),), "log"), ("T", (nodes,), "identity"),
-            ("R", (nodes,), "rotation"), ("y", (slice(None),), "identity")]
+    fields = [("s_x", (nodes,), "log"), ("s_yh", (nodes,), "log"), ("s_yv", (nodes,), "log"),
+              ("s_T", (slice(None),), "log"), ("T", (nodes,), "identity"),
+              ("R", (nodes,), "rotation"), ("y", (slice(None),), "identity")]
+    if model.hyper.learns_scale:
+        fields += [("omega", (), "log"), ("nu", (), "log")]
+    if model.hyper.learns_anchor:
+        fields += [("T", (0, 0), "frames")]
+    return fields
 
 
 def to_vector(model, state) -> np.ndarray:
@@ -114,5 +127,10 @@ def from_vector(model, state, vector) -> tuple:
         elif tr == "rotation":
             logjac += float(np.sum(haar_log_density(v)))
             v = rotvec_to_matrix(v)
-        arrays[field][idx] = v
-    return state.replace(**arrays), logjac
+        if tr == "frames":
+            arrays[field][idx[0]] = v
+        else:
+            arrays[field][idx] = v
+    # scalar fields (the scales) come back as floats
+    return state.replace(**{f: (float(v) if np.ndim(v) == 0 else v)
+                            for f, v in arrays.items()}), logjac

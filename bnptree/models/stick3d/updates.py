@@ -16,7 +16,9 @@ from ..stick2d.updates import (
     parity_blocks,
     s_yh_get,
     s_yh_set,
+    update_anchor,
     update_growth,
+    update_scales,
     update_y,
 )
 from ..stick2d.updates import update_T as _update_T
@@ -31,8 +33,8 @@ from .conditionals import (
 )
 from .kernels import rotation_update
 
-__all__ = ["s_yh_get", "s_yh_set", "update_R", "update_T", "update_growth", "update_s_T",
-           "update_s_x", "update_s_yv", "update_y"]
+__all__ = ["s_yh_get", "s_yh_set", "update_R", "update_T", "update_anchor", "update_growth",
+           "update_s_T", "update_s_x", "update_s_yv", "update_scales", "update_y"]
 
 
 def update_T(model, state, data, rng):
