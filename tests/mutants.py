@@ -4,7 +4,8 @@ statistical tests can show that they catch it (docs/diagnostics.md)."""
 import numpy as np
 
 from bnptree.engine.move import MoveInfo
-from bnptree.engine.moves import GibbsIndicators, NeighbourSplitMerge, SplitMerge
+from bnptree.engine.moves import ChainReversal, GibbsIndicators, NeighbourSplitMerge, SplitMerge
+from bnptree.engine.moves.reversal import reverse_chain
 from bnptree.engine.restricted import LOG_SPLIT_TYPE
 from bnptree.models.stick2d.conditionals import anchor_conditional
 from bnptree.models.stick2d.moves import Anchor, Rotations, Scales
@@ -67,3 +68,17 @@ class AnchorWithoutFrames(Anchor):
         T = np.array(state.T)
         T[0] = mean + rng.standard_normal(mean.shape) / np.sqrt(prec / state.T.shape[1])
         return state.replace(T=T), MoveInfo.single(self.name, 1, 1)
+
+
+class ReversalAnchorAtNewChild(ChainReversal):
+    """A chain reversal that puts the anchor at the new root child's mean joint instead of
+    shifting it by the change of the root child's joint: not an involution, so the joint
+    ratio alone is the wrong acceptance ratio."""
+
+    def reverse(self, model, state, path, carry):
+        out = reverse_chain(model, state, path, False)
+        if carry:
+            T = np.array(out.T)
+            T[0] = out.T[int(path[-1])].mean(axis=0)
+            out = out.replace(T=T)
+        return out

@@ -21,7 +21,9 @@ WIDE_ROOT = StickFigure3DModel(growth_prior=(2.0, 2.0), a_0T=1.0, b_0T=1.0)
 # forward draws and data near the origin
 ANCHORED = StickFigure3DModel(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0),
                               anchor_sd=1.5)
-FREE = StickFigure3DModel(growth_prior=(2.0, 2.0), a_0T=1.0, b_0T=1.0,
+# (a_0T = b_0T = 4 for the anchor's cases: the root children's joints about the anchor
+# keep finite fourth moments, which the test's squared statistics need)
+FREE = StickFigure3DModel(growth_prior=(2.0, 2.0), a_0T=4.0, b_0T=4.0,
                           scale_prior=(20.0, 20.0), anchor_sd=1.5)
 
 
@@ -66,6 +68,7 @@ STRUCTURE = {
     "split-merge-neighbour": (STICK, moves.NeighbourSplitMerge()),
     "subtree": (STICK, moves.SubtreeMove()),
     "reversal": (WIDE_ROOT, moves.ChainReversal()),
+    "reversal-anchor": (FREE, moves.ChainReversal()),
     "default-kernel": (WIDE_ROOT, WIDE_ROOT.default_kernel()),
     "default-kernel-scales-anchor": (FREE, FREE.default_kernel()),
 }

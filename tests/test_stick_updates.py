@@ -151,12 +151,12 @@ def test_T_draw_and_density_from_the_canonical_form(setup):
         h, Lam = S.T_marginal_canonical(model, state, data, k)
         mean, Lam2 = S.T_marginal_conditional(model, state, data, k)
         np.testing.assert_allclose(Lam @ mean.ravel(), h, rtol=1e-9, atol=1e-9)
-        v, lq = S._mvn_draw_logpdf(h, Lam, rng)
+        v, lq = S.mvn_draw_logpdf(h, Lam, rng)
         ref = stats.multivariate_normal(mean.ravel(), np.linalg.inv(Lam)).logpdf(v.ravel())
         assert lq == pytest.approx(ref, abs=1e-7)
-        _, lq2 = S._mvn_draw_logpdf(h, Lam, rng, value=v)
+        _, lq2 = S.mvn_draw_logpdf(h, Lam, rng, value=v)
         assert lq2 == pytest.approx(lq, abs=1e-9)
-    draws = np.array([S._mvn_draw_logpdf(h, Lam, rng)[0].ravel() for _ in range(4000)])
+    draws = np.array([S.mvn_draw_logpdf(h, Lam, rng)[0].ravel() for _ in range(4000)])
     z = (draws.mean(axis=0) - mean.ravel()) / np.sqrt(np.diag(np.linalg.inv(Lam)) / 4000)
     assert np.abs(z).max() < 4.5
 
@@ -169,9 +169,9 @@ def test_low_rank_T_draw_matches_the_dense_form(setup):
         h, D, W = S.T_marginal_factors(model, state, data, k)
         assert W.shape[1] < W.shape[0]
         Lam = np.diag(D) - W @ W.T
-        v, lq = S._mvn_draw_logpdf_lowrank(h, D, W, rng)
-        assert lq == pytest.approx(S._mvn_draw_logpdf(h, Lam, rng, value=v)[1], abs=1e-8)
-        assert S._mvn_draw_logpdf_lowrank(h, D, W, rng, value=v)[1] == pytest.approx(lq)
+        v, lq = S.mvn_draw_logpdf_lowrank(h, D, W, rng)
+        assert lq == pytest.approx(S.mvn_draw_logpdf(h, Lam, rng, value=v)[1], abs=1e-8)
+        assert S.mvn_draw_logpdf_lowrank(h, D, W, rng, value=v)[1] == pytest.approx(lq)
     # loose local positions couple the frames strongly: the low-rank part matters
     loose = state.replace(s_yh=np.full(state.s_yh.size, 0.05),
                           s_yv=np.full(state.s_yv.size, 0.05))
@@ -187,7 +187,7 @@ def test_low_rank_T_draw_matches_the_dense_form(setup):
         zv = (np.mean(proj**2, axis=0) - var) / (var * np.sqrt(2.0 / n))
         return np.abs(z).max(), np.abs(zv).max()
 
-    draws = np.array([S._mvn_draw_logpdf_lowrank(h, D, W, rng)[0].ravel() for _ in range(n)])
+    draws = np.array([S.mvn_draw_logpdf_lowrank(h, D, W, rng)[0].ravel() for _ in range(n)])
     assert max(z_scores(draws)) < 4.5
     # a planted mutant that leaves the low-rank term out of the draw fails
     mutant = mean + rng.standard_normal((n, D.size)) / np.sqrt(D)

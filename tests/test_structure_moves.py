@@ -3,7 +3,12 @@ mutants, and invariants checked after every move of a long randomised run."""
 
 import numpy as np
 import pytest
-from mutants import NeighbourNoChildAssignment, PaperWeights, SplitMergeNoChildAssignment
+from mutants import (
+    NeighbourNoChildAssignment,
+    PaperWeights,
+    ReversalAnchorAtNewChild,
+    SplitMergeNoChildAssignment,
+)
 
 from bnptree import Sequence, StickFigureModel, default_kernel, moves
 from bnptree.core import tree as T
@@ -12,6 +17,10 @@ from bnptree.models import GaussianTreeModel
 
 STICK = StickFigureModel.paper(growth_prior=(2.0, 2.0))
 SCALED = StickFigureModel.paper(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0), anchor_sd=1.5)
+# a learned anchor under a wide root prior: the chain reversal carries the anchor along and
+# its proposals are accepted often enough to test (a_0T = b_0T = 4: the root children's
+# joints keep finite fourth moments, which the test's squared statistics need)
+ANCHORED = StickFigureModel.paper(growth_prior=(2.0, 2.0), a_0T=4.0, b_0T=4.0, anchor_sd=1.5)
 GAUSS = GaussianTreeModel(growth=3.0)
 RUN = dict(n_forward=4000, n_chains=400, n_steps=20, seed=3)
 STRUCTURE = ["K", "depth", "root_children", "largest_node"]
@@ -36,6 +45,7 @@ CASES = {
     # the learned scales and anchor (docs/model.md section 8): every move sees the state's
     # rates and the root's position
     "stick-default-kernel-scales": (SCALED, default_kernel(SCALED), 5),
+    "stick-reversal-anchor": (ANCHORED, moves.ChainReversal(), 5),
     "gauss-indicators": (GAUSS, moves.GibbsIndicators(), 6),
     "gauss-indicators-reuse": (GAUSS, moves.GibbsIndicators(refresh=1), 6),
     "gauss-subtree": (GAUSS, moves.SubtreeMove(), 6),
@@ -63,6 +73,12 @@ def test_structure_move_leaves_the_joint_invariant(name):
     run = dict(RUN, n_steps=10) if name in SHORT else RUN
     run = dict(run, seed=SEEDS.get(name, run["seed"]))
     check(geweke_test(model, move, n_markers=n, n_frames=2, **run))
+
+
+@pytest.mark.slow
+def test_reversal_that_puts_the_anchor_at_the_new_child_fails():
+    res = geweke_test(ANCHORED, ReversalAnchorAtNewChild(), n_markers=5, n_frames=2, **RUN)
+    assert not res.passed(4.0), res.summary()
 
 
 @pytest.mark.slow

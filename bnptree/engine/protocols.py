@@ -27,6 +27,7 @@ __all__ = [
     "Observations",
     "LaunchRefinable",
     "LaunchVariants",
+    "MovableAnchor",
     "Reattachable",
     "Skeletal",
     "SplitMergeable",
@@ -163,6 +164,21 @@ class Flippable(Protocol):
     sticks); chain reversal and flipped re-attachments use it."""
 
     def flip_node(self, state, r: int) -> Any: ...
+
+
+@runtime_checkable
+class MovableAnchor(Protocol):
+    """A model whose root position (the anchor) may be a state variable: ``learns_anchor``
+    says whether it is, and ``carry_anchor(before, after, old_child, new_child)`` returns
+    ``after`` with the anchor moved by the mean joint of ``new_child`` in ``after`` minus
+    that of ``old_child`` in ``before`` (a shear of the anchor by the rest of the state:
+    unit Jacobian), so that a move which re-hangs the root's child can take the anchor
+    along (chain reversal)."""
+
+    @property
+    def learns_anchor(self) -> bool: ...
+
+    def carry_anchor(self, before, after, old_child: int, new_child: int) -> Any: ...
 
 
 @runtime_checkable

@@ -13,7 +13,7 @@ import numpy as np
 from ...core import tree as _tree
 from ...core.checks import check_int
 from ..move import Move, MoveInfo, metropolis_accept
-from ..protocols import Flippable
+from ..protocols import Flippable, MovableAnchor
 from ..registry import register
 
 __all__ = ["ChainReversal"]
@@ -30,13 +30,27 @@ def reverse_path(parents, path) -> np.ndarray:
     return p
 
 
-def reverse_chain(model, state, path):
+def reverse_chain(model, state, path, carry: bool = False):
     """The state with ``path`` re-hung in reverse (:func:`reverse_path`) and every stick on
-    it turned end for end (``model.flip_node``): the move's deterministic map."""
+    it turned end for end (``model.flip_node``): the move's deterministic map. With
+    ``carry`` the anchor moves with the path's first joint (``model.carry_anchor``): by the
+    new root child's mean joint minus the old one's, which the reverse map undoes."""
     out = state.replace(parents=reverse_path(state.parents, path))
     for u in path:
         out = model.flip_node(out, int(u))
+    if carry:
+        out = model.carry_anchor(state, out, int(path[0]), int(path[-1]))
     return out
+
+
+def carry_probability(model, n_root_children: int) -> float:
+    """How often a reversal takes a learned anchor along: always when the path's root child
+    is the root's only child, else half the time (the root's number of children is the
+    same after the move, so the reverse move uses the same probability); never when the
+    anchor is fixed."""
+    if not (isinstance(model, MovableAnchor) and model.learns_anchor):
+        return 0.0
+    return 1.0 if n_root_children == 1 else 0.5
 
 
 @register("reversal")
@@ -53,6 +67,12 @@ class ChainReversal(Move):
     afterwards, and its subtree holds the same nodes), so the acceptance ratio is the joint
     ratio alone. Models that are not Flippable are left unchanged.
 
+    With a learned anchor (:class:`~bnptree.engine.protocols.MovableAnchor`) the root would
+    keep its position while the path's new first joint lies at the old path's far end; so
+    the anchor is carried along (shifted by the new root child's mean joint minus the old
+    one's, a shear with unit Jacobian that the reverse map undoes) always when r is the
+    root's only child and with probability 1/2 otherwise.
+
     Parameters
     ----------
     n_proposals : int
@@ -64,6 +84,10 @@ class ChainReversal(Move):
 
     def __repr__(self) -> str:
         return f"ChainReversal(n_proposals={self.n_proposals})"
+
+    def reverse(self, model, state, path, carry: bool):
+        """The move's deterministic map (:func:`reverse_chain`)."""
+        return reverse_chain(model, state, path, carry)
 
     def step(self, state, model, data, rng):
         if not isinstance(model, Flippable):
@@ -79,7 +103,9 @@ class ChainReversal(Move):
             v = int(rng.choice(np.flatnonzero(_tree.in_subtree(p, r))))
             path = _tree.path_to_root(p, v)  # v, ..., r (the root excluded or not)
             path = [int(u) for u in path if u != 0][::-1]
-            proposal = reverse_chain(model, state, path)
+            q = carry_probability(model, roots.size)
+            carry = q == 1.0 or (q > 0.0 and rng.random() < q)
+            proposal = self.reverse(model, state, path, carry)
             if lp is None:
                 lp = model.log_joint(state, data)
             lp_new = model.log_joint(proposal, data)

@@ -10,7 +10,7 @@ from ...core.distributions import LOG_2PI
 from .conditionals import T_conditional
 from .state import rotate, stick_lengths
 
-__all__ = ["flip_node", "gauss_iso", "launch_variants", "propose_attachment"]
+__all__ = ["carry_anchor", "flip_node", "gauss_iso", "launch_variants", "propose_attachment"]
 
 
 def propose_attachment(model, state, data, r: int, new_parent: int, rng, *,
@@ -48,6 +48,17 @@ def flip_node(model, state, r: int):
     y[members, 0] = L[r] - y[members, 0]
     y[members, 1] = -y[members, 1]
     return state.replace(theta=theta, T=T, y=y)
+
+
+def carry_anchor(model, before, after, old_child: int, new_child: int):
+    """``after`` with the anchor T_0 moved by the mean over frames of ``new_child``'s joint
+    in ``after`` minus that of ``old_child``'s in ``before`` (any D); unchanged when the
+    anchor is fixed at the origin (docs/model.md section 7)."""
+    if not model.hyper.learns_anchor:
+        return after
+    T = np.array(after.T)
+    T[0] += after.T[new_child].mean(axis=0) - before.T[old_child].mean(axis=0)
+    return after.replace(T=T)
 
 
 def launch_variants(model, state, data, nodes) -> list:

@@ -254,7 +254,7 @@ def _lower_solve(L, b, transpose):
 @njit(cache=True)
 def _mvn_draw_lowrank(h, D, W, rng, has_target, value):
     """Draw from N(Lam^{-1} h, Lam^{-1}), ``Lam = diag(D) - W W^T`` of low rank, in
-    O(rows cols^2) (Woodbury; :func:`.scan._mvn_draw_logpdf_lowrank`, the same draws)."""
+    O(rows cols^2) (Woodbury; :func:`.scan.mvn_draw_logpdf_lowrank`, the same draws)."""
     n, r = W.shape
     sd = 1.0 / np.sqrt(D)
     V = W * sd.reshape(n, 1)

@@ -225,6 +225,15 @@ class StickFigureModel:
         """Turn stick r end for end (an involution with unit Jacobian)."""
         return attachment.flip_node(self, state, r)
 
+    @property
+    def learns_anchor(self) -> bool:
+        """Whether the root's position is a state variable (docs/model.md section 8)."""
+        return self.hyper.learns_anchor
+
+    def carry_anchor(self, before, after, old_child: int, new_child: int):
+        """``after`` with the anchor moved with the root's new child (chain reversal)."""
+        return attachment.carry_anchor(self, before, after, old_child, new_child)
+
     def launch_variants(self, state, data, nodes) -> list:
         """The rigid-fit launch and, for root children, the same sticks turned end for end."""
         return attachment.launch_variants(self, state, data, nodes)

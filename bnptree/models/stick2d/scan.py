@@ -20,6 +20,9 @@ __all__ = [
     "T_marginal_canonical",
     "T_marginal_conditional",
     "T_marginal_factors",
+    "T_marginal_factors_rotated",
+    "mvn_draw_logpdf",
+    "mvn_draw_logpdf_lowrank",
     "param_scan",
     "theta_T_marginal_terms",
     "theta_prior_terms_node",
@@ -50,38 +53,47 @@ def T_marginal_canonical(model, state, data, k: int):
 
 def T_marginal_factors(model, state, data, k: int):
     """``(h, D, W)`` with T_k's y-marginal precision ``Lam = diag(D) - W W^T`` (see
-    :func:`T_marginal_canonical`): D (2F,) holds the parent, children and data terms of
-    each frame, and marker n's coordinate d contributes the column
-    ``W[(f, a), (n, d)] = s_x sqrt(C_nd) m_nf R_f[a, d]``, ``C_nd = 1 / (s_yd + s_x F_n)``:
-    rank 2n, so with fewer markers than frames the Woodbury identity solves in O(F n^2)."""
+    :func:`T_marginal_canonical`; the 2-D case of :func:`T_marginal_factors_rotated`)."""
     X, M, Fi = observations(model, state, data)
-    p = state.parents
-    F = state.theta.shape[1]
     L = stick_lengths(state.s_yh)
     RL = L[:, None, None] * np.stack([np.cos(state.theta), np.sin(state.theta)], axis=-1)
-    rho = p[k]
-    s_rho = state.s_T[rho]
-    D = np.full(2 * F, s_rho)
-    h = (s_rho * (RL[rho] + state.T[rho])).ravel()
+    rho = state.parents[k]
+    cos, sin = np.cos(state.theta[k]), np.sin(state.theta[k])
+    R = np.stack([np.stack([cos, -sin], -1), np.stack([sin, cos], -1)], -2)  # (F, 2, 2)
+    return T_marginal_factors_rotated(
+        state, X, M, Fi, k, R, rotate(state.theta[k], np.array([0.5 * L[k], 0.0])),
+        RL[rho] + state.T[rho], RL[k], np.array([state.s_yh[k], state.s_yv[k]]))
+
+
+def T_marginal_factors_rotated(state, X, M, Fi, k: int, R, R_half, end_rho, RL_k, prec_y):
+    """``(h, D, W)`` with T_k's y-marginal precision ``Lam = diag(D) - W W^T`` over the
+    frames' stacked coordinates (F D,), for a stick with rotations R (F, D, D), the mean
+    ``R_f [l/2, 0..]`` of its markers (F, D), its parent's end (F, D), ``R_f L_k`` (F, D) and
+    the local positions' precisions ``prec_y`` (D,): D holds the parent, children and data
+    terms of each frame, and marker n's coordinate d contributes the column
+    ``W[(f, a), (n, d)] = s_x sqrt(C_nd) m_nf R_f[a, d]``, ``C_nd = 1 / (p_d + s_x F_n)``:
+    rank D n, so with fewer markers than frames the Woodbury identity solves in O(F n^2)."""
+    p = state.parents
+    F, Dm = R.shape[0], R.shape[1]
+    s_rho = state.s_T[p[k]]
+    D = np.full(Dm * F, s_rho)
+    h = (s_rho * end_rho).ravel()
     kids = np.flatnonzero(p == k)
     if kids.size:
         D += kids.size * state.s_T[k]
-        h += state.s_T[k] * (state.T[kids] - RL[k]).sum(axis=0).ravel()
+        h += state.s_T[k] * (state.T[kids] - RL_k).sum(axis=0).ravel()
     members = np.flatnonzero(state.indicators == k)
-    W = np.zeros((2 * F, 2 * members.size))
+    W = np.zeros((Dm * F, Dm * members.size))
     if members.size:
         sx = state.s_x[k]
         m = M[members]  # (n, F)
-        D += sx * np.repeat(m.sum(axis=0), 2)
-        cos, sin = np.cos(state.theta[k]), np.sin(state.theta[k])
-        R = np.stack([np.stack([cos, -sin], -1), np.stack([sin, cos], -1)], -2)  # (F, 2, 2)
-        prec = np.array([state.s_yh[k], state.s_yv[k]])
-        C = 1.0 / (prec[None, :] + sx * Fi[members][:, None])  # (n, 2)
-        r = (X[members] - rotate(state.theta[k], np.array([0.5 * L[k], 0.0]))) * m[..., None]
+        D += sx * np.repeat(m.sum(axis=0), Dm)
+        C = 1.0 / (prec_y[None, :] + sx * Fi[members][:, None])  # (n, D)
+        r = (X[members] - R_half) * m[..., None]
         u = np.einsum("fad,nfa->nd", R, r)  # Q_n^T r_n
         # W[(f, a), (n, d)] = s_x sqrt(C_nd) m_nf R_f[a, d]
         W = (sx * np.sqrt(C)[None, None, :, :] * m.T[:, None, :, None]
-             * R[:, :, None, :]).reshape(2 * F, 2 * members.size)
+             * R[:, :, None, :]).reshape(Dm * F, Dm * members.size)
         h += sx * r.sum(axis=0).ravel() - W @ (sx * np.sqrt(C) * u).ravel()
     return h, D, W
 
@@ -128,9 +140,9 @@ def theta_T_marginal_terms(model, state, data, k: int, ys=None):
     return a, b
 
 
-def _mvn_draw_logpdf(h, Lam, rng, value=None):
-    """Draw from N(Lam^{-1} h, Lam^{-1}) (or take ``value``, (F, 2)) and return (value as
-    (F, 2), log density), with one Cholesky factorisation (LAPACK directly: at the arm's
+def mvn_draw_logpdf(h, Lam, rng, value=None, n_dims: int = 2):
+    """Draw from N(Lam^{-1} h, Lam^{-1}) (or take ``value``, (F, n_dims)) and return (value
+    as (F, n_dims), log density), with one Cholesky factorisation (LAPACK directly: at the arm's
     size the wrappers' overhead exceeds the arithmetic)."""
     from scipy.linalg.lapack import dpotrf, dtrtrs
 
@@ -146,11 +158,11 @@ def _mvn_draw_logpdf(h, Lam, rng, value=None):
     w = U @ (v - flat)
     logpdf = (np.sum(np.log(np.diag(U))) - 0.5 * flat.size * np.log(2 * np.pi)
               - 0.5 * float(w @ w))
-    return v.reshape(-1, 2), float(logpdf)
+    return v.reshape(-1, n_dims), float(logpdf)
 
 
-def _mvn_draw_logpdf_lowrank(h, D, W, rng, value=None):
-    """As :func:`_mvn_draw_logpdf` for ``Lam = diag(D) - W W^T`` with W of rank below its
+def mvn_draw_logpdf_lowrank(h, D, W, rng, value=None, n_dims: int = 2):
+    """As :func:`mvn_draw_logpdf` for ``Lam = diag(D) - W W^T`` with W of rank below its
     rows, in O(rows x cols^2): with ``V = D^{-1/2} W`` and ``Q = I - V^T V = L_Q L_Q^T``,
     ``Lam^{-1} = D^{-1/2} (I + V Q^{-1} V^T) D^{-1/2}`` (Woodbury), a draw is
     ``mean + D^{-1/2} (z1 + V L_Q^{-T} z2)`` (z1 then z2 from ``rng``), and
@@ -175,7 +187,7 @@ def _mvn_draw_logpdf_lowrank(h, D, W, rng, value=None):
     r = v - mean
     quad = float(np.sum(D * r * r) - np.sum((W.T @ r) ** 2))
     logdet = float(np.sum(np.log(D)) + 2.0 * np.sum(np.log(np.diag(LQ))))
-    return v.reshape(-1, 2), 0.5 * logdet - 0.5 * D.size * np.log(2 * np.pi) - 0.5 * quad
+    return v.reshape(-1, n_dims), 0.5 * logdet - 0.5 * D.size * np.log(2 * np.pi) - 0.5 * quad
 
 
 def param_scan(model, state, data, nodes, markers, rng, *, target=None):
@@ -240,9 +252,9 @@ def _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target):
         hT, D, W = T_marginal_factors(model, state, data, node)
         value = None if target is None else target.T[node]
         if members.size < F:  # rank 2n below 2F: Woodbury
-            Tk, lq = _mvn_draw_logpdf_lowrank(hT, D, W, rng, value)
+            Tk, lq = mvn_draw_logpdf_lowrank(hT, D, W, rng, value)
         else:
-            Tk, lq = _mvn_draw_logpdf(hT, np.diag(D) - W @ W.T, rng, value)
+            Tk, lq = mvn_draw_logpdf(hT, np.diag(D) - W @ W.T, rng, value)
         logq += lq
         state.T[node] = Tk
         # precisions: Gamma proposals with expected statistics under y | x, phi

@@ -8,14 +8,14 @@ import numpy as np
 
 from ..stick2d.conditionals import group_sum
 from ..stick2d.hyper import rates
+from ..stick2d.scan import T_marginal_factors_rotated
 from .base import joint_means, log_c_pair
 from .likelihood import observations
 from .state import directions, stick_lengths
 
-__all__ = ["T_conditional", "rotation_T_marginal_terms", "rotation_correction",
-           "rotation_data_terms",
-           "rotation_prior_terms", "s_T_conditional", "s_x_conditional",
-           "s_yh_log_conditional", "s_yv_conditional"]
+__all__ = ["T_conditional", "T_marginal_factors", "rotation_T_marginal_terms",
+           "rotation_correction", "rotation_data_terms", "rotation_prior_terms",
+           "s_T_conditional", "s_x_conditional", "s_yh_log_conditional", "s_yv_conditional"]
 
 
 def _fitted(state):
@@ -45,6 +45,19 @@ def T_conditional(model, state, data, nodes):
     num = (sp[..., None] * (RL[par] + state.T[par]) + sx[..., None] * data_sum
            + sk[..., None] * (child_sum - hk[..., None] * RL[nodes]))
     return num / prec[..., None], prec
+
+
+def T_marginal_factors(model, state, data, k: int):
+    """``(h, D, W)``: the Gaussian of T_k (all frames jointly, (3F,)) given the rotations,
+    the precisions, the parent and the children, with the local positions of k's markers
+    integrated out, as precision ``diag(D) - W W^T`` (rank 3n) and ``h = precision @ mean``
+    (docs/model.md section 10; the 2-D form of section 6 with 3 x 3 rotations)."""
+    X, M, Fi = observations(model, state, data)
+    l = stick_lengths(state.s_yh)[k]
+    axis = directions(state.R[k])  # (F, 3)
+    return T_marginal_factors_rotated(
+        state, X, M, Fi, k, state.R[k], 0.5 * l * axis, joint_means(state)[state.parents[k]],
+        l * axis, np.array([state.s_yh[k], state.s_yv[k], state.s_yv[k]]))
 
 
 def rotation_data_terms(model, state, data) -> np.ndarray:

@@ -22,6 +22,7 @@ from ...engine.kernel import Sequence
 from ...engine.moves import GibbsIndicators, Growth
 from ...engine.nodes import NodeArrays
 from ...engine.schedule import structure_moves
+from ..stick2d.attachment import carry_anchor
 from ..stick2d.hyper import VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR, StickHyperparameters
 from ..stick2d.moves import (
     Anchor,
@@ -205,6 +206,15 @@ class StickFigure3DModel:
     def flip_node(self, state, r: int):
         """Turn stick r end for end (an involution with unit Jacobian)."""
         return attachment.flip_node(self, state, r)
+
+    @property
+    def learns_anchor(self) -> bool:
+        """Whether the root's position is a state variable (docs/model.md section 8)."""
+        return self.hyper.learns_anchor
+
+    def carry_anchor(self, before, after, old_child: int, new_child: int):
+        """``after`` with the anchor moved with the root's new child (chain reversal)."""
+        return carry_anchor(self, before, after, old_child, new_child)
 
     def param_scan(self, state, data, nodes, markers, rng, *, target=None):
         """A scan over ``nodes``' parameters (y integrated out) with its log density."""

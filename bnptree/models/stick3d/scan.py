@@ -1,8 +1,8 @@
 """The split-merge parameter scan of the 3-D model with its density (docs/model.md sections
 6 and 10): for each node, y at its conditional mean, rotations from their matrix Fisher
-conditionals with T integrated out (even then odd frames), T from its Gaussian conditional
-given them, Gamma proposals for s_x and s_yv with y's expected statistics, log s_yh from a
-Laplace approximation, s_T from its conditional."""
+conditionals with T integrated out (even then odd frames), T given them from its Gaussian
+with y integrated out, Gamma proposals for s_x and s_yv with y's expected statistics,
+log s_yh from a Laplace approximation, s_T from its conditional."""
 
 from __future__ import annotations
 
@@ -11,12 +11,13 @@ import math
 import numpy as np
 
 from ...core import backend
-from ...core.distributions import LOG_2PI, gamma_logpdf, normal_logpdf
+from ...core.distributions import gamma_logpdf, normal_logpdf
 from ...core.matrix_fisher import mf_draw, mf_log_normaliser
 from ..stick2d.conditionals import s_yh_laplace
 from ..stick2d.hyper import rates
+from ..stick2d.scan import mvn_draw_logpdf, mvn_draw_logpdf_lowrank
 from .conditionals import (
-    T_conditional,
+    T_marginal_factors,
     rotation_prior_terms,
     rotation_T_marginal_terms,
     s_T_conditional,
@@ -77,11 +78,14 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
             state.y[members] = _y_node(X, M, Fi, state, node, members)[0]
         A0 = rotation_T_marginal_terms(model, state, data, node)
         logq += _rotations(model, state, A0, node, rng, target)
-        mean, prec = T_conditional(model, state, data, [node])
-        T_new = (target.T[node] if target is not None
-                 else mean[0] + rng.standard_normal(mean[0].shape) / np.sqrt(prec[0])[:, None])
-        logq += float(np.sum(1.5 * (np.log(prec[0]) - LOG_2PI)
-                             - 0.5 * prec[0] * np.sum((T_new - mean[0]) ** 2, -1)))
+        # T given R with y integrated out (the frames coupled through the shared y)
+        hT, D, W = T_marginal_factors(model, state, data, node)
+        value = None if target is None else target.T[node]
+        if members.size < F:  # rank 3n below 3F: Woodbury
+            T_new, lq = mvn_draw_logpdf_lowrank(hT, D, W, rng, value, n_dims=3)
+        else:
+            T_new, lq = mvn_draw_logpdf(hT, np.diag(D) - W @ W.T, rng, value, n_dims=3)
+        logq += lq
         state.T[node] = T_new
         ym, ysd = _y_node(X, M, Fi, state, node, members)
         res = (X[members] - np.einsum("fab,nb->nfa", state.R[node], ym) - state.T[node])
