@@ -63,15 +63,18 @@ class GewekeResult:
 
 
 def _flatten(stats: dict) -> tuple[list[str], np.ndarray]:
-    names, vals = [], []
+    """The statistics' names (``k`` or ``k[j]``) and values as one vector, keys sorted."""
+    names = []
     for k in sorted(stats):
-        v = np.asarray(stats[k], dtype=float).ravel()
-        if v.size == 1:
-            names.append(k)
-        else:
-            names.extend(f"{k}[{j}]" for j in range(v.size))
-        vals.append(v)
-    return names, np.concatenate(vals) if vals else np.zeros(0)
+        n = np.size(stats[k])
+        names.extend([k] if n == 1 else [f"{k}[{j}]" for j in range(n)])
+    return names, _values(stats)
+
+
+def _values(stats: dict) -> np.ndarray:
+    """The values of :func:`_flatten` alone (what every draw after the first needs)."""
+    vals = [np.asarray(stats[k], dtype=float).ravel() for k in sorted(stats)]
+    return np.concatenate(vals) if vals else np.zeros(0)
 
 
 def geweke_test(model, move, *, n_markers: int = 5, n_frames: int = 3, n_forward: int = 4000,
@@ -135,7 +138,7 @@ def geweke_test(model, move, *, n_markers: int = 5, n_frames: int = 3, n_forward
     fwd = np.empty((n_forward, first.size))
     fwd[0] = first
     for t in range(1, n_forward):
-        fwd[t] = _flatten(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng, **prior)))[1]
+        fwd[t] = _values(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng, **prior)))
     keep = range(n_steps // 2, n_steps)
     chain_means = np.empty((n_chains, first.size))
     for ch in range(n_chains):
@@ -146,7 +149,7 @@ def geweke_test(model, move, *, n_markers: int = 5, n_frames: int = 3, n_forward
             state, data = model.sample_data(state, chain_rng, data=data,
                                             latents=redraw_latents)
             if t in keep:
-                acc += _flatten(stat_fn(state, data))[1]
+                acc += _values(stat_fn(state, data))
         chain_means[ch] = acc / len(keep)
     fm, fse = fwd.mean(0), fwd.std(0, ddof=1) / np.sqrt(n_forward)
     cm, cse = chain_means.mean(0), chain_means.std(0, ddof=1) / np.sqrt(n_chains)
