@@ -9,8 +9,10 @@ import warnings
 import numpy as np
 import pytest
 
+from bnptree import StickFigureModel, sample
 from bnptree.data import load, load_c3d, load_trc, read_trc
 from bnptree.data.recording import up_axis, view_matrix
+from bnptree.diagnostics import BODY_PARTS, LIMBS, body_parts, label_scores
 
 WALKS = os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", "walks")
 TRC = os.path.join(WALKS, "opensim_markers_walk.trc")
@@ -119,3 +121,18 @@ def test_view_none_keeps_3d_like_view_3d():
     assert a.n_dims == 3 and np.array_equal(a.positions, b.positions)
     for path in (TRC, C3D):
         assert np.array_equal(load(path, view=None).positions, load(path, view="3d").positions)
+
+
+@pytest.mark.slow
+def test_the_cmu_walk_gives_every_limb_a_stick_of_its_own():
+    """The walker (examples/walker.py --unit-free; docs/data.md): the side view of the
+    positions as recorded (each frame centred, not rescaled) under learned scales and
+    anchor, 4 chains x (300 + 200) sweeps from one stick: each limb has a stick holding only
+    its markers in at least 90% of the draws, and no stick holds two limbs' markers in 90%."""
+    data = load(C3D, scale=1)
+    trace = sample(StickFigureModel.unit_free(), data, draws=200, tune=300, chains=4, seed=1,
+                   progress=False)
+    scores = label_scores(trace, body_parts(data.names), BODY_PARTS, exclusive=LIMBS)
+    for limb in LIMBS:
+        assert scores.own_stick[limb] >= 0.9, scores.summary()
+        assert scores.shared[limb] < 0.9, scores.summary()
