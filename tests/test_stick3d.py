@@ -317,3 +317,20 @@ def test_3d_figures_show_3d_axes_and_both_projections():
     # each stick drawn once per panel, from its joint to its end
     side = next(ax for ax in fig.axes if ax.get_title() == "side view, frame 0")
     assert len(side.lines) == 4
+
+
+@pytest.mark.slow
+def test_the_3d_arm_from_one_stick_finds_the_true_chain():
+    """The 3-D arm (articulated_arm_3d) under learned scales and anchor, 4 chains x
+    (150 + 150) sweeps from one stick: the highest-density draw is the true four-stick
+    chain and its segmentation has adjusted Rand index >= 0.95."""
+    from bnptree.core import tree as T
+    from bnptree.diagnostics import adjusted_rand_index
+
+    data, truth = bnptree.data.articulated_arm_3d(seed=0)
+    trace = bnptree.sample(StickFigure3DModel.unit_free(), data, draws=150, tune=150,
+                           chains=4, seed=3, progress=False)
+    best = trace.map_state()
+    assert T.canonical_form(best.parents, best.indicators) == T.canonical_form(
+        truth.parents, truth.indicators)
+    assert adjusted_rand_index(data.labels, best.indicators) >= 0.95
