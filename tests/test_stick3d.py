@@ -217,6 +217,24 @@ def test_unit_free_3d_chain_is_the_same_chain_rescaled():
         assert np.isclose(st.omega / scale**2, ref.omega, rtol=1e-6)
 
 
+def test_batched_kabsch_is_the_per_frame_kabsch():
+    """The rigid fits' batched Kabsch rotations equal the one-frame Kabsch of the markers
+    seen in that frame (frames with fewer than three are left out)."""
+    from bnptree.models.stick3d.fits import kabsch, kabsch_frames
+
+    rng = np.random.default_rng(4)
+    P, Q = rng.normal(size=(9, 3)), rng.normal(size=(9, 12, 3))
+    both = rng.random((9, 12)) > 0.3
+    both[:, 3] = False
+    both[2:, 5] = False
+    good, rot = kabsch_frames(P, Q, both)
+    want = [kabsch(P[b] - P[b].mean(0), Q[b, f] - Q[b, f].mean(0))
+            for f, b in enumerate(both.T) if b.sum() >= 3]
+    assert good.tolist() == [b.sum() >= 3 for b in both.T] and not good[3] and not good[5]
+    np.testing.assert_allclose(rot, want, atol=1e-12)
+    assert np.allclose(np.linalg.det(rot), 1.0)
+
+
 def test_single_stick_start_fits_a_rigid_body():
     """Markers on one rigid body turning in 3-D: the start's rotations recover the motion
     and its residuals are at the noise level."""

@@ -13,7 +13,8 @@ from .base import joint_means
 from .likelihood import observations
 from .state import Stick3DState, stick_lengths
 
-__all__ = ["fit_geometry", "fit_nodes", "fit_sticks", "frame_with_axis", "kabsch"]
+__all__ = ["fit_geometry", "fit_nodes", "fit_sticks", "frame_with_axis", "kabsch",
+           "kabsch_frames"]
 
 
 def kabsch(P, Q, w=None) -> np.ndarray:
@@ -23,6 +24,25 @@ def kabsch(P, Q, w=None) -> np.ndarray:
     U, _, Vt = np.linalg.svd((P * w[:, None]).T @ Q)
     d = 1.0 if np.linalg.det(Vt.T @ U.T) >= 0 else -1.0
     return Vt.T @ np.diag([1.0, 1.0, d]) @ U.T
+
+
+def kabsch_frames(P, Q, both):
+    """:func:`kabsch` of a reference configuration P (n, 3) onto every frame of Q (n, F, 3),
+    each frame with the markers ``both`` (n, F) marks, centred on their means, in one
+    batched SVD: ``(good (F,), rotations (n_good, 3, 3))`` for the frames with three or
+    more such markers."""
+    w = both.astype(float)
+    cnt = w.sum(axis=0)
+    good = cnt >= 3
+    w, Q = w[:, good], Q[:, good]
+    n = cnt[good]
+    cP = np.einsum("nf,nd->fd", w, P) / n[:, None]
+    cQ = np.einsum("nf,nfd->fd", w, Q) / n[:, None]
+    H = np.einsum("nf,nfa,nfb->fab", w, P[:, None, :] - cP[None], Q - cQ[None])
+    U, _, Vt = np.linalg.svd(H)
+    V, Ut = np.swapaxes(Vt, -1, -2), np.swapaxes(U, -1, -2)
+    d = np.where(np.linalg.det(V @ Ut) >= 0, 1.0, -1.0)
+    return good, (V * np.stack([np.ones_like(d), np.ones_like(d), d], -1)[:, None, :]) @ Ut
 
 
 def frame_with_axis(e) -> np.ndarray:
@@ -65,13 +85,10 @@ def fit_geometry(X, M, members, parent_end, prior_len: float):
             P[:, :2] = -P[:, :2]
         if np.linalg.det(P) < 0:
             P[:, 2] = -P[:, 2]
-        for f in range(F):
-            both = seen[:, f] & obs
-            if both.sum() >= 3:
-                R[f] = kabsch(xs[both, ref] - xs[both, ref].mean(axis=0),
-                              xs[both, f] - xs[both, f].mean(axis=0)) @ P
-            else:
-                R[f] = R[f - 1] if f else P
+        good, K = kabsch_frames(xs[:, ref], xs, seen & obs[:, None])
+        R[good] = K @ P
+        for f in np.flatnonzero(~good):
+            R[f] = R[f - 1] if f else P
     else:
         for f in range(F):
             d = np.linalg.norm(away[f])
