@@ -185,38 +185,6 @@ def test_scale_and_anchor_conditionals_match_the_log_joint():
         pytest.approx(want, abs=1e-8))
 
 
-def test_unit_free_3d_chain_is_the_same_chain_rescaled():
-    """With learned scales and anchor the 3-D model is equivariant: the same motion in
-    other units, turned and moved, gives the same chain, transformed."""
-    from bnptree.data import articulated_arm_3d
-    from bnptree.models.stick3d.fits import frame_with_axis
-
-    base, _ = articulated_arm_3d(seed=0, n_frames=11)
-    turn = frame_with_axis(np.array([1.0, 2.0, 2.0]) / 3.0)
-    model = StickFigure3DModel.unit_free()
-
-    def chain(scale, n=8):
-        x = scale * (np.einsum("ab,ifb->ifa", turn, base.positions) + [3.0, -7.0, 2.0])
-        data = bnptree.MarkerData(x)
-        rng = np.random.default_rng(1)
-        kernel = model.default_kernel()
-        state = model.init_state(data, rng)
-        for _ in range(n):
-            state, _ = kernel.step(state, model, data, rng)
-        return state
-
-    ref = chain(1.0)
-    assert ref.n_nodes > 1
-    for scale in (0.01, 1000.0):
-        st = chain(scale)
-        np.testing.assert_array_equal(st.parents, ref.parents)
-        np.testing.assert_array_equal(st.indicators, ref.indicators)
-        np.testing.assert_allclose(st.lengths / scale, ref.lengths, rtol=1e-6)
-        np.testing.assert_allclose(st.T[0] / scale, ref.T[0], rtol=1e-6, atol=1e-9)
-        np.testing.assert_allclose(st.R, ref.R, atol=1e-6)
-        assert np.isclose(st.omega / scale**2, ref.omega, rtol=1e-6)
-
-
 def test_batched_kabsch_is_the_per_frame_kabsch():
     """The rigid fits' batched Kabsch rotations equal the one-frame Kabsch of the markers
     seen in that frame (frames with fewer than three are left out)."""

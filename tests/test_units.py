@@ -18,12 +18,12 @@ def _arm(scale):
     return bnptree.MarkerData(raw, labels=data.labels)
 
 
-def _chain(data, n=25):
+def _chain(data, n=25, model=UNIT_FREE):
     rng = np.random.default_rng(1)
-    kernel = UNIT_FREE.default_kernel()
-    state = UNIT_FREE.init_state(data, rng)
+    kernel = model.default_kernel()
+    state = model.init_state(data, rng)
     for _ in range(n):
-        state, _ = kernel.step(state, UNIT_FREE, data, rng)
+        state, _ = kernel.step(state, model, data, rng)
     return state
 
 
@@ -36,6 +36,32 @@ def test_a_chain_in_other_units_is_the_same_chain_rescaled():
         np.testing.assert_array_equal(st.indicators, ref.indicators)
         np.testing.assert_allclose(st.lengths / scale, ref.lengths, rtol=1e-6)
         np.testing.assert_allclose(st.T[0] / scale, ref.T[0], rtol=1e-6)
+        assert np.isclose(st.omega / scale**2, ref.omega, rtol=1e-6)
+
+
+def test_a_3d_chain_in_other_units_is_the_same_chain_rescaled():
+    """The 3-D model with learned scales and anchor (docs/model.md section 10): the 3-D arm
+    turned, moved and in other units gives the same chain, transformed."""
+    from bnptree.data import articulated_arm_3d
+    from bnptree.models.stick3d.fits import frame_with_axis
+
+    base, _ = articulated_arm_3d(seed=0, n_frames=11)
+    turn = frame_with_axis(np.array([1.0, 2.0, 2.0]) / 3.0)
+    model = bnptree.StickFigure3DModel.unit_free()
+
+    def chain(scale):
+        x = scale * (np.einsum("ab,ifb->ifa", turn, base.positions) + [3.0, -7.0, 2.0])
+        return _chain(bnptree.MarkerData(x), n=8, model=model)
+
+    ref = chain(1.0)
+    assert ref.n_nodes > 1
+    for scale in (0.01, 1000.0):
+        st = chain(scale)
+        np.testing.assert_array_equal(st.parents, ref.parents)
+        np.testing.assert_array_equal(st.indicators, ref.indicators)
+        np.testing.assert_allclose(st.lengths / scale, ref.lengths, rtol=1e-6)
+        np.testing.assert_allclose(st.T[0] / scale, ref.T[0], rtol=1e-6, atol=1e-9)
+        np.testing.assert_allclose(st.R, ref.R, atol=1e-6)
         assert np.isclose(st.omega / scale**2, ref.omega, rtol=1e-6)
 
 
