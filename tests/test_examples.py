@@ -88,6 +88,14 @@ def test_example_runs(script, tmp_path):
     CHECKS.get(script, lambda out, cwd: None)(r.stdout, str(tmp_path))
 
 
+@pytest.mark.parametrize("script", ["arm3d.py", "walker3d.py"])
+def test_3d_examples_run_with_learned_scales(script, tmp_path):
+    r = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), "--fast", "--unit-free"],
+                       capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "learned scales" in r.stdout or "scale=1)" in r.stdout, r.stdout
+
+
 @pytest.mark.parametrize("script", ["custom_move.py", "toy_model.py"])
 def test_recipe_examples_stay_short(script):
     with open(os.path.join(EXAMPLES, script)) as fh:
