@@ -117,8 +117,10 @@ def test_benchmark_quick_mode_runs():
     assert len(rows) >= 20
     for row in rows:
         fast, slow, ratio = map(float, row)
-        assert fast > 0 and slow > 0 and ratio == pytest.approx(slow / fast, rel=0.06,
-                                                                 abs=0.06)
+        # times print to 0.001 ms and the ratio to 0.1: the ratio of the printed times may
+        # differ from the printed ratio by the rounding of all three, no more
+        tol = 0.05 + (slow / fast) * (0.0005 / fast + 0.0005 / slow) + 1e-9
+        assert fast > 0 and slow > 0 and abs(ratio - slow / fast) <= tol, row
 
 
 def test_bench_subcommand_is_the_same_benchmark():

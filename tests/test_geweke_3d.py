@@ -101,3 +101,15 @@ def test_3d_anchor_without_the_frame_count_fails():
     res = geweke_test(ANCHORED, Repeat(AnchorWithoutFrames(), 3), seed=2, tree=TREE, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith("T_from_anchor")
+
+
+@pytest.mark.slow
+def test_3d_split_merge_without_the_auxiliary_rolls_density_fails(monkeypatch):
+    """Mutant: the scan's auxiliary roll (docs/model.md section 10) with its h term left
+    out of the log density (each proposed node's log q(psi) kept)."""
+    from bnptree.models.stick3d import scan
+
+    monkeypatch.setattr(scan._Roll, "log_h", lambda self, rho: 0.0)
+    res = geweke_test(STICK, moves.SplitMerge(), n_markers=5, n_frames=2, seed=3,
+                      **dict(RUN, n_steps=10))
+    assert not res.passed(4.0), res.summary()

@@ -43,13 +43,17 @@ def test_scan_kernel_matches_numpy():
     for name in ("numba", "numpy"):
         with backend.use(name):
             drawn, lq = scan.param_scan(MODEL, state, data, nodes, None, np.random.default_rng(7))
-            _, lq_target = scan.param_scan(MODEL, state, data, nodes, None, None, target=drawn)
+            # the target mode draws only the auxiliary rolls (docs/model.md section 10)
+            moved, lq_target = scan.param_scan(MODEL, state, data, nodes, None,
+                                               np.random.default_rng(8), target=drawn)
             out[name] = (drawn, lq, lq_target)
+            for f in ("R", "T", "s_x", "s_yh", "s_yv", "s_T"):
+                np.testing.assert_allclose(getattr(moved, f), getattr(drawn, f), atol=1e-12)
     (a, la, ta), (b, lb, tb) = out["numba"], out["numpy"]
     for f in ("R", "T", "s_x", "s_yh", "s_yv", "s_T"):
         np.testing.assert_allclose(getattr(a, f), getattr(b, f), atol=1e-10)
     assert la == pytest.approx(lb, abs=1e-8) and ta == pytest.approx(tb, abs=1e-8)
-    assert la == pytest.approx(ta, abs=1e-8)  # the density of the values drawn
+    assert np.isfinite(la) and np.isfinite(ta)
 
 
 def test_warm_up_compiles_what_a_run_uses():

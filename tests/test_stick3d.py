@@ -185,6 +185,33 @@ def test_scale_and_anchor_conditionals_match_the_log_joint():
         pytest.approx(want, abs=1e-8))
 
 
+def test_a_common_roll_changes_only_the_rotation_prior():
+    """Rolling a stick about its own axis (R -> R Rx(psi) in every frame, y -> Rx(-psi) y)
+    leaves the data term, y's prior and the children's joints' prior unchanged: only the
+    matrix Fisher terms move (docs/model.md section 10), and the scan's roll angle of the
+    rolled rotations relative to the old ones is psi."""
+    from bnptree.models.stick3d.base import rotation_log_prior
+    from bnptree.models.stick3d.fits import roll_about_x
+    from bnptree.models.stick3d.scan import psi_of
+
+    state, data = draw(14)
+    k, psi = 1, 0.7
+    Q = roll_about_x(psi)
+    R, y = np.array(state.R), np.array(state.y)
+    R[k] = R[k] @ Q
+    y[state.indicators == k] = y[state.indicators == k] @ Q
+    rolled = state.replace(R=R, y=y)
+    assert psi_of(state.R[k], rolled.R[k]) == pytest.approx(psi)
+    np.testing.assert_allclose(MODEL.log_lik_data(rolled, data), MODEL.log_lik_data(state, data))
+    p = state.parents
+    nodes = np.arange(1, p.size)
+    change = (rotation_log_prior(MODEL, rolled.R[nodes], rolled.R[p[nodes]])
+              - rotation_log_prior(MODEL, state.R[nodes], state.R[p[nodes]])).sum()
+    assert abs(change) > 1e-3
+    assert MODEL.log_joint(rolled, data) - MODEL.log_joint(state, data) == pytest.approx(
+        change, abs=1e-9)
+
+
 def test_batched_kabsch_is_the_per_frame_kabsch():
     """The rigid fits' batched Kabsch rotations equal the one-frame Kabsch of the markers
     seen in that frame (frames with fewer than three are left out)."""

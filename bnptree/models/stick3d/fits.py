@@ -14,7 +14,7 @@ from .likelihood import observations
 from .state import Stick3DState, stick_lengths
 
 __all__ = ["fit_geometry", "fit_nodes", "fit_sticks", "frame_with_axis", "kabsch",
-           "kabsch_frames"]
+           "kabsch_frames", "roll_about_x"]
 
 
 def kabsch(P, Q, w=None) -> np.ndarray:
@@ -153,3 +153,9 @@ def fit_nodes(model, state, data, nodes) -> Stick3DState:
         changes["s_yv"][k] = h.a_syv / b.s_yv
         changes["s_T"][k] = h.a_sT / b.s_T
     return state.replace(**changes)
+
+
+def roll_about_x(psi: float) -> np.ndarray:
+    """The rotation by ``psi`` about the local x axis (a stick's own axis)."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])

@@ -1,8 +1,9 @@
 """The split-merge parameter scan of the 3-D model with its density (docs/model.md sections
-6 and 10): for each node, y at its conditional mean, rotations from their matrix Fisher
-conditionals with T integrated out (even then odd frames), T given them from its Gaussian
-with y integrated out, Gamma proposals for s_x and s_yv with y's expected statistics,
-log s_yh from a Laplace approximation, s_T from its conditional."""
+6 and 10): for each node with markers, the launch rolled about the stick's axis by an
+auxiliary angle (:class:`_Roll`), then y at its conditional mean, rotations from their
+matrix Fisher conditionals with T integrated out (even then odd frames), T given them from
+its Gaussian with y integrated out, Gamma proposals for s_x and s_yv with y's expected
+statistics, log s_yh from a Laplace approximation, s_T from its conditional."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import math
 import numpy as np
 
 from ...core import backend
-from ...core.distributions import gamma_logpdf, normal_logpdf
+from ...core.distributions import gamma_logpdf, normal_logpdf, vonmises_logpdf, vonmises_sample
 from ...core.matrix_fisher import mf_draw, mf_log_normaliser
 from ..stick2d.conditionals import s_yh_laplace
 from ..stick2d.hyper import rates
@@ -22,6 +23,7 @@ from .conditionals import (
     rotation_T_marginal_terms,
     s_T_conditional,
 )
+from .fits import roll_about_x
 from .kernels import scan_rotations
 from .likelihood import observations, y_conditional
 from .state import directions
@@ -59,11 +61,65 @@ def _rotations(model, state, A0, node, rng, target) -> float:
     return logq
 
 
+def _roll_vm(S) -> tuple[float, float]:
+    """``(mu, kappa)`` with ``sum_ij S_ij Rx(psi)_ij = S_00 + kappa cos(psi - mu)``."""
+    c, s = S[1, 1] + S[2, 2], S[2, 1] - S[1, 2]
+    return float(np.arctan2(s, c)), float(np.hypot(s, c))
+
+
+def psi_of(R_launch, R) -> float:
+    """The common roll of rotations R (F, 3, 3) about their local x axis relative to
+    ``R_launch``: the angle maximising ``sum_f tr((R_launch,f Rx(psi))^T R_f)``."""
+    return _roll_vm(np.einsum("fba,fbc->ac", R_launch, R))[0]
+
+
+class _Roll:
+    """The scan's auxiliary roll of one stick (docs/model.md section 10).
+
+    Rolling a stick about its own axis (``R_kf -> R_kf Rx(psi)``, ``y -> Rx(-psi) y``)
+    changes neither the data term nor y's prior, so only the rotation prior pins the common
+    roll, while a scan that draws R given y holds it where the launch put it. So the launch
+    is first rolled by psi ~ q = vM(psi*, kappa_q), the roll the parent's and children's
+    matrix Fisher terms prefer (their exact dependence on a common roll). The final values'
+    density then needs an integral over psi; instead an auxiliary psi ~ h(. | R) =
+    vM(psi(R), kappa_h) joins the target (psi(R): R's roll relative to the launch,
+    :func:`psi_of`; kappa_h: the data's roll concentration, sum_f s_x sum_i (y_i2^2 + y_i3^2)
+    over the observed markers, plus kappa_q), and each scan's log density gains
+    ``log q(psi) - log h(psi | R)``: forward with psi the roll drawn, in reverse with psi drawn
+    from h given the target (an extended-space Metropolis-Hastings ratio, exact)."""
+
+    def __init__(self, model, state, M, node, members):
+        h = model.hyper
+        R, p = state.R, state.parents
+        B = h.kappa_rho * (R[p[node]] + R[p == node].sum(axis=0))
+        self.mu, self.k_q = _roll_vm(np.einsum("fba,fbc->ac", R[node], B))
+        yt = state.y[members, 1] ** 2 + state.y[members, 2] ** 2
+        self.k_h = self.k_q + float(state.s_x[node] * np.sum(M[members].T @ yt))
+
+    def turn(self, state, node, members, rng, target) -> float:
+        """Roll the launch (in place) by psi drawn from q (forward) or from h given the
+        target (reverse); returns log q(psi)."""
+        if target is None:
+            psi = float(vonmises_sample(self.mu, self.k_q, rng))
+        else:
+            psi = float(vonmises_sample(psi_of(state.R[node], target.R[node]), self.k_h, rng))
+        self.psi = psi
+        Q = roll_about_x(psi)
+        state.R[node] = state.R[node] @ Q
+        state.y[members] = state.y[members] @ Q
+        return float(vonmises_logpdf(psi, self.mu, self.k_q))
+
+    def log_h(self, rho: float) -> float:
+        """log h(psi | R) for the stick's final roll ``rho`` relative to the launch."""
+        return float(vonmises_logpdf(self.psi, rho, self.k_h))
+
+
 def param_scan(model, state, data, nodes, markers, rng, *, target=None):
     """One scan over the parameters of ``nodes`` (module docstring), returning ``(state,
-    log q)``: the log density of the values it produced; with ``target`` nothing is drawn,
-    the scan moves to the target's values and returns their density. ``markers`` is unused
-    (y is integrated out in the split-merge acceptance ratio)."""
+    log q)``: the log density of the values it produced (with the auxiliary roll's terms,
+    :class:`_Roll`); with ``target`` the scan moves to the target's values, drawing only
+    the auxiliary roll, and returns their density. ``markers`` is unused (y is integrated
+    out in the split-merge acceptance ratio)."""
     h = model.hyper
     state = state.replace(**{f: np.array(getattr(state, f), dtype=float) for f in _SCANNED})
     X, M, Fi = observations(model, state, data)
@@ -75,9 +131,13 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
         members = np.flatnonzero(state.indicators == node)
         kids = np.flatnonzero(state.parents == node)
         if members.size:
+            launch_R, roll = state.R[node].copy(), _Roll(model, state, M, node, members)
+            logq += roll.turn(state, node, members, rng, target)
             state.y[members] = _y_node(X, M, Fi, state, node, members)[0]
         A0 = rotation_T_marginal_terms(model, state, data, node)
         logq += _rotations(model, state, A0, node, rng, target)
+        if members.size:
+            logq -= roll.log_h(psi_of(launch_R, state.R[node]))
         # T given R with y integrated out (the frames coupled through the shared y)
         hT, D, W = T_marginal_factors(model, state, data, node)
         value = None if target is None else target.T[node]
