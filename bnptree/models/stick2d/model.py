@@ -31,15 +31,14 @@ from . import attachment, base, fits, likelihood, scan, simulate, skeleton, summ
 from . import updates as U
 from .conditionals import s_yh_log_conditional
 from .hyper import VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR, StickHyperparameters
+from .learned import LearnedScaleAnchor
 from .moves import (
-    Anchor,
     Impute,
     JointPrecisions,
     LengthPrecisions,
     LocalPositions,
     NoisePrecisions,
     Rotations,
-    Scales,
     Translations,
     VerticalPrecisions,
 )
@@ -50,7 +49,7 @@ __all__ = ["MISSING_MODES", "StickFigureModel"]
 MISSING_MODES = ("marginalize", "impute")
 
 
-class StickFigureModel:
+class StickFigureModel(LearnedScaleAnchor):
     """The stick-figure model on the tree prior (paper section 2; docs/model.md sections 2-4).
 
     Parameters
@@ -105,10 +104,6 @@ class StickFigureModel:
     def __repr__(self) -> str:
         return f"StickFigureModel({self.hyper!r}, missing={self.missing!r})"
 
-    @property
-    def scalar_fields(self) -> tuple[str, ...]:
-        """lambda, and the scales when they are learned."""
-        return ("growth", "omega", "nu") if self.hyper.learns_scale else ("growth",)
 
     def tree_prior(self, state=None) -> TreePrior:
         """The tree prior at the state's lambda (default: the hyperparameter's)."""
@@ -184,8 +179,7 @@ class StickFigureModel:
             "s_yh": Block("s_yh", "slice", elements=U.s_yh_elements,
                           log_conditional=bind(s_yh_log_conditional), get=U.s_yh_get,
                           set=U.s_yh_set, width=0.5),
-            "scales": Block("scales", "conjugate", update=bind(U.update_scales)),
-            "anchor": Block("anchor", "conjugate", update=bind(U.update_anchor)),
+            **self.scale_anchor_blocks(),
             "growth": Block("growth", "kernel", update=bind(U.update_growth)),
             "x_missing": Block("x_missing", "conjugate", update=bind(U.update_missing)),
         }
@@ -194,21 +188,12 @@ class StickFigureModel:
         """Every parameter move for a fixed tree, in the paper's order (section 3.2.4):
         local positions, translations, rotations, precisions, lengths, the scales and the
         anchor (when learned), lambda (imputed observations first in ``missing="impute"`` mode)."""
-        scales = [Scales()] if self.hyper.learns_scale else []
-        scales += [Anchor()] if self.hyper.learns_anchor else []
+        scales = self.scale_anchor_moves()
         out = [LocalPositions(), Translations(), Rotations(), NoisePrecisions(),
                VerticalPrecisions(), JointPrecisions(), LengthPrecisions(), *scales,
                Growth()]
         return [Impute(), *out] if self.missing == "impute" else out
 
-    def warmup_kernel(self) -> Sequence | None:
-        """With learned scales, the default kernel without the scales move: ``sample``
-        runs it for the first half of the warm-up, so that a first tree forms at the
-        scales' data-derived start before they move (docs/model.md section 8); None in the
-        paper's model."""
-        if not self.hyper.learns_scale:
-            return None
-        return Sequence(*(m for m in self.default_kernel().moves if not isinstance(m, Scales)))
 
     def default_kernel(self) -> Sequence:
         """The structure moves (:func:`~bnptree.engine.schedule.structure_moves`), chain
@@ -225,14 +210,6 @@ class StickFigureModel:
         """Turn stick r end for end (an involution with unit Jacobian)."""
         return attachment.flip_node(self, state, r)
 
-    @property
-    def learns_anchor(self) -> bool:
-        """Whether the root's position is a state variable (docs/model.md section 8)."""
-        return self.hyper.learns_anchor
-
-    def carry_anchor(self, before, after, old_child: int, new_child: int):
-        """``after`` with the anchor moved with the root's new child (chain reversal)."""
-        return attachment.carry_anchor(self, before, after, old_child, new_child)
 
     def launch_variants(self, state, data, nodes) -> list:
         """The rigid-fit launch and, for root children, the same sticks turned end for end."""

@@ -12,6 +12,8 @@ from .state import StickState, rotate, stick_lengths
 __all__ = [
     "continuous_fields",
     "from_vector",
+    "scale_anchor_fields",
+    "scale_anchor_statistics",
     "statistics",
     "to_vector",
     "trace_dims",
@@ -41,8 +43,6 @@ def statistics(model, state, data: MarkerData) -> dict[str, np.ndarray]:
         "root_children": np.array(float(np.sum(p[1:] == 0))),
         "largest_node": np.array(float(counts.max())),
         "growth": np.array(float(state.growth)),
-        "log_omega": np.array(np.log(state.omega)),
-        "log_nu": np.array(np.log(state.nu)),
         "s_T_root": np.array(float(state.s_T[0])),
         "s_x": state.s_x[c],
         "log_s_yh": np.log(state.s_yh[c]),
@@ -60,9 +60,7 @@ def statistics(model, state, data: MarkerData) -> dict[str, np.ndarray]:
         "y": state.y,
         "x_mean": np.nanmean(data.positions, axis=1),
     }
-    if model.hyper.learns_anchor:
-        out["anchor"] = state.T[0, 0]
-        out["T_from_anchor"] = state.T[c] - state.T[0]
+    out.update(scale_anchor_statistics(model, state))
     if state.x_missing is not None:
         out["x_missing"] = state.x_missing
     return out
@@ -109,11 +107,24 @@ def continuous_fields(model, state) -> list[tuple[str, tuple, str]]:
               ("s_yv", (nodes,), "log"), ("s_T", (slice(None),), "log"),
               ("T", (nodes,), "identity"), ("theta", (nodes,), "angle"),
               ("y", (slice(None),), "identity")]
-    if model.hyper.learns_scale:
-        fields += [("omega", (), "log"), ("nu", (), "log")]
+    return fields + scale_anchor_fields(model)
+
+
+def scale_anchor_statistics(model, state) -> dict[str, np.ndarray]:
+    """Geweke statistics of the scales (log omega, log nu) and, when learned, of the anchor
+    and each marker's joint relative to it (either model)."""
+    out = {"log_omega": np.array(np.log(state.omega)), "log_nu": np.array(np.log(state.nu))}
     if model.hyper.learns_anchor:
-        fields += [("T", (0, 0), "frames")]
-    return fields
+        out["anchor"] = state.T[0, 0]
+        out["T_from_anchor"] = state.T[state.indicators] - state.T[0]
+    return out
+
+
+def scale_anchor_fields(model) -> list[tuple[str, tuple, str]]:
+    """The continuous fields of the learned scales (logs) and anchor (``"frames"``: one
+    vector, the same in every frame), each when learned (either model)."""
+    fields = [("omega", (), "log"), ("nu", (), "log")] if model.hyper.learns_scale else []
+    return fields + ([("T", (0, 0), "frames")] if model.hyper.learns_anchor else [])
 
 
 def to_vector(model, state) -> np.ndarray:

@@ -22,15 +22,13 @@ from ...engine.kernel import Sequence
 from ...engine.moves import GibbsIndicators, Growth
 from ...engine.nodes import NodeArrays
 from ...engine.schedule import structure_moves
-from ..stick2d.attachment import carry_anchor
 from ..stick2d.hyper import VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR, StickHyperparameters
+from ..stick2d.learned import LearnedScaleAnchor
 from ..stick2d.moves import (
-    Anchor,
     JointPrecisions,
     LengthPrecisions,
     LocalPositions,
     NoisePrecisions,
-    Scales,
     Translations,
     VerticalPrecisions,
 )
@@ -45,7 +43,7 @@ __all__ = ["GIBBS_REFRESH", "StickFigure3DModel"]
 GIBBS_REFRESH = 4
 
 
-class StickFigure3DModel:
+class StickFigure3DModel(LearnedScaleAnchor):
     """The stick-figure model in three dimensions (docs/model.md section 10).
 
     Parameters
@@ -96,10 +94,6 @@ class StickFigure3DModel:
     def __repr__(self) -> str:
         return f"StickFigure3DModel({self.hyper!r})"
 
-    @property
-    def scalar_fields(self) -> tuple[str, ...]:
-        """lambda, and the scales when they are learned."""
-        return ("growth", "omega", "nu") if self.hyper.learns_scale else ("growth",)
 
     def tree_prior(self, state=None) -> TreePrior:
         """The tree prior at the state's lambda (default: the hyperparameter's)."""
@@ -167,25 +161,17 @@ class StickFigure3DModel:
             "s_yh": Block("s_yh", "slice", elements=lambda s: range(1, s.parents.size),
                           log_conditional=bind(s_yh_log_conditional), get=U.s_yh_get,
                           set=U.s_yh_set, width=0.5),
-            "scales": Block("scales", "conjugate", update=bind(U.update_scales)),
-            "anchor": Block("anchor", "conjugate", update=bind(U.update_anchor)),
+            **self.scale_anchor_blocks(),
             "growth": Block("growth", "kernel", update=bind(U.update_growth)),
         }
 
     def parameter_moves(self) -> list:
         """Every parameter move for a fixed tree: local positions, translations, rotations,
         the precisions, lengths, the scales and the anchor (when learned) and lambda."""
-        scales = [Scales()] if self.hyper.learns_scale else []
-        scales += [Anchor()] if self.hyper.learns_anchor else []
+        scales = self.scale_anchor_moves()
         return [LocalPositions(), Translations(), Rotations3D(), NoisePrecisions(),
                 VerticalPrecisions(), JointPrecisions(), LengthPrecisions(), *scales, Growth()]
 
-    def warmup_kernel(self) -> Sequence | None:
-        """With learned scales, the default kernel without the scales move for the first
-        half of the warm-up, as in 2-D (docs/model.md section 8); None otherwise."""
-        if not self.hyper.learns_scale:
-            return None
-        return Sequence(*(m for m in self.default_kernel().moves if not isinstance(m, Scales)))
 
     def default_kernel(self) -> Sequence:
         """The structure moves (:func:`~bnptree.engine.schedule.structure_moves`: Gibbs
@@ -207,14 +193,6 @@ class StickFigure3DModel:
         """Turn stick r end for end (an involution with unit Jacobian)."""
         return attachment.flip_node(self, state, r)
 
-    @property
-    def learns_anchor(self) -> bool:
-        """Whether the root's position is a state variable (docs/model.md section 8)."""
-        return self.hyper.learns_anchor
-
-    def carry_anchor(self, before, after, old_child: int, new_child: int):
-        """``after`` with the anchor moved with the root's new child (chain reversal)."""
-        return carry_anchor(self, before, after, old_child, new_child)
 
     def param_scan(self, state, data, nodes, markers, rng, *, target=None):
         """A scan over ``nodes``' parameters (y integrated out) with its log density."""

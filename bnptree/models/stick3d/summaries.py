@@ -7,6 +7,7 @@ import numpy as np
 from ...core import tree as _tree
 from ...core.markers import MarkerData
 from ...core.rotations import haar_log_density, matrix_to_rotvec, rotvec_to_matrix
+from ..stick2d.summaries import scale_anchor_fields, scale_anchor_statistics
 from .base import cos_angle
 from .state import stick_lengths
 
@@ -32,8 +33,6 @@ def statistics(model, state, data: MarkerData) -> dict[str, np.ndarray]:
         "root_children": np.array(float(np.sum(p[1:] == 0))),
         "largest_node": np.array(float(counts.max())),
         "growth": np.array(float(state.growth)),
-        "log_omega": np.array(np.log(state.omega)),
-        "log_nu": np.array(np.log(state.nu)),
         "s_T_root": np.array(float(state.s_T[0])),
         "s_x": state.s_x[c],
         "log_s_yh": np.log(state.s_yh[c]),
@@ -50,9 +49,7 @@ def statistics(model, state, data: MarkerData) -> dict[str, np.ndarray]:
         "y": state.y,
         "x_mean": np.nanmean(data.positions, axis=1),
     }
-    if model.hyper.learns_anchor:
-        out["anchor"] = state.T[0, 0]
-        out["T_from_anchor"] = state.T[c] - state.T[0]
+    out.update(scale_anchor_statistics(model, state))
     return out
 
 
@@ -86,11 +83,7 @@ def continuous_fields(model, state) -> list[tuple[str, tuple, str]]:
     fields = [("s_x", (nodes,), "log"), ("s_yh", (nodes,), "log"), ("s_yv", (nodes,), "log"),
               ("s_T", (slice(None),), "log"), ("T", (nodes,), "identity"),
               ("R", (nodes,), "rotation"), ("y", (slice(None),), "identity")]
-    if model.hyper.learns_scale:
-        fields += [("omega", (), "log"), ("nu", (), "log")]
-    if model.hyper.learns_anchor:
-        fields += [("T", (0, 0), "frames")]
-    return fields
+    return fields + scale_anchor_fields(model)
 
 
 def to_vector(model, state) -> np.ndarray:
