@@ -263,10 +263,11 @@ def _dispatchers():
     import bnptree.core.prior
     import bnptree.core.vonmises
     import bnptree.engine.allocation
+    import bnptree.engine.moves.indicator_loop
     import bnptree.models.stick2d.kernels
 
     mods = (bnptree.core.prior, bnptree.core.vonmises, bnptree.engine.allocation,
-            bnptree.models.stick2d.kernels)
+            bnptree.engine.moves.indicator_loop, bnptree.models.stick2d.kernels)
     return {f"{m.__name__}.{k}": f for m in mods for k, f in vars(m).items()
             if isinstance(f, CPUDispatcher)}
 
@@ -316,3 +317,45 @@ def test_tree_prior_kernel_is_its_oracle_and_still_validates():
                                 ([-1, 1], [1], "own parent")]:
         with pytest.raises(ValueError, match=message):
             prior.log_prob(parents, c)
+
+
+class _PythonLoop(bnptree.moves.GibbsIndicators):
+    """The indicator sweep with its Python datum loop only (the compiled loop's oracle)."""
+
+    def _compiled_loop(self) -> bool:
+        return False
+
+
+def _sweeps(move, model, data, state, seed, n):
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        state, _ = move.step(state, model, data, rng)
+        out.append((state.indicators.tolist(), state.parents.tolist(),
+                    model.log_joint(state, data)))
+    return out, rng.random()
+
+
+@pytest.mark.parametrize("start", ["single", "truth", "gauss"])
+def test_indicator_loop_kernel_is_its_python_loop(start, monkeypatch):
+    from bnptree.models.gaussian import GaussianTreeModel
+
+    if start == "gauss":
+        model = GaussianTreeModel(growth=2.0)
+        state, data = model.sample_prior(20, 2, np.random.default_rng(2))
+    else:
+        data, truth = articulated_arm(seed=0)
+        model = bnptree.StickFigureModel.paper()
+        state = (model.init_state(data, np.random.default_rng(1)) if start == "single"
+                 else fit_sticks(model, data, truth.parents, truth.indicators))
+    visits = []
+    real = bnptree.moves.GibbsIndicators._datum
+    monkeypatch.setattr(bnptree.moves.GibbsIndicators, "_datum",
+                        lambda self, *a: visits.append(1) or real(self, *a))
+    fast = _sweeps(bnptree.moves.GibbsIndicators(), model, data, state, 5, 8)
+    n_fast, visits[:] = len(visits), []
+    slow = _sweeps(_PythonLoop(), model, data, state, 5, 8)
+    assert fast == slow  # the same states and the Generator left in the same place
+    assert n_fast < len(visits)  # and the compiled loop did visit data
+    if start == "truth":
+        assert n_fast == 0  # no birth or death: the whole sweep in the kernel

@@ -179,7 +179,7 @@ class TreePrior:
         alive = (np.ones(p.size, dtype=bool) if alive is None
                  else np.ascontiguousarray(alive, dtype=bool))
         if backend.compiled():
-            return _reduced_weights(p, counts, alive, math.log(self.growth))
+            return reduced_log_weights(p, counts, alive, math.log(self.growth))
         live = np.flatnonzero(alive)
         K = live.size - 1
         anc = _tree.ancestor_matrix(p)  # cached per tree: the sweep's hot path
@@ -279,7 +279,7 @@ def _check_rng(rng) -> None:
 
 
 @njit(cache=True)
-def _reduced_weights(parents, counts, alive, log_growth):
+def reduced_log_weights(parents, counts, alive, log_growth):
     """:meth:`TreePrior.reduced_weights` as a compiled kernel (the numpy body is its
     oracle): subtree counts and path factors by walking each node's path to the root."""
     K1 = parents.size

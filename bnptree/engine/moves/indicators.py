@@ -25,15 +25,18 @@ dead nodes keep their slot until the end of the sweep, so labels stay fixed whil
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
+from ...core import backend
 from ...core import tree as _tree
 from ...core.checks import check_int
 from ...core.prior import TreePrior
 from ..move import Move, MoveInfo
 from ..nodes import add_nodes, keep_nodes
 from ..registry import register
+from .indicator_loop import visit_paired
 
 __all__ = ["GibbsIndicators"]
 
@@ -97,7 +100,15 @@ class GibbsIndicators(Move):
         if n_blocks == I:  # a pool per datum: every datum against its own, in one batch
             paired = {f: v.reshape((I, width) + v.shape[1:]) for f, v in pre.items()}
             pre_lik = model.log_lik_table(state, data, paired, markers=order, paired=True)
-        for b, block in enumerate(blocks):
+        first, choice = 0, None
+        if pre_lik is not None and self._compiled_loop():
+            # the compiled loop visits the data up to the first birth or death
+            first, choice = visit_paired(order, c, sweep.parents, sweep.counts, sweep.alive,
+                                         lik, pre_parent[:width], pre_lik, log_m,
+                                         math.log(state.growth), rng)
+            choice = None if choice < 0 else choice
+        for b in range(first, n_blocks):
+            block = blocks[b]
             drawn = {f: v[b * width:(b + 1) * width] for f, v in pre.items()}
             pool = _AuxPool(model, sweep.state, data, rng, m, block, pre_parent[:width], drawn,
                             None if pre_lik is None else pre_lik[b:b + 1])
@@ -106,7 +117,8 @@ class GibbsIndicators(Move):
                 pool.drop_parents(np.flatnonzero(~alive))
                 pool.extend(sweep.state, np.flatnonzero(alive[K0 + 1:]) + K0 + 1)
             for i in block:
-                self._datum(i, model, sweep, pool, log_m)
+                self._datum(i, model, sweep, pool, log_m, choice)
+                choice = None
         moved = np.flatnonzero(c != start)
         state = sweep.state.replace(indicators=c)
         if not sweep.alive.all():
@@ -115,26 +127,34 @@ class GibbsIndicators(Move):
             state = model.sample_latents(state, data, moved, rng)
         return state, MoveInfo.single(self.name, I, moved.size)
 
-    def _datum(self, i, model, sweep, pool, log_m) -> None:
-        """The update of datum i's node, in ``sweep`` (changed in place)."""
+    def _compiled_loop(self) -> bool:
+        """Whether the compiled datum loop may run: compiled kernels in use and the
+        exact tree weights of this class (a subclass may replace them)."""
+        return (backend.compiled()
+                and type(self).log_prior_weights is GibbsIndicators.log_prior_weights)
+
+    def _datum(self, i, model, sweep, pool, log_m, choice=None) -> None:
+        """The update of datum i's node, in ``sweep`` (changed in place); ``choice``: the
+        draw already made by the compiled loop (the datum removed, no node dead)."""
         state, c, parents, counts, alive, lik = (sweep.state, sweep.c, sweep.parents,
                                                  sweep.counts, sweep.alive, sweep.lik)
-        k = c[i]
-        counts[k] -= 1
-        if counts[k] == 0 and np.any(parents[alive] == k):
-            counts[k] += 1  # internal singleton: stays put (docs/model.md section 1)
-            return
         dead = None
-        if counts[k] == 0:
-            # leaf singleton: its node dies, its parameters take the place of one of its
-            # parent's auxiliaries (chosen uniformly), and its own auxiliaries go
-            alive[k] = False
-            pool.drop_parents([k])
-            dead = (pool.absorb(state, k, parents[k], lik[pool.markers, k]), k)
-        existing, new = self.log_prior_weights(parents, counts, alive, state.growth)
-        logits = np.concatenate([existing + lik[i], new[pool.parent] - log_m
-                                 + pool.lik[pool.row[i]]])
-        choice = _draw(logits, pool.rng)
+        if choice is None:
+            k = c[i]
+            counts[k] -= 1
+            if counts[k] == 0 and np.any(parents[alive] == k):
+                counts[k] += 1  # internal singleton: stays put (docs/model.md section 1)
+                return
+            if counts[k] == 0:
+                # leaf singleton: its node dies, its parameters take the place of one of
+                # its parent's auxiliaries (chosen uniformly), and its own auxiliaries go
+                alive[k] = False
+                pool.drop_parents([k])
+                dead = (pool.absorb(state, k, parents[k], lik[pool.markers, k]), k)
+            existing, new = self.log_prior_weights(parents, counts, alive, state.growth)
+            logits = np.concatenate([existing + lik[i], new[pool.parent] - log_m
+                                     + pool.lik[pool.row[i]]])
+            choice = _draw(logits, pool.rng)
         K_now = parents.size - 1
         if choice <= K_now:
             c[i] = choice

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.prior import TreePrior
+from ...engine.moves import indicator_loop
 from ...engine.restricted import Restriction, restricted_scan
 from . import fits, scan, updates
 
@@ -35,3 +36,4 @@ def warm_up(model) -> None:
     restricted_scan(model, state, data, rx, rng)  # the allocation kernel
     updates.update_theta(model, state, data, rng)  # the rotations kernel
     TreePrior(1.0).reduced_weights(state.parents, np.bincount(state.indicators, minlength=4))
+    indicator_loop.warm_up()  # the indicator sweep's datum loop

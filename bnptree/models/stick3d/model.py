@@ -19,7 +19,7 @@ from ...core.markers import MarkerData
 from ...core.prior import TreePrior
 from ...engine.blocks import Block
 from ...engine.kernel import Sequence
-from ...engine.moves import GibbsIndicators, Growth
+from ...engine.moves import GibbsIndicators, Growth, indicator_loop
 from ...engine.nodes import NodeArrays
 from ...engine.schedule import structure_moves
 from ..stick2d.hyper import VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR, StickHyperparameters
@@ -213,6 +213,7 @@ class StickFigure3DModel(LearnedScaleAnchor):
         drawn, _ = self.param_scan(state, data, np.array([1, 2, 3]), None, rng)
         self.param_scan(state, data, np.array([1, 2, 3]), None, rng, target=drawn)
         U.update_R(self, state, data, rng)
+        indicator_loop.warm_up()  # the indicator sweep's datum loop
 
     # -- simulation and starting states -----------------------------------------------------
     def sample_prior(self, n_markers: int, n_frames: int, rng: np.random.Generator, *,

@@ -1,0 +1,71 @@
+"""The indicator sweep's datum loop as a compiled kernel (numba), for the common case of a
+sweep with one auxiliary pool per datum (Algorithm 8) in which no node is born or dies.
+
+:meth:`.indicators.GibbsIndicators.step` runs it first and hands over to its Python loop
+(the kernel's oracle: same draws from the same Generator) at the first datum whose update
+needs the model: a leaf singleton whose node would die, or a draw that picks an auxiliary.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ...core.prior import reduced_log_weights
+
+__all__ = ["visit_paired", "warm_up"]
+
+
+@njit(cache=True)
+def visit_paired(order, c, parents, counts, alive, lik, pool_parent, pool_lik, log_m,
+                 log_growth, rng):
+    """Visit the data in ``order``, datum ``order[b]`` against its own pool (row b of
+    ``pool_lik``, the auxiliaries' parents ``pool_parent``), updating ``c`` and ``counts``
+    in place, until one needs the model.
+
+    Returns ``(b, choice)``: ``b == order.size`` when every datum was visited; otherwise
+    ``order[b]`` is next and untouched, with ``choice = -1`` when its node would die
+    (nothing drawn), or with its removal done and the auxiliary ``choice`` drawn (an index
+    into ``[existing nodes, pool]``, one uniform from ``rng``, as
+    :func:`.indicators._draw`).
+    """
+    K1 = parents.size
+    width = pool_parent.size
+    logits = np.empty(K1 + width)
+    for b in range(order.size):
+        i = order[b]
+        k = c[i]
+        if counts[k] == 1:
+            internal = False
+            for j in range(K1):
+                if alive[j] and parents[j] == k:
+                    internal = True
+                    break
+            if internal:
+                continue  # an internal singleton stays put
+            return b, -1
+        counts[k] -= 1
+        existing, new = reduced_log_weights(parents, counts, alive, log_growth)
+        for j in range(K1):
+            logits[j] = existing[j] + lik[i, j]
+        for j in range(width):
+            logits[K1 + j] = new[pool_parent[j]] - log_m + pool_lik[b, j]
+        top = logits.max()
+        cdf = np.cumsum(np.exp(logits - top))
+        u = rng.random()
+        choice = int(np.searchsorted(cdf / cdf[-1], u, side="right"))
+        if choice >= K1:
+            return b, choice
+        c[i] = choice
+        counts[choice] += 1
+    return order.size, -1
+
+
+def warm_up() -> None:
+    """Compile :func:`visit_paired` (or load it from the on-disk cache) with a run's
+    argument types, on a one-datum toy sweep (scratch Generator)."""
+    lik = np.array([[-np.inf, 0.0]])
+    visit_paired(np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64),
+                 np.array([-1, 0]), np.array([0, 2]), np.ones(2, dtype=bool), lik,
+                 np.zeros(2, dtype=np.int64), np.zeros((1, 2)), 0.0, 0.0,
+                 np.random.default_rng(0))
