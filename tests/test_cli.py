@@ -132,6 +132,12 @@ def test_fit_with_the_unit_free_model(tmp_path):
             "--out", str(out), "--no-progress")
     assert r.returncode == 0, r.stderr
     assert "scales" in r.stdout and "anchor" in r.stdout  # their moves ran
+    # the run holds the scales for the first half of the warm-up, as bnptree.sample does
+    from bnptree.sampling.store import read_run
+
+    run_ = read_run(str(out / "trace"))
+    assert run_["warmup"] is not None
+    assert "Scales" in repr(run_["kernel"]) and "Scales" not in repr(run_["warmup"])
     # stick lengths come out in the file's units (the arm's sticks are about 600 mm)
     import re
 

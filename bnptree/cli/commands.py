@@ -43,7 +43,8 @@ def cmd_prior(args) -> int:
 
 
 def _run(model, data, args, out: str, truth=None) -> int:
-    """Sample with the default kernel into ``out`` (checkpointed) and write the outputs."""
+    """Sample with the default kernel into ``out`` (checkpointed) and write the outputs
+    (``sample`` picks the kernel, so a model's staged warm-up applies as in the API)."""
     import time
 
     from ..sampling import sample
@@ -55,7 +56,7 @@ def _run(model, data, args, out: str, truth=None) -> int:
     os.makedirs(out, exist_ok=True)
     t0 = time.perf_counter()
     try:
-        trace = sample(model, data, kernel=model.default_kernel(), draws=args.draws,
+        trace = sample(model, data, draws=args.draws,
                        tune=args.tune, chains=args.chains, seed=args.seed,
                        progress=args.progress, checkpoint=os.path.join(out, "trace"))
     except KeyboardInterrupt:
