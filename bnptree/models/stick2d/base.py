@@ -50,19 +50,23 @@ def sample_base(model, state, parents, rng) -> NodeArrays:
     ends = joint_means(state)[parents]
     sd = 1.0 / np.sqrt(state.s_T[parents])
     out["T"] = ends + sd[:, None, None] * rng.standard_normal((B, F, 2))
-    out["theta"] = sample_theta_chain(model, state.theta[parents], rng)
+    out["theta"] = sample_theta_chain(model, state.theta, rng, rows=parents)
     return out
 
 
-def sample_theta_chain(model, theta_parent, rng) -> np.ndarray:
+def sample_theta_chain(model, theta_parent, rng, rows=None) -> np.ndarray:
     """theta_k1 ~ vM(theta_rho1, kappa_rho), then frame by frame the normalised product
-    of eq. (5) (docs/model.md section 2), for B nodes: the compiled
-    :func:`.kernels.theta_chain`, or under the numpy backend its oracle, vectorised over
-    the nodes (the same draws: frames outer, nodes inner)."""
+    of eq. (5) (docs/model.md section 2), for B nodes whose parents' angles are the rows of
+    ``theta_parent`` (or ``theta_parent[rows]``): the compiled :func:`.kernels.theta_chain`,
+    or under the numpy backend its oracle, vectorised over the nodes (the same draws:
+    frames outer, nodes inner)."""
     h = model.hyper
     theta_parent = np.ascontiguousarray(theta_parent, dtype=float)
+    rows = (np.arange(theta_parent.shape[0]) if rows is None
+            else np.ascontiguousarray(rows, dtype=np.int64))
     if backend.compiled():
-        return theta_chain(theta_parent, float(h.kappa_rho), float(h.kappa_nd), rng)
+        return theta_chain(theta_parent, rows, float(h.kappa_rho), float(h.kappa_nd), rng)
+    theta_parent = theta_parent[rows]
     B, F = theta_parent.shape
     th = np.empty((B, F))
     th[:, 0] = vonmises_sample(theta_parent[:, 0], h.kappa_rho, rng)

@@ -28,17 +28,25 @@ __all__ = ["align_nodes", "laplace_log_length", "log_base_nodes", "log_lik_marke
            "rotations", "scan_nodes", "theta_chain", "woodbury_paired", "woodbury_table"]
 
 @njit(cache=True)
-def theta_chain(theta_parent, kappa_rho, kappa_nd, rng):
+def theta_chain(theta_rows, rows, kappa_rho, kappa_nd, rng):
     """theta_k1 ~ vM(theta_rho1, kappa_rho), then frame by frame the normalised product of
-    eq. (5), for B nodes (rows of ``theta_parent``); frames outer, nodes inner."""
-    B, F = theta_parent.shape
+    eq. (5), for B nodes whose parents' angles are ``theta_rows[rows[b]]`` (each parent's
+    cosines and sines computed once); frames outer, nodes inner."""
+    B = rows.size
+    F = theta_rows.shape[1]
+    cos_p = np.empty(theta_rows.shape)
+    sin_p = np.empty(theta_rows.shape)
+    for r in range(theta_rows.shape[0]):
+        for f in range(F):
+            cos_p[r, f] = kappa_rho * math.cos(theta_rows[r, f])
+            sin_p[r, f] = kappa_rho * math.sin(theta_rows[r, f])
     th = np.empty((B, F))
     for b in range(B):
-        th[b, 0] = wrap(vonmises_draw(rng, kappa_rho) + theta_parent[b, 0])
+        th[b, 0] = wrap(vonmises_draw(rng, kappa_rho) + theta_rows[rows[b], 0])
     for f in range(1, F):
         for b in range(B):
-            c = kappa_nd * math.cos(th[b, f - 1]) + kappa_rho * math.cos(theta_parent[b, f])
-            s = kappa_nd * math.sin(th[b, f - 1]) + kappa_rho * math.sin(theta_parent[b, f])
+            c = kappa_nd * math.cos(th[b, f - 1]) + cos_p[rows[b], f]
+            s = kappa_nd * math.sin(th[b, f - 1]) + sin_p[rows[b], f]
             th[b, f] = wrap(vonmises_draw(rng, math.hypot(c, s)) + math.atan2(s, c))
     return th
 

@@ -33,8 +33,16 @@ class ArrayState:
                      for f in dataclasses.fields(self)})
 
     def replace(self, **changes) -> ArrayState:
-        """A new state with some fields replaced (the others shared)."""
-        return dataclasses.replace(self, **changes)
+        """A new state with some fields replaced (the others shared): what
+        ``dataclasses.replace`` does for these frozen dataclasses without ``__post_init__``,
+        at a fraction of its cost (the samplers replace fields dozens of times a sweep)."""
+        unknown = changes.keys() - self.__dict__.keys()
+        if unknown:
+            raise TypeError(f"{type(self).__name__} has no field(s) {sorted(unknown)}")
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        new.__dict__.update(changes)
+        return new
 
     @staticmethod
     def scales(omega: float = 1.0, nu: float = 1.0):
