@@ -3,10 +3,10 @@ sections 9-10), and the rotation update without its correction g, which must fai
 
 import numpy as np
 import pytest
+from forward_cache import shared_geweke_test
 from mutants import AnchorWithoutFrames
 
 from bnptree import Repeat, moves, parameter_kernel
-from bnptree.diagnostics import geweke_test
 from bnptree.models.stick3d import Rotations3D, StickFigure3DModel
 
 TREE = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 3, 3]))  # a chain and a fork
@@ -55,7 +55,7 @@ CASES = {
 def test_3d_move_leaves_the_joint_invariant(name):
     move, kw = CASES[name]
     kw = {"tree": TREE, "model": COUPLED, **kw}
-    res = geweke_test(kw.pop("model"), move, seed=2, **RUN, **kw)
+    res = shared_geweke_test(kw.pop("model"), move, seed=2, **RUN, **kw)
     assert res.passed(4.0), res.summary()
     if "scales" in name:
         assert {"log_omega", "log_nu"} <= set(res.names)
@@ -84,21 +84,21 @@ def test_3d_structure_move_leaves_the_joint_invariant(name):
     model, move = STRUCTURE[name]
     run = (dict(RUN, n_steps=6) if name.startswith("default-kernel")
            else dict(RUN, n_steps=10) if name in SHORT else RUN)
-    res = geweke_test(model, move, n_markers=5, n_frames=2, seed=3, **run)
+    res = shared_geweke_test(model, move, n_markers=5, n_frames=2, seed=3, **run)
     assert res.passed(4.0), res.summary()
     assert "K" in res.names and "depth" in res.names
 
 
 @pytest.mark.slow
 def test_3d_rotations_without_the_correction_fail():
-    res = geweke_test(COUPLED, RotationsWithoutCorrection(), seed=2, tree=TREE, **RUN)
+    res = shared_geweke_test(COUPLED, RotationsWithoutCorrection(), seed=2, tree=TREE, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith(("mean_cos", "cos_"))
 
 
 @pytest.mark.slow
 def test_3d_anchor_without_the_frame_count_fails():
-    res = geweke_test(ANCHORED, Repeat(AnchorWithoutFrames(), 3), seed=2, tree=TREE, **RUN)
+    res = shared_geweke_test(ANCHORED, Repeat(AnchorWithoutFrames(), 3), seed=2, tree=TREE, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith("T_from_anchor")
 
@@ -110,6 +110,6 @@ def test_3d_split_merge_without_the_auxiliary_rolls_density_fails(monkeypatch):
     from bnptree.models.stick3d import scan
 
     monkeypatch.setattr(scan._Roll, "log_h", lambda self, rho: 0.0)
-    res = geweke_test(STICK, moves.SplitMerge(), n_markers=5, n_frames=2, seed=3,
-                      **dict(RUN, n_steps=10))
+    res = shared_geweke_test(STICK, moves.SplitMerge(), n_markers=5, n_frames=2, seed=3,
+                             **dict(RUN, n_steps=10))
     assert not res.passed(4.0), res.summary()

@@ -7,10 +7,11 @@ wrong variance) must fail the same test, which shows the test has power.
 
 import numpy as np
 import pytest
+from forward_cache import shared_geweke_test
 from mutants import AnchorWithoutFrames, ScalesCountingOneStick, UncorrectedRotations
 
 from bnptree import Repeat, StickFigureModel, moves, parameter_kernel
-from bnptree.diagnostics import geweke_test
+from bnptree.diagnostics import geweke_forward, geweke_test
 from bnptree.models.stick2d import rotate
 
 TREE = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 3, 3]))  # a chain and a fork
@@ -63,35 +64,35 @@ CASES = {
 def test_parameter_move_leaves_the_joint_invariant(name):
     move, model, kw = CASES[name]
     kw = {"tree": TREE, **kw}
-    res = geweke_test(model, move, seed=2, **RUN, **kw)
+    res = shared_geweke_test(model, move, seed=2, **RUN, **kw)
     assert res.passed(4.0), res.summary()
 
 
 @pytest.mark.slow
 def test_rotation_without_the_I0_correction_fails():
-    res = geweke_test(COUPLED, UncorrectedRotations(), seed=2, tree=TREE, **RUN)
+    res = shared_geweke_test(COUPLED, UncorrectedRotations(), seed=2, tree=TREE, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith(("mean_cos", "cos_"))
 
 
 @pytest.mark.slow
 def test_scales_counting_one_stick_fail():
-    res = geweke_test(SCALED, Repeat(ScalesCountingOneStick(), 3), seed=2, tree=TREE, **RUN)
+    res = shared_geweke_test(SCALED, Repeat(ScalesCountingOneStick(), 3), seed=2, tree=TREE, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith(("log_omega", "s_T", "s_yv", "s_yh", "length"))
 
 
 @pytest.mark.slow
 def test_anchor_without_the_frame_count_fails():
-    res = geweke_test(ANCHORED, Repeat(AnchorWithoutFrames(), 3), seed=2, tree=TREE, **RUN)
+    res = shared_geweke_test(ANCHORED, Repeat(AnchorWithoutFrames(), 3), seed=2, tree=TREE, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith("T_from_anchor")
 
 
 @pytest.mark.slow
 def test_imputation_with_the_wrong_variance_fails():
-    res = geweke_test(StickFigureModel.paper(missing="impute"), WrongVarianceImpute(), seed=2,
-                      tree=TREE, mask=MASK, redraw_latents=False, **RUN)
+    res = shared_geweke_test(StickFigureModel.paper(missing="impute"), WrongVarianceImpute(),
+                             seed=2, tree=TREE, mask=MASK, redraw_latents=False, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith("x_missing")
 
@@ -106,3 +107,15 @@ def test_geweke_harness_reports_statistics():
     assert "max |z|" in res.summary()
     with pytest.raises(ValueError):
         geweke_test(StickFigureModel.paper(), moves.NoisePrecisions(), n_chains=1)
+
+
+def test_shared_forward_draws_give_the_same_result():
+    model, run = StickFigureModel.paper(), dict(n_forward=40, n_chains=6, n_steps=2, tree=TREE)
+    fwd = geweke_forward(model, n_forward=40, tree=TREE, seed=4)
+    a = geweke_test(model, moves.NoisePrecisions(), seed=4, **run)
+    b = geweke_test(model, moves.NoisePrecisions(), seed=4, forward=fwd, **run)
+    assert a.names == b.names and np.array_equal(a.z, b.z) and fwd.n_forward == 40
+    with pytest.raises(ValueError, match="another model"):  # drawn for another seed
+        geweke_test(model, moves.NoisePrecisions(), seed=5, forward=fwd, **run)
+    with pytest.raises(ValueError, match="another model"):  # or another model
+        geweke_test(COUPLED, moves.NoisePrecisions(), seed=4, forward=fwd, **run)

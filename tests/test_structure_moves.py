@@ -3,6 +3,7 @@ mutants, and invariants checked after every move of a long randomised run."""
 
 import numpy as np
 import pytest
+from forward_cache import shared_geweke_test
 from mutants import (
     NeighbourNoChildAssignment,
     PaperWeights,
@@ -12,7 +13,6 @@ from mutants import (
 
 from bnptree import Sequence, StickFigureModel, default_kernel, moves
 from bnptree.core import tree as T
-from bnptree.diagnostics import geweke_test
 from bnptree.models import GaussianTreeModel
 
 STICK = StickFigureModel.paper(growth_prior=(2.0, 2.0))
@@ -72,20 +72,20 @@ def test_structure_move_leaves_the_joint_invariant(name):
     model, move, n = CASES[name]
     run = dict(RUN, n_steps=10) if name in SHORT else RUN
     run = dict(run, seed=SEEDS.get(name, run["seed"]))
-    check(geweke_test(model, move, n_markers=n, n_frames=2, **run))
+    check(shared_geweke_test(model, move, n_markers=n, n_frames=2, **run))
 
 
 @pytest.mark.slow
 def test_reversal_that_puts_the_anchor_at_the_new_child_fails():
-    res = geweke_test(ANCHORED, ReversalAnchorAtNewChild(), n_markers=5, n_frames=2, **RUN)
+    res = shared_geweke_test(ANCHORED, ReversalAnchorAtNewChild(), n_markers=5, n_frames=2, **RUN)
     assert not res.passed(4.0), res.summary()
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("model, n", [(STICK, 5), (GAUSS, 6)])
 def test_gibbs_with_the_papers_weights_fails(model, n):
-    res = geweke_test(model, PaperWeights(), n_markers=n,
-                      n_frames=2, **RUN)
+    res = shared_geweke_test(model, PaperWeights(), n_markers=n,
+                             n_frames=2, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
 
@@ -97,7 +97,8 @@ WEAK = GaussianTreeModel(growth=3.0, a_s=4.0, b_s=4.0, b_t=0.1)
 
 @pytest.mark.slow
 def test_reused_auxiliaries_keep_the_joint_on_a_weak_likelihood():
-    check(geweke_test(WEAK, moves.GibbsIndicators(refresh=1), n_markers=6, n_frames=2, **RUN))
+    check(shared_geweke_test(WEAK, moves.GibbsIndicators(refresh=1), n_markers=6, n_frames=2,
+                             **RUN))
 
 
 @pytest.mark.slow
@@ -114,14 +115,14 @@ def test_reuse_that_appends_instead_of_replacing_fails(monkeypatch):
         return self.parent.size - 1
 
     monkeypatch.setattr(indicators._AuxPool, "absorb", absorb)
-    res = geweke_test(WEAK, moves.GibbsIndicators(refresh=1), n_markers=6, n_frames=2, **RUN)
+    res = shared_geweke_test(WEAK, moves.GibbsIndicators(refresh=1), n_markers=6, n_frames=2, **RUN)
     assert not res.passed(4.0), res.summary()
 
 
 @pytest.mark.slow
 def test_split_merge_without_the_child_assignment_probability_fails():
-    res = geweke_test(GAUSS, SplitMergeNoChildAssignment(), n_markers=6,
-                      n_frames=2, **RUN)
+    res = shared_geweke_test(GAUSS, SplitMergeNoChildAssignment(), n_markers=6,
+                             n_frames=2, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
 
@@ -137,9 +138,9 @@ def test_split_merge_with_the_length_proposal_jacobian_left_out_fails():
             out, lq = super().param_scan(state, data, nodes, markers, rng, target=target)
             return out, lq + float(np.sum(np.log(out.s_yh[np.asarray(nodes, dtype=int)])))
 
-    res = geweke_test(LengthWithoutJacobian(STICK.hyper), moves.SplitMerge(), n_markers=5,
-                      n_frames=2,
-                      **dict(RUN, n_forward=2000, n_chains=200, n_steps=5))
+    res = shared_geweke_test(LengthWithoutJacobian(STICK.hyper), moves.SplitMerge(), n_markers=5,
+                             n_frames=2,
+                             **dict(RUN, n_forward=2000, n_chains=200, n_steps=5))
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
 
@@ -147,8 +148,8 @@ def test_split_merge_with_the_length_proposal_jacobian_left_out_fails():
 @pytest.mark.slow
 def test_neighbour_split_merge_without_the_child_assignment_probability_fails():
     # three proposals per step: with one, the mutant's bias on K is |z| ~ 3.1-3.2
-    res = geweke_test(GAUSS, NeighbourNoChildAssignment(n_proposals=3),
-                      n_markers=6, n_frames=2, **RUN)
+    res = shared_geweke_test(GAUSS, NeighbourNoChildAssignment(n_proposals=3),
+                             n_markers=6, n_frames=2, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
 

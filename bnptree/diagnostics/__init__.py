@@ -1,14 +1,15 @@
 """Checks of correctness that users can run on their own models and moves, and scores.
 
 - :func:`batch_means_se`: Monte Carlo standard error of a chain's mean (batch means);
-- :func:`geweke_test`: the joint-distribution test of a move (docs/model.md section 9);
+- :func:`geweke_test`: the joint-distribution test of a move (docs/model.md section 9), and
+  :func:`geweke_forward`, its forward draws, to share between tests of one joint;
 - :func:`emcee_crosscheck`: a move schedule against emcee on a fixed tree;
 - :func:`adjusted_rand_index`, :func:`purity`: a segmentation against labels;
 - :func:`label_scores`, :func:`body_parts`: a trace against groups of markers.
 """
 
 from .crosscheck import CrossCheckResult, emcee_crosscheck
-from .geweke import GewekeResult, batch_means_se, geweke_test
+from .geweke import GewekeForward, GewekeResult, batch_means_se, geweke_forward, geweke_test
 from .labels import BODY_PARTS, LIMBS, LabelScores, body_parts, label_scores, read_groups
 from .scores import adjusted_rand_index, purity
 
@@ -20,10 +21,12 @@ __all__ = [
     "label_scores",
     "read_groups",
     "CrossCheckResult",
+    "GewekeForward",
     "GewekeResult",
     "adjusted_rand_index",
     "batch_means_se",
     "emcee_crosscheck",
+    "geweke_forward",
     "geweke_test",
     "purity",
 ]

@@ -7,7 +7,8 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["GewekeResult", "batch_means_se", "geweke_test"]
+__all__ = ["GewekeForward", "GewekeResult", "batch_means_se", "geweke_forward",
+           "geweke_test"]
 
 
 def batch_means_se(x, n_batches: int = 50) -> np.ndarray:
@@ -77,10 +78,67 @@ def _values(stats: dict) -> np.ndarray:
     return np.concatenate(vals) if vals else np.zeros(0)
 
 
+@dataclasses.dataclass(frozen=True)
+class GewekeForward:
+    """The forward half of a Geweke test (:func:`geweke_forward`): the statistics of
+    ``n_forward`` independent draws from the joint, and what they were drawn for."""
+
+    names: list[str]
+    draws: np.ndarray
+    key: tuple
+
+    @property
+    def n_forward(self) -> int:
+        return self.draws.shape[0]
+
+
+def _stat_fn(model, statistics, second_moments):
+    base_fn = model.statistics if statistics is None else statistics
+
+    def stat_fn(state, data):
+        st = base_fn(state, data)
+        if second_moments:
+            st = {**st, **{f"{k}^2": np.asarray(v, dtype=float) ** 2 for k, v in st.items()}}
+        return st
+
+    return stat_fn
+
+
+def _key(model, n_markers, n_frames, seed, tree, mask, statistics, second_moments) -> tuple:
+    arrays = tuple(None if a is None else np.asarray(a).tobytes()
+                   for a in ((None, None) if tree is None else tuple(tree)) + (mask,))
+    return (type(model), repr(model), int(n_markers), int(n_frames), seed, arrays, statistics,
+            bool(second_moments))
+
+
+def _rngs(seed):
+    """The forward draws' and the chains' Generators of a test with this seed."""
+    return tuple(np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+
+
+def geweke_forward(model, *, n_markers: int = 5, n_frames: int = 3, n_forward: int = 4000,
+                   seed: int = 0, tree=None, mask=None, statistics=None,
+                   second_moments: bool = True) -> GewekeForward:
+    """The forward draws of :func:`geweke_test` (same arguments, same draws), to pass as its
+    ``forward`` when several moves are tested against one joint."""
+    if n_forward < 2:
+        raise ValueError("need n_forward >= 2")
+    stat_fn = _stat_fn(model, statistics, second_moments)
+    prior = {"tree": tree} if mask is None else {"tree": tree, "mask": mask}
+    fwd_rng = _rngs(seed)[0]
+    names, first = _flatten(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng, **prior)))
+    fwd = np.empty((n_forward, first.size))
+    fwd[0] = first
+    for t in range(1, n_forward):
+        fwd[t] = _values(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng, **prior)))
+    return GewekeForward(names, fwd, _key(model, n_markers, n_frames, seed, tree, mask,
+                                          statistics, second_moments))
+
+
 def geweke_test(model, move, *, n_markers: int = 5, n_frames: int = 3, n_forward: int = 4000,
                 n_chains: int = 400, n_steps: int = 20, seed: int = 0, tree=None, mask=None,
-                redraw_latents: bool = True, statistics=None,
-                second_moments: bool = True) -> GewekeResult:
+                redraw_latents: bool = True, statistics=None, second_moments: bool = True,
+                forward: GewekeForward | None = None) -> GewekeResult:
     """Geweke (2004) joint-distribution test of ``move`` for ``model`` (docs/model.md section 9).
 
     Forward draws of (state, data) from ``model.sample_prior`` are compared with states of
@@ -107,6 +165,10 @@ def geweke_test(model, move, *, n_markers: int = 5, n_frames: int = 3, n_forward
         ``statistics(state, data) -> dict`` (default: ``model.statistics``).
     second_moments : bool
         Also compare the squares of the statistics (catches errors in variances).
+    forward : GewekeForward, optional
+        Forward draws from :func:`geweke_forward` for the same model, size, seed, tree, mask
+        and statistics (``n_forward`` is then theirs): the same result as without it, for
+        less work when several moves are tested against one joint.
 
     Returns
     -------
@@ -120,30 +182,25 @@ def geweke_test(model, move, *, n_markers: int = 5, n_frames: int = 3, n_forward
     >>> res.z.shape == (len(res.names),)
     True
     """
-    base_fn = model.statistics if statistics is None else statistics
-
-    def stat_fn(state, data):
-        st = base_fn(state, data)
-        if second_moments:
-            st = {**st, **{f"{k}^2": np.asarray(v, dtype=float) ** 2 for k, v in st.items()}}
-        return st
-
     if n_forward < 2 or n_chains < 2 or n_steps < 1:
         raise ValueError("need n_forward >= 2, n_chains >= 2 and n_steps >= 1")
-    # a mask is passed only when given: a model without missing data need not take one
+    key = _key(model, n_markers, n_frames, seed, tree, mask, statistics, second_moments)
+    if forward is None:
+        forward = geweke_forward(model, n_markers=n_markers, n_frames=n_frames,
+                                 n_forward=n_forward, seed=seed, tree=tree, mask=mask,
+                                 statistics=statistics, second_moments=second_moments)
+    elif forward.key != key:
+        raise ValueError("forward was drawn for another model, size, seed, tree, mask or "
+                         "statistics than this test's")
+    names, fwd, n_forward = forward.names, forward.draws, forward.n_forward
+    stat_fn = _stat_fn(model, statistics, second_moments)
     prior = {"tree": tree} if mask is None else {"tree": tree, "mask": mask}
-    ss = np.random.SeedSequence(seed)
-    fwd_rng, chain_rng = (np.random.default_rng(s) for s in ss.spawn(2))
-    names, first = _flatten(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng, **prior)))
-    fwd = np.empty((n_forward, first.size))
-    fwd[0] = first
-    for t in range(1, n_forward):
-        fwd[t] = _values(stat_fn(*model.sample_prior(n_markers, n_frames, fwd_rng, **prior)))
+    chain_rng = _rngs(seed)[1]
     keep = range(n_steps // 2, n_steps)
-    chain_means = np.empty((n_chains, first.size))
+    chain_means = np.empty((n_chains, len(names)))
     for ch in range(n_chains):
         state, data = model.sample_prior(n_markers, n_frames, chain_rng, **prior)
-        acc = np.zeros(first.size)
+        acc = np.zeros(len(names))
         for t in range(n_steps):
             state, _ = move.step(state, model, data, chain_rng)
             state, data = model.sample_data(state, chain_rng, data=data,
