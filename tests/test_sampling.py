@@ -217,7 +217,20 @@ def test_map_state_and_exact_reconstruction(small):
     trace = run(small)
     best = trace.map_state()
     lp = trace.sample_stats["lp"]
-    assert model.log_joint(best, data) == pytest.approx(np.nanmax(lp))
+    K = trace.posterior["n_sticks"]
+    values, counts = np.unique(K, return_counts=True)
+    modal = values[np.argmax(counts)]
+    # the highest log joint among the draws with the most frequent number of sticks
+    assert best.n_nodes == modal
+    assert model.log_joint(best, data) == pytest.approx(np.max(lp[K == modal]))
+    overall = trace.map_state(n_sticks=None)
+    assert model.log_joint(overall, data) == pytest.approx(np.nanmax(lp))
+    for k in values:
+        assert trace.map_state(n_sticks=int(k)).n_nodes == k
+    with pytest.raises(ValueError, match="no post-warm-up draw has 99 sticks"):
+        trace.map_state(n_sticks=99)
+    with pytest.raises(ValueError, match="'modal', an integer or None"):
+        trace.map_state(n_sticks="mode")
     st = trace.state(1, 4)
     assert model.log_joint(st, data) == pytest.approx(lp[1, 4])
 

@@ -65,6 +65,31 @@ def test_a_3d_chain_in_other_units_is_the_same_chain_rescaled():
         assert np.isclose(st.omega / scale**2, ref.omega, rtol=1e-6)
 
 
+def _in_units(state, c):
+    """The state with every length multiplied by c (precisions by 1 / c^2, scales by c^2)."""
+    return state.replace(T=c * state.T, y=c * state.y, s_x=state.s_x / c**2,
+                         s_yh=state.s_yh / c**2, s_yv=state.s_yv / c**2, s_T=state.s_T / c**2,
+                         omega=c**2 * state.omega, nu=c**2 * state.nu)
+
+
+def test_log_joints_of_different_k_shift_apart_with_the_units():
+    # what map_state's "modal" default rests on (docs/model.md section 8): a stick adds 2F
+    # length coordinates (T) and four precisions (1 / length^2), so a change of units by c
+    # moves the log joint of a K-stick state by -(2F - 8) K log c plus terms common to all K
+    data = _arm(1.0)
+    a = _chain(data)
+    b = UNIT_FREE.init_state(data, np.random.default_rng(0))  # one stick
+    assert a.n_nodes > b.n_nodes
+    F = data.n_frames
+    gap = UNIT_FREE.log_joint(a, data) - UNIT_FREE.log_joint(b, data)
+    for c in (0.01, 1000.0):
+        scaled = bnptree.MarkerData(c * data.positions)
+        gap_c = (UNIT_FREE.log_joint(_in_units(a, c), scaled)
+                 - UNIT_FREE.log_joint(_in_units(b, c), scaled))
+        want = -(2 * F - 8) * (a.n_nodes - b.n_nodes) * np.log(c)
+        assert gap_c - gap == pytest.approx(want, abs=1e-4), (c, gap_c - gap, want)
+
+
 def test_the_anchor_starts_at_the_marker_that_moves_least():
     data = _arm(1.0)
     start = UNIT_FREE.init_state(data, np.random.default_rng(0))
@@ -96,10 +121,9 @@ def test_the_arm_in_any_units_gives_the_true_chain():
         # the most frequent tree over the kept draws is the true chain, in half of them
         (top, n), = trees.most_common(1)
         assert top == true and n >= 0.5 * trace.n_draws * 4, (scale, trees.most_common(3))
-        # the highest-density draw segments the markers as the truth does (it may cut a
-        # stick in two: docs/model.md section 8)
+        # the MAP draw (highest log joint at the modal K, the same draw at every scale:
+        # docs/model.md section 8) segments the markers as the truth does
         best = trace.map_state()
-        best = best[0] if isinstance(best, tuple) else best
         assert adjusted_rand_index(data.labels, best.indicators) >= 0.95
         on_true = [np.sort(s.lengths[1:]) / scale for c in range(4) for s in trace.states(c)
                    if canonical_form(s.parents, s.indicators) == true]

@@ -25,9 +25,11 @@ def summary_text(trace) -> str:
     vals, counts = np.unique(K, return_counts=True)
     for v, c in zip(vals, counts, strict=True):
         lines.append(f"  K = {v:2d}: {c / K.size:6.3f}")
-    best = trace.map_state()
-    best_lp = float(np.nanmax(trace.sample_stats["lp"]))
-    lines += ["", f"maximum a posteriori tree (log joint {best_lp:.1f}):"]
+    c, d = trace.map_index()
+    best = trace.state(c, d)
+    best_lp = float(trace.sample_stats["lp"][c, d])
+    lines += ["", f"maximum a posteriori tree among the draws with the most frequent K "
+                  f"(K = {best.parents.size - 1}, log joint {best_lp:.1f}):"]
     ch = children(best.parents)
     counts_k = np.bincount(best.indicators, minlength=best.parents.size)
     about = trace.model.describe_nodes(best, trace.data)

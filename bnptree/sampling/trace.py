@@ -62,11 +62,34 @@ class Trace:
         for d in range(self.n_draws):
             yield self.state(chain, d)
 
-    def map_state(self):
-        """The post-warm-up draw with the highest log joint, as a state."""
-        lp = self.sample_stats["lp"]
+    def map_index(self, n_sticks="modal") -> tuple[int, int]:
+        """``(chain, draw)`` of :meth:`map_state`."""
+        lp = np.array(self.sample_stats["lp"], dtype=float)
+        if n_sticks is not None:
+            K = np.asarray(self.posterior["n_sticks"])
+            if isinstance(n_sticks, str):
+                if n_sticks != "modal":
+                    raise ValueError(f"n_sticks must be 'modal', an integer or None, got "
+                                     f"{n_sticks!r}")
+                values, counts = np.unique(K, return_counts=True)
+                n_sticks = int(values[np.argmax(counts)])  # ties: the fewest sticks
+            if not (K == n_sticks).any():
+                raise ValueError(f"no post-warm-up draw has {n_sticks} sticks "
+                                 f"(the draws have {sorted(set(K.ravel().tolist()))})")
+            lp = np.where(K == n_sticks, lp, -np.inf)
         c, d = np.unravel_index(int(np.nanargmax(lp)), lp.shape)
-        return self.state(int(c), int(d))
+        return int(c), int(d)
+
+    def map_state(self, n_sticks="modal"):
+        """The post-warm-up draw with the highest log joint, as a state: among the draws
+        with the most frequent number of sticks (``"modal"``), with ``n_sticks`` sticks, or
+        among all draws (``None``).
+
+        Log joints of states with different numbers of sticks are densities in spaces of
+        different dimension: a change of the data's units shifts them by an amount that
+        grows with the number of sticks (docs/model.md section 8), so only within one K does
+        "highest" not depend on the units."""
+        return self.state(*self.map_index(n_sticks))
 
     # -- summaries ------------------------------------------------------------------------
     def _compute(self):
