@@ -188,3 +188,26 @@ def test_draw_logpdf_matches_the_density():
     assert lq == pytest.approx(float(mf.matrix_fisher_logpdf(R, F)), rel=1e-12)
     R2, lq2 = mf.mf_draw_logpdf(np.random.default_rng(13), F, True, R)
     assert np.array_equal(R2, R) and lq2 == pytest.approx(lq, rel=1e-14)
+
+
+@pytest.mark.parametrize("k1, k2", [(1.0, 1.0), (3.0, 3.0), (1.0, 3.0), (0.5, 7.0), (0.0, 2.0),
+                                    (2.0, 0.0), (40.0, 40.0), (1e4, 1e4)])
+def test_pair_normaliser_interpolant_is_the_quadrature(k1, k2):
+    from bnptree.core.matrix_fisher import (
+        _PAIR_TABLES,
+        mf_log_normaliser_pairs,
+        pair_log_normaliser,
+    )
+
+    cw = np.concatenate([[-1.0, 1.0, 0.0], np.random.default_rng(0).uniform(-1, 1, 507),
+                         -1 + np.geomspace(1e-12, 1e-2, 50)]).reshape(10, 56)
+    got = pair_log_normaliser(k1, k2, cw)
+    want = mf_log_normaliser_pairs(k1, k2, cw.ravel()).reshape(cw.shape)
+    assert got.shape == cw.shape
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-11)
+    # the paper's and small concentrations get an interpolant; 1e4 falls back to the
+    # quadrature (either way the values are the quadrature's)
+    if max(k1, k2) <= 7:
+        assert _PAIR_TABLES[(k1, k2)] is not None
+    if k1 >= 1e4:
+        assert _PAIR_TABLES[(k1, k2)] is None

@@ -27,7 +27,8 @@ from .special import i0e1
 __all__ = ["bingham_coefficients", "matrix_fisher_logpdf", "matrix_fisher_sample", "mf_draw",
            "mf_draw_logpdf", "mf_draw_pair", "mf_draw_scaled", "mf_log_normaliser",
            "mf_log_normaliser_many", "mf_log_normaliser_pair", "mf_log_normaliser_pairs",
-           "mf_log_normaliser_s", "proper_svd", "quaternion_to_rotation", "rotation_angle"]
+           "mf_log_normaliser_s", "pair_log_normaliser", "proper_svd", "quaternion_to_rotation",
+           "rotation_angle"]
 
 # 8-point Gauss-Legendre nodes and weights on [-1, 1]
 _GL_X = np.array([-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
@@ -145,6 +146,59 @@ def mf_log_normaliser_pairs(k1, k2, cos_w):
     for n in range(cos_w.size):
         out[n] = mf_log_normaliser_pair(k1, k2, cos_w[n])
     return out
+
+
+# Chebyshev interpolants of the pair normaliser, one per (k1, k2), or None where the
+# interpolant does not reach the quadrature's accuracy (very large concentrations)
+_PAIR_TABLES: dict = {}
+_PAIR_TOL = 1e-12
+_PAIR_DEGREES = (16, 32, 64, 128)
+
+
+def _pair_table(k1: float, k2: float):
+    """``(lo, hi, coefficients)`` of log c(k1 P + k2 Q) as a Chebyshev series in
+    r = |k1 + k2 e^{iw}| over [lo, hi] = [|k1 - k2|, k1 + k2], checked against the
+    quadrature on 2001 points; None if no degree in ``_PAIR_DEGREES`` is within
+    ``_PAIR_TOL``."""
+    from numpy.polynomial import chebyshev
+
+    lo, hi = abs(k1 - k2), k1 + k2
+    if hi - lo <= 1e-12 * max(hi, 1.0):  # a constant (k1 or k2 zero)
+        return lo, hi, np.array([mf_log_normaliser_s(hi, hi, k1 + k2)])
+
+    def exact(t):
+        r = lo + 0.5 * (hi - lo) * (np.asarray(t, dtype=float) + 1.0)
+        return np.array([mf_log_normaliser_s(v, v, k1 + k2) for v in np.atleast_1d(r)])
+
+    check = np.linspace(-1.0, 1.0, 2001)
+    want = exact(check)
+    for deg in _PAIR_DEGREES:
+        coef = chebyshev.chebinterpolate(exact, deg)
+        if np.max(np.abs(chebyshev.chebval(check, coef) - want)) <= _PAIR_TOL:
+            return lo, hi, coef
+    return None
+
+
+def pair_log_normaliser(k1: float, k2: float, cos_w) -> np.ndarray:
+    """:func:`mf_log_normaliser_pair` for an array of ``cos_w``, through a Chebyshev
+    interpolant in r built once per (k1, k2) from the quadrature and checked against it to
+    1e-12 (absolute) on a dense grid; the quadrature itself where no interpolant reaches
+    that (concentrations in the hundreds and above)."""
+    key = (float(k1), float(k2))
+    if key not in _PAIR_TABLES:
+        _PAIR_TABLES[key] = _pair_table(*key)
+    table = _PAIR_TABLES[key]
+    cw = np.clip(np.asarray(cos_w, dtype=float), -1.0, 1.0)
+    if table is None:
+        flat = np.ascontiguousarray(cw.ravel())
+        return mf_log_normaliser_pairs(key[0], key[1], flat).reshape(cw.shape)
+    lo, hi, coef = table
+    if coef.size == 1:
+        return np.full(cw.shape, coef[0])
+    from numpy.polynomial import chebyshev
+
+    r = np.sqrt(np.maximum(key[0] ** 2 + key[1] ** 2 + 2.0 * key[0] * key[1] * cw, 0.0))
+    return chebyshev.chebval(np.clip((2.0 * r - lo - hi) / (hi - lo), -1.0, 1.0), coef)
 
 
 @njit(cache=True)

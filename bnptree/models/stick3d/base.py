@@ -12,7 +12,7 @@ from ...core.matrix_fisher import (
     mf_draw_pair,
     mf_draw_scaled,
     mf_log_normaliser_pair,
-    mf_log_normaliser_pairs,
+    pair_log_normaliser,
 )
 from ...core.prior import TreePrior
 from ...core.special import gamma_logpdf1
@@ -74,9 +74,9 @@ def cos_angle(P, Q) -> np.ndarray:
 
 
 def log_c_pair(k1: float, k2: float, P, Q) -> np.ndarray:
-    """log c(k1 P + k2 Q) for rotations P, Q (..., 3, 3), by their angle alone."""
-    cw = np.ascontiguousarray(cos_angle(P, Q), dtype=float)
-    return mf_log_normaliser_pairs(float(k1), float(k2), cw.ravel()).reshape(cw.shape)
+    """log c(k1 P + k2 Q) for rotations P, Q (..., 3, 3), by their angle alone
+    (:func:`~bnptree.core.matrix_fisher.pair_log_normaliser`)."""
+    return pair_log_normaliser(float(k1), float(k2), cos_angle(P, Q))
 
 
 def rotation_log_prior(model, R, R_parent) -> np.ndarray:

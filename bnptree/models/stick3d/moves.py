@@ -23,7 +23,11 @@ class Rotations3D(Move):
         return rotation_correction(model, R, parents, rows, cols)
 
     def step(self, state, model, data, rng):
-        state, n_prop, n_acc = update_R(model, state, data, rng, self.log_correction)
+        # the exact g as the function itself, so that update_R can run its compiled kernel
+        # (a subclass that replaces log_correction runs the numpy loop with its own g)
+        own = type(self).log_correction is not Rotations3D.log_correction
+        state, n_prop, n_acc = update_R(model, state, data, rng,
+                                        self.log_correction if own else rotation_correction)
         return state, MoveInfo.single(self.name, n_prop, n_acc)
 
     def __repr__(self) -> str:
