@@ -336,8 +336,10 @@ def _sweeps(move, model, data, state, seed, n):
     return out, rng.random()
 
 
-@pytest.mark.parametrize("start", ["single", "truth", "gauss"])
-def test_indicator_loop_kernel_is_its_python_loop(start, monkeypatch):
+@pytest.mark.parametrize("start, refresh", [("single", 32), ("truth", 32), ("gauss", 32),
+                                            ("single", 5), ("truth", 5), ("gauss", 3)])
+def test_indicator_loop_kernel_is_its_python_loop(start, refresh, monkeypatch):
+    # refresh 32: a pool per datum on the arm (I = 32); 5 and 3: pools shared by blocks
     from bnptree.models.gaussian import GaussianTreeModel
 
     if start == "gauss":
@@ -352,9 +354,9 @@ def test_indicator_loop_kernel_is_its_python_loop(start, monkeypatch):
     real = bnptree.moves.GibbsIndicators._datum
     monkeypatch.setattr(bnptree.moves.GibbsIndicators, "_datum",
                         lambda self, *a: visits.append(1) or real(self, *a))
-    fast = _sweeps(bnptree.moves.GibbsIndicators(), model, data, state, 5, 8)
+    fast = _sweeps(bnptree.moves.GibbsIndicators(refresh=refresh), model, data, state, 5, 8)
     n_fast, visits[:] = len(visits), []
-    slow = _sweeps(_PythonLoop(), model, data, state, 5, 8)
+    slow = _sweeps(_PythonLoop(refresh=refresh), model, data, state, 5, 8)
     assert fast == slow  # the same states and the Generator left in the same place
     assert n_fast < len(visits)  # and the compiled loop did visit data
     if start == "truth":

@@ -1,5 +1,5 @@
-"""The indicator sweep's datum loop as a compiled kernel (numba), for the common case of a
-sweep with one auxiliary pool per datum (Algorithm 8) in which no node is born or dies.
+"""The indicator sweep's datum loop as a compiled kernel (numba), up to the first datum
+whose update makes or removes a node (until then every pool of auxiliaries is as drawn).
 
 :meth:`.indicators.GibbsIndicators.step` runs it first and hands over to its Python loop
 (the kernel's oracle: same draws from the same Generator) at the first datum whose update
@@ -13,15 +13,15 @@ from numba import njit
 
 from ...core.prior import reduced_log_weights
 
-__all__ = ["visit_paired", "warm_up"]
+__all__ = ["visit_data", "warm_up"]
 
 
 @njit(cache=True)
-def visit_paired(order, c, parents, counts, alive, lik, pool_parent, pool_lik, log_m,
+def visit_data(order, c, parents, counts, alive, lik, pool_parent, pool_lik, log_m,
                  log_growth, rng):
-    """Visit the data in ``order``, datum ``order[b]`` against its own pool (row b of
-    ``pool_lik``, the auxiliaries' parents ``pool_parent``), updating ``c`` and ``counts``
-    in place, until one needs the model.
+    """Visit the data in ``order``, datum ``order[b]`` against its pool of auxiliaries (its
+    log likelihoods: row b of ``pool_lik``; their parents: ``pool_parent``, the same for
+    every pool), updating ``c`` and ``counts`` in place, until one needs the model.
 
     Returns ``(b, choice)``: ``b == order.size`` when every datum was visited; otherwise
     ``order[b]`` is next and untouched, with ``choice = -1`` when its node would die
@@ -62,10 +62,10 @@ def visit_paired(order, c, parents, counts, alive, lik, pool_parent, pool_lik, l
 
 
 def warm_up() -> None:
-    """Compile :func:`visit_paired` (or load it from the on-disk cache) with a run's
+    """Compile :func:`visit_data` (or load it from the on-disk cache) with a run's
     argument types, on a one-datum toy sweep (scratch Generator)."""
     lik = np.array([[-np.inf, 0.0]])
-    visit_paired(np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64),
+    visit_data(np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64),
                  np.array([-1, 0]), np.array([0, 2]), np.ones(2, dtype=bool), lik,
                  np.zeros(2, dtype=np.int64), np.zeros((1, 2)), 0.0, 0.0,
                  np.random.default_rng(0))

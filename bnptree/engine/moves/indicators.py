@@ -36,7 +36,7 @@ from ...core.prior import TreePrior
 from ..move import Move, MoveInfo
 from ..nodes import add_nodes, keep_nodes
 from ..registry import register
-from .indicator_loop import visit_paired
+from .indicator_loop import visit_data
 
 __all__ = ["GibbsIndicators"]
 
@@ -96,27 +96,32 @@ class GibbsIndicators(Move):
         pre = model.sample_base(state, pre_parent, rng)
         width = (K0 + 1) * m
         log_m = np.log(m)
-        pre_lik = None
-        if n_blocks == I:  # a pool per datum: every datum against its own, in one batch
+        # every datum against its block's auxiliaries (rows in visiting order), in batches
+        if n_blocks == I:  # a pool per datum
             paired = {f: v.reshape((I, width) + v.shape[1:]) for f, v in pre.items()}
             pre_lik = model.log_lik_table(state, data, paired, markers=order, paired=True)
+        else:
+            pre_lik = np.concatenate([model.log_lik_table(
+                state, data, {f: v[b * width:(b + 1) * width] for f, v in pre.items()},
+                markers=block) for b, block in enumerate(blocks)])
+        ends = np.cumsum([0] + [block.size for block in blocks])
         first, choice = 0, None
-        if pre_lik is not None and self._compiled_loop():
+        if self._compiled_loop():
             # the compiled loop visits the data up to the first birth or death
-            first, choice = visit_paired(order, c, sweep.parents, sweep.counts, sweep.alive,
+            first, choice = visit_data(order, c, sweep.parents, sweep.counts, sweep.alive,
                                          lik, pre_parent[:width], pre_lik, log_m,
                                          math.log(state.growth), rng)
             choice = None if choice < 0 else choice
-        for b in range(first, n_blocks):
+        for b in range(int(np.searchsorted(ends, first, side="right")) - 1, n_blocks):
             block = blocks[b]
             drawn = {f: v[b * width:(b + 1) * width] for f, v in pre.items()}
             pool = _AuxPool(model, sweep.state, data, rng, m, block, pre_parent[:width], drawn,
-                            None if pre_lik is None else pre_lik[b:b + 1])
+                            pre_lik[ends[b]:ends[b + 1]])
             alive = sweep.alive
             if alive.size > K0 + 1 or not alive.all():
                 pool.drop_parents(np.flatnonzero(~alive))
                 pool.extend(sweep.state, np.flatnonzero(alive[K0 + 1:]) + K0 + 1)
-            for i in block:
+            for i in block[max(first - ends[b], 0):]:
                 self._datum(i, model, sweep, pool, log_m, choice)
                 choice = None
         moved = np.flatnonzero(c != start)
