@@ -1,4 +1,3 @@
-import os
 
 import matplotlib
 import numpy as np
@@ -10,8 +9,6 @@ matplotlib.use("Agg")
 # one BLAS thread per test worker: the suite runs two workers on two cores, and the tests'
 # matrices are small (bnptree.sample sets the same for its chains; docs/performance.md)
 threadpool_limits(limits=1, user_api="blas")
-
-SHARED = os.path.join(os.path.dirname(__file__), "..", "..", "shared")
 
 
 @pytest.fixture

@@ -1,15 +1,14 @@
 """The BVH reader on the CMU walker (subject 35, trial 01) and on damaged files."""
 
-import os
 
 import numpy as np
 import pytest
+from shared_data import data_file
 
 from bnptree.data import load, load_bvh, read_bvh
 from bnptree.data.bvh import virtual_markers
 
-SHARED = os.path.join(os.path.dirname(__file__), "..", "..", "shared")
-WALK = os.path.join(SHARED, "data", "cmu", "35_01.bvh")
+WALK = data_file("cmu", "35_01.bvh")
 
 
 def test_hierarchy_and_motion_of_the_cmu_walker():

@@ -1,16 +1,15 @@
 """C3D files (optional extra, in the test extra): written with the library's writer, read
 back, and damaged."""
 
-import os
 
 import numpy as np
 import pytest
+from shared_data import data_file
 
 from bnptree.data import load, load_bvh, load_c3d, read_bvh, write_c3d
 from bnptree.data.c3d_io import read_c3d_points
 
-SHARED = os.path.join(os.path.dirname(__file__), "..", "..", "shared")
-WALK = os.path.join(SHARED, "data", "cmu", "35_01.bvh")
+WALK = data_file("cmu", "35_01.bvh")
 
 
 def walker_3d():
@@ -74,7 +73,7 @@ def test_bad_c3d_files_and_options(tmp_path):
     assert load_bvh(WALK, normalize=False).positions.shape[-1] == 2
 
 
-REAL = os.path.join(SHARED, "data", "walks", "cmu_07_01.c3d")
+REAL = data_file("walks", "cmu_07_01.c3d")
 
 
 def test_ezc3d_and_the_c3d_package_read_the_real_recording_alike():

@@ -1,18 +1,16 @@
 """Scores against groups of markers: body parts from marker names, and the posterior of
 ARI, purity and own sticks, on the arm and on Hopkins."""
 
-import os
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from shared_data import data_file
 
 import bnptree
 from bnptree.data import articulated_arm, load
 from bnptree.diagnostics import BODY_PARTS, body_parts, label_scores, read_groups
-
-SHARED = os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data")
 
 
 def test_body_parts_of_the_cmu_and_opensim_marker_sets():
@@ -24,8 +22,8 @@ def test_body_parts_of_the_cmu_and_opensim_marker_sets():
                "widget"]
     assert list(body_parts(opensim)) == [5, 1, 2, 3, 4, 6, 5, 0]
     # the shared walks: every marker is known, and each limb has its markers
-    for path, n_limb in ((os.path.join(SHARED, "walks", "cmu_07_01.c3d"), 6),
-                         (os.path.join(SHARED, "walks", "opensim_markers_walk.trc"), 4)):
+    for path, n_limb in ((data_file("walks", "cmu_07_01.c3d"), 6),
+                         (data_file("walks", "opensim_markers_walk.trc"), 4)):
         b = body_parts(load(path).names)
         assert b.all() and np.sum(b == 1) == n_limb
 
@@ -57,7 +55,7 @@ def test_scores_on_the_arm_and_on_hopkins():
     res1 = label_scores(fake, data.labels, ["s1", "s2", "s3", "s4"], exclusive=["s1", "s2"])
     assert res1.own_stick == dict.fromkeys(["s1", "s2", "s3", "s4"], 0.0)
     assert res1.shared == {"s1": 1.0, "s2": 1.0}
-    hop = load(os.path.join(SHARED, "hopkins155", "arm_truth.mat"))
+    hop = load(data_file("hopkins155", "arm_truth.mat"))
     res_h = label_scores(_trace(hop, seed=1), hop.labels)
     assert res_h.ari.shape == (2, 20) and set(res_h.own_stick) == {"1", "2"}
     with pytest.raises(ValueError, match="one entry per marker"):

@@ -1,14 +1,13 @@
 """Readers: the real Hopkins 155 file from ../shared/data, CSV and NPZ, and bad files."""
 
-import os
 
 import numpy as np
 import pytest
+from shared_data import data_file
 
 from bnptree.data import load, load_csv, load_hopkins, load_npz
 
-SHARED = os.path.join(os.path.dirname(__file__), "..", "..", "shared")
-HOPKINS = os.path.join(SHARED, "data", "hopkins155", "arm_truth.mat")
+HOPKINS = data_file("hopkins155", "arm_truth.mat")
 
 
 def test_hopkins_arm_reads_tracks_and_groups():

@@ -1,22 +1,21 @@
 """Optical recordings of people walking, read from ../shared/data/walks: TRC and C3D with
 frame selection, label clean-up, sparse markers and the side view found from the data."""
 
-import os
 import subprocess
 import sys
 import warnings
 
 import numpy as np
 import pytest
+from shared_data import data_file
 
 from bnptree import StickFigureModel, sample
 from bnptree.data import load, load_c3d, load_trc, read_trc
 from bnptree.data.recording import up_axis, view_matrix
 from bnptree.diagnostics import BODY_PARTS, LIMBS, body_parts, label_scores
 
-WALKS = os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", "walks")
-TRC = os.path.join(WALKS, "opensim_markers_walk.trc")
-C3D = os.path.join(WALKS, "cmu_07_01.c3d")
+TRC = data_file("walks", "opensim_markers_walk.trc")
+C3D = data_file("walks", "cmu_07_01.c3d")
 
 
 def test_the_opensim_trc_parses_and_is_seen_from_the_side():
@@ -116,7 +115,7 @@ def test_bnptree_fit_reads_each_walk_with_no_options(path, tmp_path):
 def test_view_none_keeps_3d_like_view_3d():
     from bnptree.data import load_bvh
 
-    bvh = os.path.join(WALKS, "..", "cmu", "35_01.bvh")
+    bvh = data_file("cmu", "35_01.bvh")
     a, b = load_bvh(bvh, view=None), load_bvh(bvh, view="3d")
     assert a.n_dims == 3 and np.array_equal(a.positions, b.positions)
     for path in (TRC, C3D):
