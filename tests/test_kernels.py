@@ -174,6 +174,41 @@ def test_align_rotations_kernel_is_its_oracle(case):
     assert np.abs(a.theta - state.theta).max() > 1e-6  # it did turn something
 
 
+def _fit_cases():
+    """The scan cases, plus the occluded arm with every marker of stick 2 hidden in the first
+    frame and frames 10-14 (filled from the nearest frame) and the branching prior draw with
+    node 5 emptied (a fit from no markers)."""
+    cases = _scan_cases()
+    model, state, data, nodes = cases[1]
+    x = np.array(data.positions)
+    x[np.ix_(np.flatnonzero(state.indicators == 2), [0, 10, 11, 12, 13, 14])] = np.nan
+    cases.append((model, state, bnptree.MarkerData(x), nodes))
+    model, state, data, nodes = cases[3]
+    c = np.where(state.indicators == 5, 4, state.indicators)
+    cases.append((model, state.replace(indicators=c), data, nodes[nodes != 5].tolist() + [5]))
+    return cases
+
+
+@pytest.mark.parametrize("case", range(7))
+def test_rigid_fit_kernel_is_its_oracle(case):
+    from bnptree.models.stick2d.fits import fit_nodes
+
+    model, state, data, nodes = _fit_cases()[case]
+    # re-partition a third of the markers so that the fits move
+    rng = np.random.default_rng(case)
+    c = np.array(state.indicators)
+    pick = rng.random(c.size) < 0.3
+    c[pick] = rng.choice(np.unique(c), pick.sum())
+    state = state.replace(indicators=c)
+    nodes = [k for k in np.atleast_1d(nodes) if k > 0]
+    nodes = sorted(nodes, key=lambda k: bnptree.core.tree.path_to_root(state.parents, k).size)
+    a, b = _both(fit_nodes, model, state, data, nodes)
+    for f in ("theta", "T", "s_yh", "s_x", "s_yv", "s_T"):
+        np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=1e-12, atol=1e-12,
+                                   err_msg=f)
+    assert np.abs(a.theta - state.theta).max() > 1e-3  # the fit moved the sticks
+
+
 # -- the engine's kernels ----------------------------------------------------------------
 @pytest.mark.parametrize("seed", range(3))
 def test_allocation_kernel_is_its_oracle(seed):
@@ -264,10 +299,12 @@ def _dispatchers():
     import bnptree.core.vonmises
     import bnptree.engine.allocation
     import bnptree.engine.moves.indicator_loop
+    import bnptree.models.stick2d.fit_kernels
     import bnptree.models.stick2d.kernels
 
     mods = (bnptree.core.prior, bnptree.core.vonmises, bnptree.engine.allocation,
-            bnptree.engine.moves.indicator_loop, bnptree.models.stick2d.kernels)
+            bnptree.engine.moves.indicator_loop, bnptree.models.stick2d.fit_kernels,
+            bnptree.models.stick2d.kernels)
     return {f"{m.__name__}.{k}": f for m in mods for k, f in vars(m).items()
             if isinstance(f, CPUDispatcher)}
 
@@ -281,6 +318,7 @@ def test_warm_up_compiles_what_a_run_uses(options):
     model.warm_up()
     before = {k: len(f.signatures) for k, f in _dispatchers().items()}
     assert before["bnptree.models.stick2d.kernels.scan_nodes"] >= 1
+    assert before["bnptree.models.stick2d.fit_kernels.fit_nodes_kernel"] >= 1
     data, _ = articulated_arm(seed=0)
     bnptree.sample(model, occlude(data, 0.2), draws=4, tune=2, chains=1, seed=3,
                    progress=False)

@@ -13,6 +13,7 @@ from ...core import backend
 from ...core import tree as _tree
 from ...core.distributions import log_i0
 from .base import joint_means
+from .fit_kernels import fit_nodes_kernel
 from .hyper import rates
 from .kernels import align_nodes
 from .likelihood import observations
@@ -133,13 +134,21 @@ def fit_nodes(model, state, data, nodes) -> StickState:
     markers, given everything else; their other precisions are set to the prior means.
 
     Depends only on the data, the assignments and the other nodes' parameters, so it can
-    build split-merge launch states (docs/model.md section 6).
+    build split-merge launch states (docs/model.md section 6). With the compiled backend it
+    runs as :func:`.fit_kernels.fit_nodes_kernel` (the same arithmetic).
     """
     h, b = model.hyper, rates(model.hyper, state)
     X, M, _ = observations(model, state, data)
     prior_len = 6.0 / np.sqrt(h.a_syh / b.s_yh)
-    changes = {f: np.array(getattr(state, f)) for f in ("theta", "T", "s_yh", "s_x", "s_yv",
-                                                         "s_T")}
+    changes = {f: np.array(getattr(state, f), dtype=float)
+               for f in ("theta", "T", "s_yh", "s_x", "s_yv", "s_T")}
+    if backend.compiled():
+        fit_nodes_kernel(backend.frozen(X), backend.frozen(M),
+                         *backend.ints(state.parents, state.indicators),
+                         *(changes[f] for f in ("theta", "T", "s_yh", "s_x", "s_yv", "s_T")),
+                         *backend.ints(nodes), float(prior_len), float(h.a_sx / b.s_x),
+                         float(h.a_syv / b.s_yv), float(h.a_sT / b.s_T))
+        return state.replace(**changes)
     for k in nodes:
         cur = state.replace(**changes)
         parent_end = joint_means(cur)[state.parents[k]]

@@ -32,6 +32,7 @@ def warm_up(model) -> None:
     drawn, _ = scan.param_scan(model, state, data, nodes, None, rng)
     scan.param_scan(model, state, data, nodes, None, rng, target=drawn)
     fits.align_rotations(model, state, data, nodes)
+    fits.fit_nodes(model, state, data, nodes)  # the rigid fit
     rx = Restriction(nodes=(2, 3), free=np.array([3, 5]), anchors=np.array([2, 4]))
     restricted_scan(model, state, data, rx, rng)  # the allocation kernel
     updates.update_theta(model, state, data, rng)  # the rotations kernel
