@@ -82,3 +82,28 @@ class ReversalAnchorAtNewChild(ChainReversal):
             T[0] = out.T[int(path[-1])].mean(axis=0)
             out = out.replace(T=T)
         return out
+
+
+class _PairsFromTheState:
+    """A pair chooser that looks at the state: j from i's own node half the time."""
+
+    def __init__(self, indicators):
+        self.c = np.asarray(indicators)
+
+    def draw(self, data, n_data, rng):
+        i = int(rng.integers(n_data))
+        same = np.flatnonzero(self.c == self.c[i])
+        same = same[same != i]
+        if same.size and rng.random() < 0.5:
+            return i, int(same[rng.integers(same.size)])
+        others = np.delete(np.arange(n_data), i)
+        return i, int(others[rng.integers(others.size)])
+
+
+class SplitMergePairsFromTheState(SplitMerge):
+    """Split-merge whose pair choice depends on the state (more splits than the ratio
+    allows for): the pair's probability no longer cancels."""
+
+    def propose(self, state, model, data, rng):
+        self.pairs = _PairsFromTheState(state.indicators)
+        return super().propose(state, model, data, rng)

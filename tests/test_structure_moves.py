@@ -9,6 +9,7 @@ from mutants import (
     PaperWeights,
     ReversalAnchorAtNewChild,
     SplitMergeNoChildAssignment,
+    SplitMergePairsFromTheState,
 )
 
 from bnptree import Sequence, StickFigureModel, default_kernel, moves
@@ -40,6 +41,9 @@ CASES = {
     "stick-subtree": (STICK, moves.SubtreeMove(), 5),
     "stick-split-merge": (STICK, moves.SplitMerge(), 5),
     "stick-split-merge-neighbour": (STICK, moves.NeighbourSplitMerge(), 5),
+    # pairs picked by how unlike the data move (bnptree.engine.pairs): any choice that
+    # depends on the data alone cancels from the ratio
+    "stick-split-merge-informed": (STICK, moves.SplitMerge(pairs="informed"), 5),
     "stick-reversal": (STICK, moves.ChainReversal(), 5),
     "stick-default-kernel": (STICK, default_kernel(STICK), 5),
     # the learned scales and anchor (docs/model.md section 8): every move sees the state's
@@ -123,6 +127,15 @@ def test_reuse_that_appends_instead_of_replacing_fails(monkeypatch):
 def test_split_merge_without_the_child_assignment_probability_fails():
     res = shared_geweke_test(GAUSS, SplitMergeNoChildAssignment(), n_markers=6,
                              n_frames=2, **RUN)
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
+
+
+@pytest.mark.slow
+def test_split_merge_whose_pairs_depend_on_the_state_fails():
+    # mutant: j is drawn from i's own node half the time, a choice the ratio does not see
+    res = shared_geweke_test(GAUSS, SplitMergePairsFromTheState(), n_markers=6, n_frames=2,
+                             **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
 

@@ -1,12 +1,13 @@
 """Split-merge moves: Jain & Neal (2007) non-conjugate split-merge on the tree (docs/model.md
 section 6).
 
-Pick data i != j. If they share node k, propose splitting k into a (holding i, keeping k's
-label) and b (holding j): siblings under k's parent, or a chain (a above b, or b above a),
-each of k's child subtrees going to a or b with probability 1/2. If they are in different
-nodes that are siblings or parent and child, propose merging them into one node that takes
-both nodes' children, or (with probability ``shift_probability``) re-partitioning their data
-between them; other pairs are rejected at once (counted under ``.merge_invalid``).
+Pick data i != j (uniformly, or informed by the data: :mod:`bnptree.engine.pairs`). If they
+share node k, propose splitting k into a (holding i, keeping k's label) and b (holding j):
+siblings under k's parent, or a chain (a above b, or b above a), each of k's child subtrees
+going to a or b with probability 1/2. If they are in different nodes that are siblings or
+parent and child, propose merging them into one node that takes both nodes' children, or
+(with probability ``shift_probability``) re-partitioning their data between them; other
+pairs are rejected at once (counted under ``.merge_invalid``).
 
 Launch states, restricted scans and proposal densities are those of
 :mod:`bnptree.engine.restricted`. The acceptance ratio is the exact joint times the ratio of
@@ -25,6 +26,7 @@ import numpy as np
 
 from ...core.checks import check_int
 from ..move import Move, MoveInfo, metropolis_accept
+from ..pairs import UniformPairs, pair_choice
 from ..registry import register
 from ..restricted import (
     LOG_SPLIT_TYPE,
@@ -54,9 +56,14 @@ class SplitMergeBase(Move):
     parts: tuple[str, ...] = ()
     min_data = 2
 
-    def __init__(self, n_scans: int = 3, n_proposals: int = 1):
+    def __init__(self, n_scans: int = 3, n_proposals: int = 1, pairs="uniform"):
         self.n_scans = check_int("n_scans", n_scans, 0)
         self.n_proposals = check_int("n_proposals", n_proposals)
+        self.pairs = pair_choice(pairs)
+
+    def _pairs_repr(self) -> str:
+        """``, pairs=...`` for a repr, empty for the default uniform pairs."""
+        return "" if isinstance(self.pairs, UniformPairs) else f", pairs={self.pairs!r}"
 
     def propose(self, state, model, data, rng):
         """One proposal: ``(part, proposal, log proposal ratio, nodes whose data moved)``,
@@ -102,6 +109,10 @@ class SplitMerge(SplitMergeBase):
         Intermediate restricted scans that build each launch state.
     n_proposals : int
         Proposals per step.
+    pairs : {"uniform", "informed"} or pair chooser
+        How the pair i, j is picked (:mod:`bnptree.engine.pairs`; any choice that depends
+        on the data alone keeps the move exact): uniformly, or informed by how unlike the
+        two data move.
     shift_probability : float
         When i and j are in two nodes that could merge, the probability of proposing
         instead to re-partition the two nodes' data between them (same tree, a launch and
@@ -113,8 +124,9 @@ class SplitMerge(SplitMergeBase):
     acceptances) separately, and ``split-merge.merge_invalid`` for pairs that cannot merge.
     """
 
-    def __init__(self, n_scans: int = 3, n_proposals: int = 1, shift_probability: float = 0.5):
-        super().__init__(n_scans, n_proposals)
+    def __init__(self, n_scans: int = 3, n_proposals: int = 1, shift_probability: float = 0.5,
+                 pairs="uniform"):
+        super().__init__(n_scans, n_proposals, pairs)
         if not 0.0 <= shift_probability < 1.0:
             raise ValueError(f"shift_probability must be in [0, 1), got {shift_probability!r}")
         self.shift_probability = float(shift_probability)
@@ -122,12 +134,12 @@ class SplitMerge(SplitMergeBase):
 
     def __repr__(self) -> str:
         return (f"SplitMerge(n_scans={self.n_scans}, n_proposals={self.n_proposals}, "
-                f"shift_probability={self.shift_probability})")
+                f"shift_probability={self.shift_probability}{self._pairs_repr()})")
 
     parts = ("split", "merge", "shift", "merge_invalid")
 
     def propose(self, state, model, data, rng):
-        i, j = (int(v) for v in rng.choice(state.indicators.size, 2, replace=False))
+        i, j = self.pairs.draw(data, state.indicators.size, rng)
         u, v = int(state.indicators[i]), int(state.indicators[j])
         if u == v:
             return ("split", *self._split(state, model, data, rng, i, j), [u])

@@ -8,7 +8,7 @@ boundaries ([10][13][9] markers) is such a trap, since splitting its middle stic
 the new stick's Occam factor before the neighbour's boundary can move (docs/moves.md).
 This move does both at once.
 
-Pick data i != j uniformly.
+Pick data i != j (uniformly, or informed by the data: :mod:`bnptree.engine.pairs`).
 
 - Same node k: choose a neighbour w of k (its parent unless that is the root, or one of
   its children) uniformly and an anchor l uniformly among w's data. Propose splitting k
@@ -63,6 +63,8 @@ class NeighbourSplitMerge(SplitMergeBase):
         Intermediate restricted scans that build each launch state.
     n_proposals : int
         Proposals per step.
+    pairs : {"uniform", "informed"} or pair chooser
+        How the pair i, j is picked (:mod:`bnptree.engine.pairs`).
 
     The info reports ``split-merge-neighbour.split`` and ``.merge`` (proposals and
     acceptances) and ``.invalid`` for picks that cannot move (different nodes that cannot
@@ -70,13 +72,14 @@ class NeighbourSplitMerge(SplitMergeBase):
     """
 
     def __repr__(self) -> str:
-        return f"NeighbourSplitMerge(n_scans={self.n_scans}, n_proposals={self.n_proposals})"
+        return (f"NeighbourSplitMerge(n_scans={self.n_scans}, n_proposals={self.n_proposals}"
+                f"{self._pairs_repr()})")
 
     parts = ("split", "merge", "invalid")
     min_data = 3
 
     def propose(self, state, model, data, rng):
-        i, j = (int(v) for v in rng.choice(state.indicators.size, 2, replace=False))
+        i, j = self.pairs.draw(data, state.indicators.size, rng)
         c, p = state.indicators, state.parents
         u, v = int(c[i]), int(c[j])
         top = u if u == v else pair_top(p, u, v)
