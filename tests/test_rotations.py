@@ -17,6 +17,18 @@ def test_round_trip():
     np.testing.assert_allclose(rotvec_to_matrix(v), R, atol=1e-12)
 
 
+@pytest.mark.parametrize("length", [0.0, 1e-9, 5e-5, 1e-4, 2e-4, 1e-2, 1.0, 3.1])
+def test_rodrigues_kernel_is_scipys_rotation(length):
+    # the compiled Rodrigues formula against scipy's quaternion route, on both sides of
+    # the series' threshold (t = 1e-4)
+    rng = np.random.default_rng(int(length * 1e4) % 97)
+    v = rng.normal(size=(300, 3))
+    v *= length / np.linalg.norm(v, axis=1, keepdims=True)
+    want = Rotation.from_rotvec(v).as_matrix()
+    np.testing.assert_allclose(rotvec_to_matrix(v), want, rtol=0, atol=2e-15)
+    assert rotvec_to_matrix(v.reshape(3, 100, 3)).shape == (3, 100, 3, 3)
+
+
 def ball_expectations(log_density, n=400_000, seed=2):
     """E[h(v)] under exp(log_density) on the ball, by uniform points in it, for
     h = 1, |v|^2, v_x^2, [|v| < 1]."""

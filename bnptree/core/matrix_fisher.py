@@ -179,6 +179,29 @@ def _pair_table(k1: float, k2: float):
     return None
 
 
+@njit(cache=True)
+def _pair_series(cos_w, k1, k2, lo, hi, coef):
+    """The Chebyshev series of :func:`pair_log_normaliser` at each of ``cos_w`` (flat),
+    by numpy's ``chebval`` recurrence (Clenshaw), operation for operation."""
+    out = np.empty(cos_w.size)
+    n = coef.size
+    for m in range(cos_w.size):
+        cw = min(max(cos_w[m], -1.0), 1.0)
+        r = math.sqrt(max(k1 * k1 + k2 * k2 + 2.0 * k1 * k2 * cw, 0.0))
+        x = min(max((2.0 * r - lo - hi) / (hi - lo), -1.0), 1.0)
+        if n == 2:
+            c0, c1 = coef[0], coef[1]
+        else:
+            x2 = 2.0 * x
+            c0, c1 = coef[n - 2], coef[n - 1]
+            for i in range(3, n + 1):
+                tmp = c0
+                c0 = coef[n - i] - c1
+                c1 = tmp + c1 * x2
+        out[m] = c0 + c1 * x
+    return out
+
+
 def pair_log_normaliser(k1: float, k2: float, cos_w) -> np.ndarray:
     """:func:`mf_log_normaliser_pair` for an array of ``cos_w``, through a Chebyshev
     interpolant in r built once per (k1, k2) from the quadrature and checked against it to
@@ -195,10 +218,8 @@ def pair_log_normaliser(k1: float, k2: float, cos_w) -> np.ndarray:
     lo, hi, coef = table
     if coef.size == 1:
         return np.full(cw.shape, coef[0])
-    from numpy.polynomial import chebyshev
-
-    r = np.sqrt(np.maximum(key[0] ** 2 + key[1] ** 2 + 2.0 * key[0] * key[1] * cw, 0.0))
-    return chebyshev.chebval(np.clip((2.0 * r - lo - hi) / (hi - lo), -1.0, 1.0), coef)
+    return _pair_series(np.ascontiguousarray(cw.ravel()), key[0], key[1], float(lo),
+                        float(hi), coef).reshape(cw.shape)
 
 
 @njit(cache=True)

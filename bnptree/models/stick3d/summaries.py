@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ...core import tree as _tree
@@ -107,7 +109,7 @@ def from_vector(model, state, vector) -> tuple:
     arrays = {f: np.array(getattr(state, f), dtype=float) for f, _, _ in fields}
     shapes = [arrays[f][idx].shape[:-2] + (3,) if tr == "rotation" else arrays[f][idx].shape
               for f, idx, tr in fields]
-    sizes = [int(np.prod(s)) for s in shapes]
+    sizes = [math.prod(s) for s in shapes]
     if vector.shape != (sum(sizes),):
         raise ValueError(f"vector has {vector.size} entries, the state needs {sum(sizes)}")
     pos, logjac = 0, 0.0
