@@ -63,9 +63,17 @@ def test_warm_up_compiles_what_a_run_uses():
     from bnptree.models.stick3d import kernels
 
     assert isinstance(MODEL, Compiled)
+    from bnptree.core import matrix_fisher
+
     MODEL.warm_up()
-    before = {name: len(getattr(kernels, name).signatures) for name in kernels.__all__}
+
+    def signatures():
+        out = {name: len(getattr(kernels, name).signatures) for name in kernels.__all__}
+        out["pair series"] = len(matrix_fisher._pair_series.signatures)
+        return out
+
+    before = signatures()
+    assert before["pair series"] >= 1  # the log joint's pairs of rotations
     state, data = MODEL.sample_prior(8, 4, np.random.default_rng(8))
     bnptree.sample(MODEL, data, draws=2, tune=2, chains=1, seed=3, progress=False)
-    after = {name: len(getattr(kernels, name).signatures) for name in kernels.__all__}
-    assert after == before
+    assert signatures() == before
