@@ -11,8 +11,10 @@ example (hierarchical clustering with a learned number of clusters and their hie
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
+from scipy.special import gammaln
 
 from ...core import tree as _tree
 from ...core.distributions import LOG_2PI, gamma_logpdf
@@ -26,6 +28,14 @@ from .data import PointData
 from .state import GaussianHyperparameters, GaussianTreeState
 
 __all__ = ["GaussianTreeModel"]
+
+
+def _gamma_logpdf(x: float, shape: float, rate: float) -> float:
+    """:func:`~bnptree.core.distributions.gamma_logpdf` for one x > 0 (scalar arithmetic)."""
+    if x <= 0.0:
+        return -math.inf
+    return (shape * math.log(rate) - float(gammaln(shape)) + (shape - 1.0) * math.log(x)
+            - rate * x)
 
 
 class GaussianTreeModel:
@@ -203,34 +213,37 @@ class GaussianTreeModel:
         """Conjugate draws of mean, s and t for ``nodes`` in order, with their log density
         (or the density of moving to ``target``'s values)."""
         h = self.hyper
-        D = state.mean.shape[1]
+        x = data.positions
+        D = x.shape[1]
+        p, c = state.parents, state.indicators
+        mean, s, t = np.array(state.mean), np.array(state.s), np.array(state.t)
         logq = 0.0
         for k in nodes:
             k = int(k)
-            m, prec = self.mean_conditional(state, data, [k])
+            members = np.flatnonzero(c == k)
+            kids = np.flatnonzero(p == k)
+            # mu_k | rest (as :meth:`mean_conditional`, for one node)
+            rho = p[k]
+            tp = t[rho]
+            prec = tp + members.size * s[k] + kids.size * t[k]
+            m = (tp * mean[rho] + s[k] * x[members].sum(axis=0)
+                 + t[k] * mean[kids].sum(axis=0)) / prec
             mu = (target.mean[k] if target is not None
-                  else m[0] + rng.standard_normal(D) / np.sqrt(prec[0]))
-            logq += float(0.5 * D * (np.log(prec[0]) - LOG_2PI)
-                          - 0.5 * prec[0] * np.sum((mu - m[0]) ** 2))
-            mean = np.array(state.mean)
+                  else m + rng.standard_normal(D) / math.sqrt(prec))
+            d = mu - m
+            logq += 0.5 * D * (math.log(prec) - LOG_2PI) - 0.5 * prec * float(d @ d)
             mean[k] = mu
-            state = state.replace(mean=mean)
-            members = state.indicators == k
-            sq = np.sum((data.positions[members] - mu) ** 2)
-            shape, rate = h.a_s + 0.5 * D * members.sum(), h.b_s + 0.5 * sq
+            r = x[members] - mu
+            shape, rate = h.a_s + 0.5 * D * members.size, h.b_s + 0.5 * float(np.sum(r * r))
             v = target.s[k] if target is not None else rng.gamma(shape, 1.0 / rate)
-            logq += float(gamma_logpdf(v, shape, rate))
-            s = np.array(state.s)
+            logq += _gamma_logpdf(float(v), shape, rate)
             s[k] = v
-            kids = np.flatnonzero(state.parents == k)
-            sq = np.sum((state.mean[kids] - mu) ** 2)
-            shape, rate = h.a_t + 0.5 * D * kids.size, h.b_t + 0.5 * sq
+            r = mean[kids] - mu
+            shape, rate = h.a_t + 0.5 * D * kids.size, h.b_t + 0.5 * float(np.sum(r * r))
             v = target.t[k] if target is not None else rng.gamma(shape, 1.0 / rate)
-            logq += float(gamma_logpdf(v, shape, rate))
-            t = np.array(state.t)
+            logq += _gamma_logpdf(float(v), shape, rate)
             t[k] = v
-            state = state.replace(s=s, t=t)
-        return state, logq
+        return state.replace(mean=mean, s=s, t=t), float(logq)
 
     def fit_nodes(self, state, data, nodes):
         """Means at the members' average (the parent's mean if none), precisions at the
