@@ -50,20 +50,23 @@ def _fit_geometry(X, M, members, parent_end, prior_len, theta_k, T_k):
         if w_sum > 0:
             ok[f] = True
             mean[f, 0], mean[f, 1] = m1 / w_sum, m2 / w_sum
-    # frames with no observed member: the nearest frame that has one (the earlier on ties)
-    if not ok.all():
-        if not ok.any():
-            mean[:] = 0.0
-        else:
-            filled = mean.copy()
+    # frames with no observed member: the nearest frame that has one (the earlier on ties);
+    # no frame observed: the origin (plain loops: they compile in a fraction of the time)
+    n_ok = 0
+    for f in range(F):
+        n_ok += ok[f]
+    if n_ok < F:
+        filled = np.zeros((F, 2))
+        if n_ok > 0:
             for f in range(F):
+                best, best_d = f, 0
                 if not ok[f]:
                     best, best_d = -1, F + 1
                     for g in range(F):
                         if ok[g] and abs(f - g) < best_d:
                             best, best_d = g, abs(f - g)
-                    filled[f] = mean[best]
-            mean = filled
+                filled[f, 0], filled[f, 1] = mean[best, 0], mean[best, 1]
+        mean = filled
     tiny_var = 1e-12 * prior_len * prior_len
     ang = np.empty(F)
     e = np.empty((F, 2))
@@ -122,7 +125,15 @@ def fit_nodes_kernel(X, M, parents, indicators, theta, T, s_yh, s_x, s_yv, s_T, 
         for f in range(F):
             parent_end[f, 0] = T[p, f, 0] + length * math.cos(theta[p, f])
             parent_end[f, 1] = T[p, f, 1] + length * math.sin(theta[p, f])
-        members = np.flatnonzero(indicators == node)
+        n = 0
+        for i in range(indicators.size):
+            n += indicators[i] == node
+        members = np.empty(n, dtype=np.int64)
+        n = 0
+        for i in range(indicators.size):
+            if indicators[i] == node:
+                members[n] = i
+                n += 1
         s_yh[node] = _fit_geometry(X, M, members, parent_end, prior_len, theta[node],
                                    T[node])
         s_x[node] = s_x_mean
