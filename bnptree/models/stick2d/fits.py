@@ -15,7 +15,7 @@ from ...core.distributions import log_i0
 from .base import joint_means
 from .fit_kernels import fit_nodes_kernel
 from .hyper import rates
-from .kernels import align_nodes
+from .kernels import COARSE, align_nodes
 from .likelihood import observations
 from .scan import theta_prior_terms_node, theta_T_marginal_terms, y_conditional_node
 from .state import StickState, rotate, rotate_t, stick_lengths
@@ -171,8 +171,9 @@ def align_rotations(model, state, data, nodes, half_width: float = 0.5,
     (y about the stick's axis, theta about the parent's angle) pin d. The restricted scans
     move along it only slowly (theta given y, then y given theta), so a launch can be off
     by a tenth of a radian or more, which costs tens of nats in the reverse density. For
-    each node this takes y at its conditional mean, and over d on a grid of ``n_grid``
-    points in [-half_width, half_width] scores the y prior of R(-d) y plus, for each frame,
+    each node this takes y at its conditional mean, and over turns d of a grid of ``n_grid``
+    points in [-half_width, half_width] (every ``COARSE``-th point, then those within one
+    coarse step of the best of them) scores the y prior of R(-d) y plus, for each frame,
     the log normaliser of theta's von Mises with T integrated out (the scan's theta
     proposal, :func:`~bnptree.models.stick_updates.theta_T_marginal_terms`, affine in y, so
     three evaluations give the whole grid); it sets theta to that von Mises' mean at the
@@ -192,30 +193,44 @@ def align_rotations(model, state, data, nodes, half_width: float = 0.5,
                     state.y, *backend.ints(nodes),
                     float(h.kappa_rho), float(h.kappa_nd), d)
         return state
-    cos, sin = np.cos(d)[:, None], np.sin(d)[:, None]
     for k in nodes:
         k = int(k)
         members = np.flatnonzero(state.indicators == k)
         if members.size == 0:
             continue
         y0 = y_conditional_node(X, M, Fi, state, k, members)[0]
-        y1 = cos * y0[:, 0] + sin * y0[:, 1]  # R(-d) y for every d: (n_grid, n)
-        y2 = cos * y0[:, 1] - sin * y0[:, 0]
         # theta's (a, b) are affine in y, and R(-d) y = cos d y + sin d (y2, -y1): their
-        # values at y, at (y2, -y1) and at 0 give them on the whole grid in O(n F)
+        # values at y, at (y2, -y1) and at 0 give them at any turn in O(F)
         basis = np.stack([y0, np.stack([y0[:, 1], -y0[:, 0]], 1), np.zeros_like(y0)])
         (ay, ap, a0), (by, bp, b0) = theta_T_marginal_terms(model, state, data, k, ys=basis)
         kids = np.flatnonzero(state.parents == k)
         a1, b1 = theta_prior_terms_node(model, state.theta, state.parents, k, kids)
-        a = a0 + a1 + cos * (ay - a0) + sin * (ap - a0)  # (n_grid, F)
-        b = b0 + b1 + cos * (by - b0) + sin * (bp - b0)
         half = 3.0 / np.sqrt(state.s_yh[k])
-        score = (np.sum(log_i0(np.hypot(a, b)), axis=1)
-                 - 0.5 * state.s_yh[k] * np.sum((y1 - half) ** 2, axis=1)
-                 - 0.5 * state.s_yv[k] * np.sum(y2**2, axis=1))
-        g = int(np.argmax(score))
-        state.theta[k] = np.arctan2(b[g], a[g])
-        state.y[members] = np.stack([y1[g], y2[g]], 1)
+
+        def at(g, a0=a0, a1=a1, ay=ay, ap=ap, b0=b0, b1=b1, by=by, bp=bp, y0=y0):
+            """theta's (a, b) (n, F) and y turned, (y1, y2) (n, n_members), at grid rows g."""
+            cos, sin = np.cos(d[g])[:, None], np.sin(d[g])[:, None]
+            return (a0 + a1 + cos * (ay - a0) + sin * (ap - a0),
+                    b0 + b1 + cos * (by - b0) + sin * (bp - b0),
+                    cos * y0[:, 0] + sin * y0[:, 1], cos * y0[:, 1] - sin * y0[:, 0])
+
+        def score(g, k=k, half=half):
+            a, b, y1, y2 = at(g)
+            return (np.sum(log_i0(np.hypot(a, b)), axis=1)
+                    - 0.5 * state.s_yh[k] * np.sum((y1 - half) ** 2, axis=1)
+                    - 0.5 * state.s_yv[k] * np.sum(y2**2, axis=1))
+
+        # every COARSE-th turn, then the turns around the best of them; the best of those,
+        # the first on ties (the whole grid's argmax where the score is unimodal on the
+        # coarse grid's scale)
+        coarse = np.union1d(np.arange(0, n_grid, COARSE), [n_grid - 1])
+        gc = int(coarse[np.argmax(score(coarse))])
+        rows = np.union1d(coarse, np.arange(max(gc - COARSE + 1, 0),
+                                            min(gc + COARSE, n_grid)))
+        g = int(rows[np.argmax(score(rows))])
+        a, b, y1, y2 = at(np.array([g]))
+        state.theta[k] = np.arctan2(b[0], a[0])
+        state.y[members] = np.stack([y1[0], y2[0]], 1)
     return state
 
 

@@ -439,6 +439,27 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
     return logq
 
 
+COARSE = 4  # the launch alignment's coarse grid: every 4th point of its turns
+
+
+@njit(cache=True)
+def _align_score(d, a_terms, b_terms, a1, b1, y0, n, F, half, s_yh, s_yv):
+    """The launch alignment's score of the turn d (:func:`align_nodes`)."""
+    c, s = math.cos(d), math.sin(d)
+    score = 0.0
+    for f in range(F):
+        aa = a_terms[2, f] + a1[f] + c * (a_terms[0, f] - a_terms[2, f]) + s * (
+            a_terms[1, f] - a_terms[2, f])
+        bb = b_terms[2, f] + b1[f] + c * (b_terms[0, f] - b_terms[2, f]) + s * (
+            b_terms[1, f] - b_terms[2, f])
+        score += log_i0_1(math.hypot(aa, bb))
+    for j in range(n):
+        y1 = c * y0[j, 0] + s * y0[j, 1]
+        y2 = c * y0[j, 1] - s * y0[j, 0]
+        score -= 0.5 * s_yh * (y1 - half) ** 2 + 0.5 * s_yv * y2 * y2
+    return score
+
+
 @njit(cache=True)
 def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y, nodes,
                 kappa_rho, kappa_nd, d):
@@ -478,24 +499,28 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
             a1[f], b1[f] = _prior_terms(theta, node, f, rho, kids, kids.size, kappa_rho,
                                         kappa_nd)
         half = 3.0 / math.sqrt(s_yh[node])
-        best = -math.inf
-        g_best = 0
+        # every COARSE-th grid point, then the points around the best of them; the best of
+        # those evaluated, the first on ties (the grid's argmax where the score is unimodal
+        # on the coarse grid's scale)
+        scores = np.full(G, -math.inf)
+        done = np.zeros(G, dtype=np.bool_)
+        g_coarse, best = 0, -math.inf
         for g in range(G):
-            c, s = math.cos(d[g]), math.sin(d[g])
-            score = 0.0
-            for f in range(F):
-                aa = a_terms[2, f] + a1[f] + c * (a_terms[0, f] - a_terms[2, f]) + s * (
-                    a_terms[1, f] - a_terms[2, f])
-                bb = b_terms[2, f] + b1[f] + c * (b_terms[0, f] - b_terms[2, f]) + s * (
-                    b_terms[1, f] - b_terms[2, f])
-                score += log_i0_1(math.hypot(aa, bb))
-            for j in range(n):
-                y1 = c * y0[j, 0] + s * y0[j, 1]
-                y2 = c * y0[j, 1] - s * y0[j, 0]
-                score -= 0.5 * s_yh[node] * (y1 - half) ** 2 + 0.5 * s_yv[node] * y2 * y2
-            if score > best:
-                best = score
-                g_best = g
+            if g % COARSE == 0 or g == G - 1:
+                scores[g] = _align_score(d[g], a_terms, b_terms, a1, b1, y0, n, F, half,
+                                         s_yh[node], s_yv[node])
+                done[g] = True
+                if scores[g] > best:
+                    best, g_coarse = scores[g], g
+        for g in range(max(g_coarse - COARSE + 1, 0), min(g_coarse + COARSE, G)):
+            if not done[g]:
+                scores[g] = _align_score(d[g], a_terms, b_terms, a1, b1, y0, n, F, half,
+                                         s_yh[node], s_yv[node])
+                done[g] = True
+        best, g_best = -math.inf, 0
+        for g in range(G):
+            if done[g] and scores[g] > best:
+                best, g_best = scores[g], g
         c, s = math.cos(d[g_best]), math.sin(d[g_best])
         for f in range(F):
             aa = a_terms[2, f] + a1[f] + c * (a_terms[0, f] - a_terms[2, f]) + s * (
