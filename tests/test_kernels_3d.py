@@ -63,13 +63,14 @@ def test_warm_up_compiles_what_a_run_uses():
     from bnptree.models.stick3d import kernels
 
     assert isinstance(MODEL, Compiled)
-    from bnptree.core import matrix_fisher
+    from bnptree.core import matrix_fisher, vonmises
 
     MODEL.warm_up()
 
     def signatures():
         out = {name: len(getattr(kernels, name).signatures) for name in kernels.__all__}
         out["pair series"] = len(matrix_fisher._pair_series.signatures)
+        out["roll draw"] = len(vonmises.vonmises_one.signatures)
         return out
 
     before = signatures()

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["vonmises_draw", "vonmises_fill", "vonmises_sample", "wrap"]
+__all__ = ["vonmises_draw", "vonmises_fill", "vonmises_one", "vonmises_sample", "wrap"]
 
 
 @njit(cache=True)
@@ -55,6 +55,13 @@ def wrap(v):
     """An angle mapped to [-pi, pi)."""
     v = v + math.pi
     return v - 2.0 * math.pi * math.floor(v / (2.0 * math.pi)) - math.pi
+
+
+@njit(cache=True)
+def vonmises_one(rng, mu, kappa):
+    """One draw from vM(mu, kappa) wrapped to [-pi, pi): :func:`vonmises_sample` of scalars
+    (the same draw) without its array handling."""
+    return wrap(vonmises_draw(rng, kappa) + mu)
 
 
 @njit(cache=True)

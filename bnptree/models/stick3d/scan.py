@@ -12,8 +12,10 @@ import math
 import numpy as np
 
 from ...core import backend
-from ...core.distributions import gamma_logpdf, normal_logpdf, vonmises_logpdf, vonmises_sample
+from ...core.distributions import gamma_logpdf, normal_logpdf
 from ...core.matrix_fisher import mf_draw, mf_log_normaliser
+from ...core.special import vonmises_logpdf1
+from ...core.vonmises import vonmises_one
 from ..stick2d.conditionals import s_yh_laplace
 from ..stick2d.hyper import rates
 from ..stick2d.scan import mvn_draw_logpdf, mvn_draw_logpdf_lowrank
@@ -100,18 +102,18 @@ class _Roll:
         """Roll the launch (in place) by psi drawn from q (forward) or from h given the
         target (reverse); returns log q(psi)."""
         if target is None:
-            psi = float(vonmises_sample(self.mu, self.k_q, rng))
+            psi = vonmises_one(rng, self.mu, self.k_q)
         else:
-            psi = float(vonmises_sample(psi_of(state.R[node], target.R[node]), self.k_h, rng))
+            psi = vonmises_one(rng, psi_of(state.R[node], target.R[node]), self.k_h)
         self.psi = psi
         Q = roll_about_x(psi)
         state.R[node] = state.R[node] @ Q
         state.y[members] = state.y[members] @ Q
-        return float(vonmises_logpdf(psi, self.mu, self.k_q))
+        return vonmises_logpdf1(psi, self.mu, self.k_q)
 
     def log_h(self, rho: float) -> float:
         """log h(psi | R) for the stick's final roll ``rho`` relative to the launch."""
-        return float(vonmises_logpdf(self.psi, rho, self.k_h))
+        return vonmises_logpdf1(self.psi, rho, self.k_h)
 
 
 def param_scan(model, state, data, nodes, markers, rng, *, target=None):
