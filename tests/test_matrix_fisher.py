@@ -211,3 +211,22 @@ def test_pair_normaliser_interpolant_is_the_quadrature(k1, k2):
         assert _PAIR_TABLES[(k1, k2)] is not None
     if k1 >= 1e4:
         assert _PAIR_TABLES[(k1, k2)] is None
+
+
+@pytest.mark.parametrize("k1, k2", [(1.0, 1.0), (0.5, 7.0), (3.0, 0.7)])
+def test_pair_series_kernel_is_numpys_chebval(k1, k2):
+    # the compiled Clenshaw recurrence against its oracle, numpy's chebval, bit for bit
+    from numpy.polynomial import chebyshev
+
+    from bnptree.core.matrix_fisher import _PAIR_TABLES, _pair_series, pair_log_normaliser
+
+    cw = np.random.default_rng(1).uniform(-1.2, 1.2, 400)  # (clipped to [-1, 1])
+    got = pair_log_normaliser(k1, k2, cw)
+    lo, hi, coef = _PAIR_TABLES[(k1, k2)]
+    r = np.sqrt(np.maximum(k1**2 + k2**2 + 2 * k1 * k2 * np.clip(cw, -1, 1), 0.0))
+    want = chebyshev.chebval(np.clip((2 * r - lo - hi) / (hi - lo), -1, 1), coef)
+    np.testing.assert_array_equal(got, want)
+    # two coefficients take the recurrence's short form
+    np.testing.assert_array_equal(_pair_series(cw, k1, k2, lo, hi, coef[:2]),
+                                  chebyshev.chebval(np.clip((2 * r - lo - hi) / (hi - lo),
+                                                            -1, 1), coef[:2]))

@@ -69,7 +69,7 @@ def vonmises_fill(rng, mu, kappa, out):
     """``out[n] = `` a draw from vM(mu[n], kappa[n]) wrapped to [-pi, pi), in index order
     (all three arrays flat and of one size)."""
     for n in range(out.size):
-        out[n] = wrap(vonmises_draw(rng, kappa[n]) + mu[n])
+        out[n] = vonmises_one(rng, mu[n], kappa[n])
 
 
 def vonmises_sample(mu, kappa, rng, size=None) -> np.ndarray:

@@ -82,8 +82,6 @@ def dissimilarity(data) -> np.ndarray:
 class UniformPairs:
     """i != j uniformly (one ``Generator.choice`` draw without replacement)."""
 
-    name = "uniform"
-
     def draw(self, data, n_data: int, rng) -> tuple[int, int]:
         i, j = rng.choice(n_data, 2, replace=False)
         return int(i), int(j)
@@ -104,8 +102,6 @@ class InformedPairs:
     uniform, unlike, like : float
         The mixture weights (non-negative, summing to a positive number; normalised).
     """
-
-    name = "informed"
 
     def __init__(self, uniform: float = 1.0 / 3.0, unlike: float = 1.0 / 3.0,
                  like: float = 1.0 / 3.0):

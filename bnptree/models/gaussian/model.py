@@ -14,11 +14,11 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy.special import gammaln
 
 from ...core import tree as _tree
 from ...core.distributions import LOG_2PI, gamma_logpdf
 from ...core.prior import TreePrior
+from ...core.special import gamma_logpdf1
 from ...engine.blocks import Block
 from ...engine.kernel import Sequence
 from ...engine.moves import Conjugate, Growth
@@ -28,14 +28,6 @@ from .data import PointData
 from .state import GaussianHyperparameters, GaussianTreeState
 
 __all__ = ["GaussianTreeModel"]
-
-
-def _gamma_logpdf(x: float, shape: float, rate: float) -> float:
-    """:func:`~bnptree.core.distributions.gamma_logpdf` for one x > 0 (scalar arithmetic)."""
-    if x <= 0.0:
-        return -math.inf
-    return (shape * math.log(rate) - float(gammaln(shape)) + (shape - 1.0) * math.log(x)
-            - rate * x)
 
 
 class GaussianTreeModel:
@@ -236,12 +228,12 @@ class GaussianTreeModel:
             r = x[members] - mu
             shape, rate = h.a_s + 0.5 * D * members.size, h.b_s + 0.5 * float(np.sum(r * r))
             v = target.s[k] if target is not None else rng.gamma(shape, 1.0 / rate)
-            logq += _gamma_logpdf(float(v), shape, rate)
+            logq += gamma_logpdf1(float(v), shape, rate)
             s[k] = v
             r = mean[kids] - mu
             shape, rate = h.a_t + 0.5 * D * kids.size, h.b_t + 0.5 * float(np.sum(r * r))
             v = target.t[k] if target is not None else rng.gamma(shape, 1.0 / rate)
-            logq += _gamma_logpdf(float(v), shape, rate)
+            logq += gamma_logpdf1(float(v), shape, rate)
             t[k] = v
         return state.replace(mean=mean, s=s, t=t), float(logq)
 
