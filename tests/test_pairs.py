@@ -86,7 +86,7 @@ def test_informed_draws_follow_the_probabilities():
     assert stats.chi2.sf(chi2_w, dof) < 1e-6
 
 
-def test_uniform_pairs_draw_what_the_moves_drew_before_there_was_a_choice():
+def test_uniform_pairs_are_one_choice_without_replacement():
     a, b = np.random.default_rng(4), np.random.default_rng(4)
     for _ in range(50):
         assert UniformPairs().draw(None, 9, a) == tuple(int(v) for v in
