@@ -106,9 +106,14 @@ def test_3d_anchor_without_the_frame_count_fails():
 @pytest.mark.slow
 def test_3d_split_merge_without_the_auxiliary_rolls_density_fails(monkeypatch):
     """Mutant: the scan's auxiliary roll (docs/model.md section 10) with its h term left
-    out of the log density (each proposed node's log q(psi) kept)."""
+    out of the log density (each proposed node's log q(psi) kept), planted in the scan's
+    numpy body: the oracle that the compiled scan matches draw for draw
+    (tests/test_kernels_3d.py), run here in its place."""
+    import types
+
     from bnptree.models.stick3d import scan
 
+    monkeypatch.setattr(scan, "backend", types.SimpleNamespace(compiled=lambda: False))
     monkeypatch.setattr(scan._Roll, "log_h", lambda self, rho: 0.0)
     res = shared_geweke_test(STICK, moves.SplitMerge(), n_markers=5, n_frames=2, seed=3,
                              **dict(RUN, n_steps=10))

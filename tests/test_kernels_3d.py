@@ -34,11 +34,27 @@ def test_rotation_chain_kernel_matches_numpy():
     np.testing.assert_allclose(out["numba"], out["numpy"], atol=1e-12)
 
 
-def test_scan_kernel_matches_numpy():
+def _scan_cases():
+    """(state, data, nodes): a prior draw, the same with gaps, a short recording where
+    sticks hold more markers than frames (the dense T draw), and a reversed node order."""
+    rng = np.random.default_rng(6)
+    state, data = MODEL.sample_prior(7, 5, rng)
+    mask = rng.random((7, 5)) > 0.3
+    mask[:, 0] = True
+    gappy, gappy_data = MODEL.sample_prior(7, 5, rng, tree=(state.parents, state.indicators),
+                                           mask=mask)
+    tree = (np.array([-1, 0, 1, 0]), np.repeat([1, 2, 3], 3))
+    short, short_data = MODEL.sample_prior(9, 2, rng, tree=tree)
+    nodes = np.arange(1, state.parents.size)
+    return [(state, data, nodes), (gappy, gappy_data, nodes),
+            (short, short_data, np.array([3, 1, 2])), (state, data, nodes[::-1])]
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_scan_kernel_matches_numpy(case):
     from bnptree.models.stick3d import scan
 
-    state, data = MODEL.sample_prior(7, 5, np.random.default_rng(6))
-    nodes = np.arange(1, state.parents.size)
+    state, data, nodes = _scan_cases()[case]
     out = {}
     for name in ("numba", "numpy"):
         with backend.use(name):
@@ -50,17 +66,18 @@ def test_scan_kernel_matches_numpy():
             for f in ("R", "T", "s_x", "s_yh", "s_yv", "s_T"):
                 np.testing.assert_allclose(getattr(moved, f), getattr(drawn, f), atol=1e-12)
     (a, la, ta), (b, lb, tb) = out["numba"], out["numpy"]
-    for f in ("R", "T", "s_x", "s_yh", "s_yv", "s_T"):
-        np.testing.assert_allclose(getattr(a, f), getattr(b, f), atol=1e-10)
+    for f in ("R", "T", "s_x", "s_yh", "s_yv", "s_T", "y"):
+        np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=1e-9, atol=1e-10)
     assert la == pytest.approx(lb, abs=1e-8) and ta == pytest.approx(tb, abs=1e-8)
     assert np.isfinite(la) and np.isfinite(ta)
+    assert not np.allclose(a.T[nodes], state.T[nodes])  # the scan moved what it scans
 
 
 def test_warm_up_compiles_what_a_run_uses():
     """After the 3-D model's warm-up a short run compiles no new kernel variant."""
     import bnptree
     from bnptree.engine.protocols import Compiled
-    from bnptree.models.stick3d import kernels
+    from bnptree.models.stick3d import kernels, scan_kernels
 
     assert isinstance(MODEL, Compiled)
     from bnptree.core import matrix_fisher, vonmises
@@ -69,6 +86,7 @@ def test_warm_up_compiles_what_a_run_uses():
 
     def signatures():
         out = {name: len(getattr(kernels, name).signatures) for name in kernels.__all__}
+        out["scan"] = len(scan_kernels.scan_nodes.signatures)
         out["pair series"] = len(matrix_fisher._pair_series.signatures)
         out["roll draw"] = len(vonmises.vonmises_one.signatures)
         return out

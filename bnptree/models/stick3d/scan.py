@@ -26,8 +26,8 @@ from .conditionals import (
     s_T_conditional,
 )
 from .fits import roll_about_x
-from .kernels import scan_rotations
 from .likelihood import observations, y_conditional
+from .scan_kernels import scan_nodes
 from .state import directions
 
 __all__ = ["param_scan"]
@@ -43,14 +43,8 @@ def _y_node(X, M, Fi, state, node, members):
 
 def _rotations(model, state, A0, node, rng, target) -> float:
     """The rotations of ``node`` (in place on ``state.R``), even then odd frames, from
-    MF(prior terms + A0) with their log density (the compiled backend runs
-    :func:`.kernels.scan_rotations`, the same draws)."""
-    h = model.hyper
-    if backend.compiled():
-        R_target = state.R[node] if target is None else target.R[node]
-        return float(scan_rotations(state.R, np.ascontiguousarray(A0), *backend.ints(
-            state.parents), int(node), float(h.kappa_rho), float(h.kappa_nd),
-            backend.generator(rng), target is not None, np.ascontiguousarray(R_target)))
+    MF(prior terms + A0) with their log density (the oracle of
+    :func:`.kernels.scan_rotations`)."""
     logq = 0.0
     F = state.R.shape[1]
     for fpar in (0, 1):
@@ -122,9 +116,26 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
     :class:`_Roll`); with ``target`` the scan moves to the target's values, drawing only
     the auxiliary roll, and returns their density. ``markers`` is unused (y is integrated
     out in the split-merge acceptance ratio)."""
-    h = model.hyper
     state = state.replace(**{f: np.array(getattr(state, f), dtype=float) for f in _SCANNED})
     X, M, Fi = observations(model, state, data)
+    if backend.compiled():
+        h, r = model.hyper, rates(model.hyper, state)
+        t = state if target is None else target
+        logq = scan_nodes(
+            backend.frozen(X), backend.frozen(M), backend.frozen(Fi),
+            *backend.ints(state.parents, state.indicators), state.R, state.T, state.s_x,
+            state.s_yh, state.s_yv, state.s_T, state.y, *backend.ints(nodes), h.kappa_rho,
+            h.kappa_nd, h.a_sx, h.a_syh, h.a_syv, h.a_sT, h.a_0T, r.s_x, r.s_yh, r.s_yv,
+            r.s_T, r.root_T, backend.generator(rng), target is not None,
+            *backend.fields(t, ("R", "T", "s_x", "s_yh", "s_yv", "s_T")))
+        return state, float(logq)
+    return state, _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target)
+
+
+def _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target) -> float:
+    """The numpy body of :func:`param_scan` (the oracle of :func:`.scan_kernels.scan_nodes`),
+    changing ``state``'s working arrays in place; returns log q."""
+    h = model.hyper
     r = rates(h, state)
     F = state.T.shape[1]
     logq = 0.0
@@ -178,4 +189,4 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
                                                                   1.0 / rate_T[node])
         logq += float(gamma_logpdf(v, shape_T[node], rate_T[node]))
         state.s_T[node] = v
-    return state, logq
+    return logq
