@@ -399,3 +399,32 @@ def test_indicator_loop_kernel_is_its_python_loop(start, refresh, monkeypatch):
     assert n_fast < len(visits)  # and the compiled loop did visit data
     if start == "truth":
         assert n_fast == 0  # no birth or death: the whole sweep in the kernel
+
+
+@pytest.mark.parametrize("n_cols", [2, 5])
+def test_gaussian_draw_kernels_are_their_oracles(n_cols):
+    """core/mvn_kernels.py against the LAPACK draws of the 2-D scan: the same draws from the
+    same seed, the same log densities, dense and low-rank, drawn and at a given value."""
+    from bnptree.core.mvn_kernels import mvn_draw, mvn_draw_lowrank
+    from bnptree.models.stick2d.scan import mvn_draw_logpdf, mvn_draw_logpdf_lowrank
+
+    rng = np.random.default_rng(n_cols)
+    n = 9
+    W = 0.15 * rng.normal(size=(n, n_cols))
+    D = rng.uniform(1.0, 2.0, n)  # diag(D) - W W^T positive definite
+    h = rng.normal(size=n)
+    Lam = np.diag(D) - W @ W.T
+    for has_target in (False, True):
+        value = rng.normal(size=n)
+        a, la = mvn_draw(h, Lam, np.random.default_rng(1), has_target, value)
+        b, lb = mvn_draw_logpdf(h, Lam, np.random.default_rng(1),
+                                value if has_target else None, n_dims=1)
+        np.testing.assert_allclose(a, b.ravel(), rtol=1e-12, atol=1e-12)
+        assert la == pytest.approx(lb, rel=1e-12)
+        a, la = mvn_draw_lowrank(h, D, W, np.random.default_rng(2), has_target, value)
+        b, lb = mvn_draw_logpdf_lowrank(h, D, W, np.random.default_rng(2),
+                                        value if has_target else None, n_dims=1)
+        np.testing.assert_allclose(a, b.ravel(), rtol=1e-12, atol=1e-12)
+        assert la == pytest.approx(lb, rel=1e-12)
+    with pytest.raises(np.linalg.LinAlgError):
+        mvn_draw(h, -Lam, np.random.default_rng(1), False, h)
