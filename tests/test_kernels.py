@@ -403,7 +403,7 @@ def test_indicator_loop_kernel_is_its_python_loop(start, refresh, monkeypatch):
 
 @pytest.mark.parametrize("n_cols", [2, 5])
 def test_gaussian_draw_kernels_are_their_oracles(n_cols):
-    """core/mvn_kernels.py against the LAPACK draws of the 2-D scan: the same draws from the
+    """core/mvn_kernels.py against the scipy LAPACK draws of the 2-D scan: the same draws from the
     same seed, the same log densities, dense and low-rank, drawn and at a given value."""
     from bnptree.core.mvn_kernels import mvn_draw, mvn_draw_lowrank
     from bnptree.models.stick2d.scan import mvn_draw_logpdf, mvn_draw_logpdf_lowrank

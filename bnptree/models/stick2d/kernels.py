@@ -21,6 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ...core.mvn_kernels import mvn_draw, mvn_draw_lowrank
 from ...core.special import LOG_2PI, gamma_logpdf1, log_i0_1, normal_logpdf1, vonmises_logpdf1
 from ...core.vonmises import vonmises_draw, wrap
 
@@ -240,101 +241,6 @@ def _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, ki
 
 
 @njit(cache=True)
-def _lower_solve(L, b, transpose):
-    """``L x = b`` (or ``L^T x = b``) for lower-triangular L."""
-    n = b.size
-    x = np.empty(n)
-    if not transpose:
-        for i in range(n):
-            s = b[i]
-            for j in range(i):
-                s -= L[i, j] * x[j]
-            x[i] = s / L[i, i]
-    else:
-        for i in range(n - 1, -1, -1):
-            s = b[i]
-            for j in range(i + 1, n):
-                s -= L[j, i] * x[j]
-            x[i] = s / L[i, i]
-    return x
-
-
-@njit(cache=True)
-def _mvn_draw_lowrank(h, D, W, rng, has_target, value):
-    """Draw from N(Lam^{-1} h, Lam^{-1}), ``Lam = diag(D) - W W^T`` of low rank, in
-    O(rows cols^2) (Woodbury; :func:`.scan.mvn_draw_logpdf_lowrank`, the same draws)."""
-    n, r = W.shape
-    sd = 1.0 / np.sqrt(D)
-    V = W * sd.reshape(n, 1)
-    Q = np.eye(r) - np.dot(V.T.copy(), V)
-    LQ = np.linalg.cholesky(Q)
-    g = np.dot(V.T.copy(), h * sd)
-    t = _lower_solve(LQ, _lower_solve(LQ, g, False), True)
-    mean = sd * (h * sd + np.dot(V, t))
-    if has_target:
-        v = value.copy()
-    else:
-        z1 = np.empty(n)
-        for i in range(n):
-            z1[i] = rng.standard_normal()
-        z2 = np.empty(r)
-        for i in range(r):
-            z2[i] = rng.standard_normal()
-        v = mean + sd * (z1 + np.dot(V, _lower_solve(LQ, z2, True)))
-    res = v - mean
-    Wr = np.dot(W.T.copy(), res)
-    quad = np.sum(D * res * res) - np.sum(Wr * Wr)
-    logdet = np.sum(np.log(D))
-    for i in range(r):
-        logdet += 2.0 * math.log(LQ[i, i])
-    return v, 0.5 * logdet - 0.5 * n * LOG_2PI - 0.5 * quad
-
-
-@njit(cache=True)
-def _mvn_draw(h, Lam, rng, has_target, value):
-    """Draw from N(Lam^{-1} h, Lam^{-1}) (or take ``value`` (2F,)); ``(draw, log density)``.
-    One Cholesky factorisation Lam = L L^T and triangular solves."""
-    n = h.size
-    L = np.linalg.cholesky(Lam)  # LAPACK: at F in the hundreds this is the scan's cost
-    w = np.empty(n)  # L w = h
-    for i in range(n):
-        s = h[i]
-        for j in range(i):
-            s -= L[i, j] * w[j]
-        w[i] = s / L[i, i]
-    mean = np.empty(n)  # L^T mean = w
-    for i in range(n - 1, -1, -1):
-        s = w[i]
-        for j in range(i + 1, n):
-            s -= L[j, i] * mean[j]
-        mean[i] = s / L[i, i]
-    v = np.empty(n)
-    if has_target:
-        for i in range(n):
-            v[i] = value[i]
-    else:
-        z = np.empty(n)
-        for i in range(n):
-            z[i] = rng.standard_normal()
-        for i in range(n - 1, -1, -1):  # L^T e = z
-            s = z[i]
-            for j in range(i + 1, n):
-                s -= L[j, i] * v[j]
-            v[i] = s / L[i, i]
-        for i in range(n):
-            v[i] += mean[i]
-    quad = 0.0
-    logdet = 0.0
-    for i in range(n):  # |L^T (v - mean)|^2
-        s = 0.0
-        for j in range(i, n):
-            s += L[j, i] * (v[j] - mean[j])
-        quad += s * s
-        logdet += math.log(L[i, i])
-    return v, logdet - 0.5 * n * LOG_2PI - 0.5 * quad
-
-
-@njit(cache=True)
 def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y, nodes,
                kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T,
                b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target, t_theta, t_T, t_s_x,
@@ -375,12 +281,12 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
         hT, D, W = _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, node,
                               members, kids)
         if n < F:  # rank 2n below 2F: Woodbury
-            Tk, lq = _mvn_draw_lowrank(hT, D, W, rng, has_target, t_T[node].ravel())
+            Tk, lq = mvn_draw_lowrank(hT, D, W, rng, has_target, t_T[node].ravel())
         else:
             Lam = -np.dot(W, W.T.copy())
             for j in range(2 * F):
                 Lam[j, j] += D[j]
-            Tk, lq = _mvn_draw(hT, Lam, rng, has_target, t_T[node].ravel())
+            Tk, lq = mvn_draw(hT, Lam, rng, has_target, t_T[node].ravel())
         logq += lq
         for f in range(F):
             T[node, f, 0] = Tk[2 * f]

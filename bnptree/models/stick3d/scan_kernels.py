@@ -215,15 +215,9 @@ def scan_nodes(X, M, Fi, parents, indicators, R, T, s_x, s_yh, s_yv, s_T, y, nod
         if n < F:  # rank 3n below 3F: Woodbury
             Tk, lq = mvn_draw_lowrank(hT, D, W, rng, has_target, t_T[node].ravel())
         else:
-            Lam = np.zeros((3 * F, 3 * F))
-            for a in range(3 * F):
-                for b in range(a + 1):
-                    s = 0.0
-                    for c in range(3 * n):
-                        s += W[a, c] * W[b, c]
-                    Lam[a, b] = -s
-                    Lam[b, a] = -s
-                Lam[a, a] += D[a]
+            Lam = -np.dot(W, W.T.copy())
+            for j in range(3 * F):
+                Lam[j, j] += D[j]
             Tk, lq = mvn_draw(hT, Lam, rng, has_target, t_T[node].ravel())
         logq += lq
         for f in range(F):
