@@ -2,14 +2,16 @@
 database, seen from the side, and how often the posterior gives each limb a stick of its
 own; then the paper's Figs. 7 and 11 for the walker.
 
-    python examples/walker.py [--fast] [--trc] [--unit-free] [--out DIR]
+    python examples/walker.py [--fast] [--trc] [--unit-free] [--init single|rigid] [--out DIR]
 
 Reads ../shared/data/walks/cmu_07_01.c3d (41 markers), or with --trc OpenSim's example
 walk opensim_markers_walk.trc ($BNPTREE_SHARED replaces ../shared). Body parts come from
 the standard marker names (bnptree.diagnostics.body_parts); the shoulder markers count
 with the torso. ``--unit-free`` fits the positions as recorded (each frame centred, not
 rescaled) with learned scales and anchor (StickFigureModel.unit_free(), docs/model.md
-section 8) instead of the paper's model on the rescaled walk.
+section 8) instead of the paper's model on the rescaled walk. ``--init rigid`` starts each
+chain from sticks on groups of markers that keep their distances (docs/sampling.md) instead
+of one stick.
 """
 
 import os
@@ -35,7 +37,7 @@ def limb_criteria(scores) -> dict:
 
 
 def main(fast: bool = False, trc: bool = False, out: str = "walker-figures",
-         unit_free: bool = False) -> None:
+         unit_free: bool = False, init: str = "single") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -48,8 +50,10 @@ def main(fast: bool = False, trc: bool = False, out: str = "walker-figures",
     model = bnptree.StickFigureModel.unit_free() if unit_free else bnptree.StickFigureModel()
     draws, tune, chains = (4, 2, 2) if fast else (200, 300, 4)
     trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=1,
-                           progress=not fast)
+                           init=init, progress=not fast)
     print(summary_text(trace))
+    lp = np.asarray(trace.sample_stats["lp"])
+    print("chains' mean log joint: " + ", ".join(f"{v:.1f}" for v in lp.mean(axis=1)))
     scores = label_scores(trace, parts, BODY_PARTS, exclusive=LIMBS)
     print(scores.summary())
     for limb, (own, shared) in limb_criteria(scores).items():
@@ -80,4 +84,5 @@ if __name__ == "__main__":
     args = sys.argv[1:]
     main(fast="--fast" in args, trc="--trc" in args,
          out=args[args.index("--out") + 1] if "--out" in args else "walker-figures",
-         unit_free="--unit-free" in args)
+         unit_free="--unit-free" in args,
+         init=args[args.index("--init") + 1] if "--init" in args else "single")

@@ -28,7 +28,7 @@ from .trace import Trace
 
 __all__ = ["resume", "sample"]
 
-INITS = ("prior", "single")
+INITS = ("prior", "rigid", "single")
 
 
 @dataclasses.dataclass(kw_only=True)
@@ -160,9 +160,11 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
         Number of independent chains.
     seed : int or SeedSequence, optional
         Reproduces the run exactly; each chain gets ``SeedSequence(seed).spawn(chains)[c]``.
-    init : {"single", "prior"} or state
-        ``"single"``: one stick holding every marker, fitted to them; ``"prior"``: a draw
-        from the prior; or a given state (used for every chain).
+    init : {"single", "rigid", "prior"} or state
+        ``"single"``: one stick holding every marker, fitted to them; ``"rigid"`` (stick
+        models): sticks fitted to groups of markers that keep their distances, a different
+        number of groups per chain (docs/sampling.md); ``"prior"``: a draw from the prior;
+        or a given state (used for every chain).
     progress : bool
         A progress bar per chain (sticks, log joint, acceptance rates).
     checkpoint : str, optional

@@ -7,6 +7,7 @@ import numpy as np
 from ...core import tree as _tree
 from ...core.markers import MarkerData
 from ...core.prior import TreePrior
+from ...core.rigidity import rigid_start
 from ...engine.nodes import draw_nodes_in_tree_order
 from .fits import fit_sticks
 from .hyper import rates
@@ -147,7 +148,9 @@ def initial_anchor(model, data: MarkerData) -> np.ndarray:
 
 
 def init_state(model, data: MarkerData, rng, how: str = "single") -> StickState:
-    """A starting state: ``"single"`` (one stick holding every marker, fitted to them)
+    """A starting state: ``"single"`` (one stick holding every marker, fitted to them),
+    ``"rigid"`` (sticks under the root fitted to groups of markers that keep their
+    distances, :func:`bnptree.core.rigidity.rigid_start`, their number drawn from ``rng``)
     or ``"prior"`` (tree and parameters from the prior, y from its conditional), with the
     scales from :func:`initial_scales` and the anchor from :func:`initial_anchor`."""
     require_2d(data)
@@ -158,9 +161,12 @@ def init_state(model, data: MarkerData, rng, how: str = "single") -> StickState:
         I = data.n_markers
         return fit_sticks(model, data, np.array([-1, 0]), np.ones(I, dtype=np.int64),
                           x_missing=x_missing, omega=omega, nu=nu, anchor=anchor)
+    if how == "rigid":
+        return fit_sticks(model, data, *rigid_start(data, rng), x_missing=x_missing,
+                          omega=omega, nu=nu, anchor=anchor)
     if how == "prior":
         state, _ = sample_prior(model, data.n_markers, data.n_frames, rng,
                                 scales=(omega, nu), anchor=anchor)
         state = state.replace(x_missing=x_missing)
         return sample_latents(model, state, data, np.arange(data.n_markers), rng)
-    raise ValueError(f"unknown init {how!r}; use 'single' or 'prior'")
+    raise ValueError(f"unknown init {how!r}; use 'single', 'rigid' or 'prior'")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.markers import MarkerData
+from ...core.rigidity import rigid_start
 from ...engine.nodes import draw_nodes_in_tree_order
 from ..stick2d.hyper import rates
 from ..stick2d.simulate import (
@@ -72,7 +73,8 @@ def sample_data(model, state, rng, data: MarkerData | None = None,
 
 
 def init_state(model, data: MarkerData, rng, how: str = "single") -> Stick3DState:
-    """A starting state: ``"single"`` (one stick holding every marker, fitted to them) or
+    """A starting state: ``"single"`` (one stick holding every marker, fitted to them),
+    ``"rigid"`` (sticks fitted to groups of markers that keep their distances, as in 2-D) or
     ``"prior"`` (tree and parameters from the prior, y from its conditional), with the
     scales and anchor (when learned) from the data as in 2-D."""
     require_3d(data)
@@ -81,8 +83,11 @@ def init_state(model, data: MarkerData, rng, how: str = "single") -> Stick3DStat
     if how == "single":
         return fit_sticks(model, data, np.array([-1, 0]), np.ones(data.n_markers, dtype=np.int64),
                           omega=omega, nu=nu, anchor=anchor)
+    if how == "rigid":
+        return fit_sticks(model, data, *rigid_start(data, rng), omega=omega, nu=nu,
+                          anchor=anchor)
     if how == "prior":
         state, _ = sample_prior(model, data.n_markers, data.n_frames, rng, scales=(omega, nu),
                                 anchor=anchor)
         return sample_latents(model, state, data, np.arange(data.n_markers), rng)
-    raise ValueError(f"unknown init {how!r}; use 'single' or 'prior'")
+    raise ValueError(f"unknown init {how!r}; use 'single', 'rigid' or 'prior'")

@@ -1,0 +1,81 @@
+"""Rigid groups of markers and the chains' rigid starts (bnptree/core/rigidity.py,
+docs/sampling.md)."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import bnptree
+from bnptree.core.markers import MarkerData
+from bnptree.core.rigidity import distance_spread, rigid_groups, rigid_start
+from bnptree.data import articulated_arm, articulated_arm_3d
+from bnptree.diagnostics.scores import adjusted_rand_index
+
+
+def test_the_arms_sticks_are_its_rigid_groups():
+    for data, truth in (articulated_arm(0), articulated_arm_3d(0)):
+        groups = rigid_groups(data, 4)
+        assert adjusted_rand_index(groups, truth.indicators) == pytest.approx(1.0)
+        assert sorted(np.unique(groups)) == [1, 2, 3, 4]
+
+
+def test_distance_spread_with_gaps_and_bad_group_counts():
+    data, _ = articulated_arm(0)
+    x = np.array(data.positions)
+    x[3, 1:] = np.nan  # seen in one frame only: no distance spread can be measured
+    s = distance_spread(MarkerData(x))
+    assert np.allclose(s, s.T) and np.all(np.diag(s) == 0)
+    off = s[3][np.arange(s.shape[0]) != 3]
+    assert np.all(off == s.max())
+    s_full = distance_spread(data)
+    sticks = articulated_arm(0)[1].indicators
+    same, other = np.flatnonzero(sticks == 1), np.flatnonzero(sticks != 1)
+    assert s_full[same[0], same[1:]].max() < s_full[same[0], other].min()
+    for bad in (0, data.n_markers + 1):
+        with pytest.raises(ValueError, match="n_groups"):
+            rigid_groups(data, bad)
+
+
+@pytest.mark.parametrize("three_d", [False, True])
+def test_rigid_starts_are_fitted_states_that_differ_by_chain(three_d):
+    data, _ = articulated_arm_3d(0) if three_d else articulated_arm(0)
+    model = bnptree.StickFigure3DModel() if three_d else bnptree.StickFigureModel()
+    sizes = set()
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+        parents, labels = rigid_start(data, np.random.default_rng(seed))
+        state = model.init_state(data, rng, "rigid")
+        K = state.parents.size - 1
+        assert data.n_markers / 4 <= K <= data.n_markers / 2
+        assert np.all(state.parents[1:] == 0) and np.array_equal(state.parents, parents)
+        assert np.array_equal(state.indicators, labels)
+        assert np.isfinite(model.log_joint(state, data))
+        sizes.add(K)
+    assert len(sizes) > 1
+
+
+def test_the_arm_from_rigid_starts_finds_the_true_chain():
+    data, truth = articulated_arm(0)
+    trace = bnptree.sample(bnptree.StickFigureModel(), data, draws=60, tune=120, chains=2,
+                           seed=4, init="rigid", progress=False)
+    from bnptree.core.tree import canonical_form
+
+    best = trace.map_state()
+    assert canonical_form(best.parents, best.indicators) == canonical_form(truth.parents,
+                                                                           truth.indicators)
+
+
+def test_fit_starts_from_rigid_groups_on_the_command_line(tmp_path):
+    data, _ = articulated_arm(seed=0)
+    path = tmp_path / "arm.npz"
+    np.savez(path, positions=data.positions)
+    r = subprocess.run([sys.executable, "-m", "bnptree", "fit", str(path), "--init", "rigid",
+                        "--draws", "3", "--tune", "3", "--chains", "1", "--out",
+                        str(tmp_path / "out"), "--no-progress"], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([sys.executable, "-m", "bnptree", "fit", str(path), "--init", "nosuch"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode != 0 and "Traceback" not in r.stderr and "--init" in r.stderr
