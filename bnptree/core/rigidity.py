@@ -13,18 +13,26 @@ from .markers import MarkerData
 __all__ = ["distance_spread", "rigid_groups", "rigid_start"]
 
 
-def distance_spread(data: MarkerData) -> np.ndarray:
+def distance_spread(data: MarkerData, max_frames: int = 200) -> np.ndarray:
     """(I, I): the standard deviation over frames of each pair's distance, over the frames
-    where both are observed; pairs seen together in fewer than two frames get the largest
-    spread found (they cannot be told rigid)."""
+    where both are observed (at most ``max_frames`` of them, spread evenly over the
+    recording); pairs seen together in fewer than two frames get the largest spread found
+    (they cannot be told rigid). Memory O(I F), time O(I^2 F)."""
     x = np.asarray(data.positions, dtype=float)  # (I, F, D), NaN where unobserved
-    d = np.linalg.norm(x[:, None] - x[None], axis=-1)  # (I, I, F)
-    seen = np.isfinite(d)
-    n = seen.sum(axis=-1)
-    filled = np.where(seen, d, 0.0)
-    mean = filled.sum(axis=-1) / np.maximum(n, 1)
-    var = np.where(seen, (filled - mean[..., None]) ** 2, 0.0).sum(axis=-1) / np.maximum(n, 1)
-    spread = np.sqrt(var)
+    F = x.shape[1]
+    if F > max_frames:
+        x = x[:, np.linspace(0, F - 1, max_frames).round().astype(int)]
+    I = x.shape[0]
+    spread = np.zeros((I, I))
+    n = np.zeros((I, I), dtype=np.int64)
+    for i in range(I):
+        d = np.linalg.norm(x - x[i], axis=-1)  # (I, F)
+        seen = np.isfinite(d)
+        n[i] = seen.sum(axis=-1)
+        filled = np.where(seen, d, 0.0)
+        mean = filled.sum(axis=-1) / np.maximum(n[i], 1)
+        dev = np.where(seen, filled - mean[:, None], 0.0)
+        spread[i] = np.sqrt((dev**2).sum(axis=-1) / np.maximum(n[i], 1))
     ok = n >= 2
     spread[~ok] = spread[ok].max() if ok.any() else 1.0
     np.fill_diagonal(spread, 0.0)
