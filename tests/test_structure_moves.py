@@ -267,3 +267,14 @@ def test_registered_and_in_the_default_kernel():
         moves.SubtreeMove(flip_probability=-0.1)
     with pytest.raises(ValueError, match="n_proposals"):
         moves.ChainReversal(n_proposals=0)
+
+
+def test_the_launch_mixture_density_is_a_log_mean_exp():
+    from scipy.special import logsumexp
+
+    from bnptree.engine.restricted import _log_mean_exp
+
+    for values in ([-3.0], [-1e3, -1e3 + 5.0], [700.0, 710.0, -50.0], [-np.inf, -2.0]):
+        expected = logsumexp(values) - np.log(len(values))
+        assert _log_mean_exp(np.array(values)) == pytest.approx(expected, rel=1e-14, abs=1e-14)
+    assert _log_mean_exp(np.array([-np.inf, -np.inf])) == -np.inf

@@ -21,7 +21,6 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy.special import logsumexp
 
 from ..core import backend
 from ..core import tree as _tree
@@ -256,7 +255,16 @@ def propose(model, state, data, rx: Restriction, rng, n_scans: int, target=None)
     for n, start in enumerate(launches):
         if n != v:
             logq[n] = restricted_scan(model, start, data, rx, rng, target=target)[1]
-    return target, float(logsumexp(logq) - np.log(len(launches)))
+    return target, _log_mean_exp(logq)
+
+
+def _log_mean_exp(values) -> float:
+    """``log(mean(exp(values)))`` without overflow (a few launches: scipy's logsumexp costs
+    more than the rest of this function's arithmetic)."""
+    top = float(np.max(values))
+    if not math.isfinite(top):
+        return top
+    return top + math.log(sum(math.exp(float(v) - top) for v in values) / len(values))
 
 
 def pair_top(parents, u, v):
