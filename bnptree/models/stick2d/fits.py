@@ -205,33 +205,39 @@ def align_rotations(model, state, data, nodes, half_width: float = 0.5,
         (ay, ap, a0), (by, bp, b0) = theta_T_marginal_terms(model, state, data, k, ys=basis)
         kids = np.flatnonzero(state.parents == k)
         a1, b1 = theta_prior_terms_node(model, state.theta, state.parents, k, kids)
-        half = 3.0 / np.sqrt(state.s_yh[k])
-
-        def at(g, a0=a0, a1=a1, ay=ay, ap=ap, b0=b0, b1=b1, by=by, bp=bp, y0=y0):
-            """theta's (a, b) (n, F) and y turned, (y1, y2) (n, n_members), at grid rows g."""
-            cos, sin = np.cos(d[g])[:, None], np.sin(d[g])[:, None]
-            return (a0 + a1 + cos * (ay - a0) + sin * (ap - a0),
-                    b0 + b1 + cos * (by - b0) + sin * (bp - b0),
-                    cos * y0[:, 0] + sin * y0[:, 1], cos * y0[:, 1] - sin * y0[:, 0])
-
-        def score(g, k=k, half=half):
-            a, b, y1, y2 = at(g)
-            return (np.sum(log_i0(np.hypot(a, b)), axis=1)
-                    - 0.5 * state.s_yh[k] * np.sum((y1 - half) ** 2, axis=1)
-                    - 0.5 * state.s_yv[k] * np.sum(y2**2, axis=1))
-
+        terms = (a0 + a1, ay - a0, ap - a0, b0 + b1, by - b0, bp - b0)
+        scales = (3.0 / np.sqrt(state.s_yh[k]), state.s_yh[k], state.s_yv[k])
         # every COARSE-th turn, then the turns around the best of them; the best of those,
         # the first on ties (the whole grid's argmax where the score is unimodal on the
         # coarse grid's scale)
         coarse = np.union1d(np.arange(0, n_grid, COARSE), [n_grid - 1])
-        gc = int(coarse[np.argmax(score(coarse))])
+        gc = int(coarse[np.argmax(_turn_score(d[coarse], terms, y0, scales))])
         rows = np.union1d(coarse, np.arange(max(gc - COARSE + 1, 0),
                                             min(gc + COARSE, n_grid)))
-        g = int(rows[np.argmax(score(rows))])
-        a, b, y1, y2 = at(np.array([g]))
+        g = int(rows[np.argmax(_turn_score(d[rows], terms, y0, scales))])
+        a, b, y1, y2 = _turned(d[[g]], terms, y0)
         state.theta[k] = np.arctan2(b[0], a[0])
         state.y[members] = np.stack([y1[0], y2[0]], 1)
     return state
+
+
+def _turned(d, terms, y0):
+    """theta's von Mises (a, b) (turns, F) and the turned local positions' two coordinates
+    (turns, n) at the turns ``d``; ``terms`` are (a, b) at no turn and their changes along
+    cos d and sin d (:func:`align_rotations`)."""
+    a0, a_cos, a_sin, b0, b_cos, b_sin = terms
+    cos, sin = np.cos(d)[:, None], np.sin(d)[:, None]
+    return (a0 + cos * a_cos + sin * a_sin, b0 + cos * b_cos + sin * b_sin,
+            cos * y0[:, 0] + sin * y0[:, 1], cos * y0[:, 1] - sin * y0[:, 0])
+
+
+def _turn_score(d, terms, y0, scales):
+    """The alignment score of each turn in ``d``: the von Mises log normalisers plus the
+    turned positions' prior, ``scales = (l / 2, s_yh, s_yv)``."""
+    half, s_yh, s_yv = scales
+    a, b, y1, y2 = _turned(d, terms, y0)
+    return (np.sum(log_i0(np.hypot(a, b)), axis=1) - 0.5 * s_yh * np.sum((y1 - half) ** 2, axis=1)
+            - 0.5 * s_yv * np.sum(y2**2, axis=1))
 
 
 def fill_frames(mean: np.ndarray) -> np.ndarray:
