@@ -96,3 +96,28 @@ def test_warm_up_compiles_what_a_run_uses():
     state, data = MODEL.sample_prior(8, 4, np.random.default_rng(8))
     bnptree.sample(MODEL, data, draws=2, tune=2, chains=1, seed=3, progress=False)
     assert signatures() == before
+
+
+@pytest.mark.parametrize("case", range(3))
+def test_log_joint_kernels_match_numpy(case):
+    """The 3-D log joint's data and base terms: the paper's concentrations (the pair
+    normaliser's Chebyshev series), concentrations only the quadrature reaches, and learned
+    scales and anchor with gaps."""
+    model = (MODEL, StickFigure3DModel(kappa_rho=400.0, kappa_nd=900.0),
+             StickFigure3DModel.unit_free())[case]
+    rng = np.random.default_rng(20 + case)
+    mask = rng.random((8, 4)) > (0.3 if case == 2 else 0.0)
+    mask[:, 0] = True
+    # unit scales: a prior draw of the scales spans so many decades that the terms of a
+    # stick with s_yh near 1e38 cancel to rounding in either implementation
+    state, data = model.sample_prior(8, 4, rng, mask=mask, scales=(1.0, 1.0))
+    out = {}
+    for name in ("numba", "numpy"):
+        with backend.use(name):
+            out[name] = (model.log_lik_data(state, data), base.log_base(model, state),
+                         base.log_base(model, state, [state.parents.size - 1]),
+                         model.log_joint(state, data))
+    for a, b in zip(out["numba"], out["numpy"], strict=True):
+        # residuals are small differences of positions, summed in another order: rounding
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-8)
+    assert np.isfinite(out["numba"][3])

@@ -27,8 +27,8 @@ from .special import i0e1
 __all__ = ["bingham_coefficients", "matrix_fisher_logpdf", "matrix_fisher_sample", "mf_draw",
            "mf_draw_logpdf", "mf_draw_pair", "mf_draw_scaled", "mf_log_normaliser",
            "mf_log_normaliser_many", "mf_log_normaliser_pair", "mf_log_normaliser_pairs",
-           "mf_log_normaliser_s", "pair_log_normaliser", "proper_svd", "quaternion_to_rotation",
-           "rotation_angle"]
+           "mf_log_normaliser_s", "pair_log_normaliser", "pair_series1", "pair_table",
+           "proper_svd", "quaternion_to_rotation", "rotation_angle"]
 
 # 8-point Gauss-Legendre nodes and weights on [-1, 1]
 _GL_X = np.array([-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
@@ -180,26 +180,42 @@ def _pair_table(k1: float, k2: float):
 
 
 @njit(cache=True)
-def _pair_series(cos_w, k1, k2, lo, hi, coef):
-    """The Chebyshev series of :func:`pair_log_normaliser` at each of ``cos_w`` (flat),
-    by numpy's ``chebval`` recurrence (Clenshaw), operation for operation."""
-    out = np.empty(cos_w.size)
+def pair_series1(cos_w, k1, k2, lo, hi, coef):
+    """The Chebyshev series of :func:`pair_log_normaliser` at one ``cos_w``, by numpy's
+    ``chebval`` recurrence (Clenshaw), operation for operation (``coef`` of two or more
+    terms, from :func:`pair_table`)."""
     n = coef.size
+    cw = min(max(cos_w, -1.0), 1.0)
+    r = math.sqrt(max(k1 * k1 + k2 * k2 + 2.0 * k1 * k2 * cw, 0.0))
+    x = min(max((2.0 * r - lo - hi) / (hi - lo), -1.0), 1.0)
+    if n == 2:
+        c0, c1 = coef[0], coef[1]
+    else:
+        x2 = 2.0 * x
+        c0, c1 = coef[n - 2], coef[n - 1]
+        for i in range(3, n + 1):
+            tmp = c0
+            c0 = coef[n - i] - c1
+            c1 = tmp + c1 * x2
+    return c0 + c1 * x
+
+
+@njit(cache=True)
+def _pair_series(cos_w, k1, k2, lo, hi, coef):
+    """:func:`pair_series1` at each of ``cos_w`` (flat)."""
+    out = np.empty(cos_w.size)
     for m in range(cos_w.size):
-        cw = min(max(cos_w[m], -1.0), 1.0)
-        r = math.sqrt(max(k1 * k1 + k2 * k2 + 2.0 * k1 * k2 * cw, 0.0))
-        x = min(max((2.0 * r - lo - hi) / (hi - lo), -1.0), 1.0)
-        if n == 2:
-            c0, c1 = coef[0], coef[1]
-        else:
-            x2 = 2.0 * x
-            c0, c1 = coef[n - 2], coef[n - 1]
-            for i in range(3, n + 1):
-                tmp = c0
-                c0 = coef[n - i] - c1
-                c1 = tmp + c1 * x2
-        out[m] = c0 + c1 * x
+        out[m] = pair_series1(cos_w[m], k1, k2, lo, hi, coef)
     return out
+
+
+def pair_table(k1: float, k2: float):
+    """The cached ``(lo, hi, coefficients)`` of log c(k1 P + k2 Q) in r (see
+    :func:`pair_log_normaliser`), or None where only the quadrature is accurate enough."""
+    key = (float(k1), float(k2))
+    if key not in _PAIR_TABLES:
+        _PAIR_TABLES[key] = _pair_table(*key)
+    return _PAIR_TABLES[key]
 
 
 def pair_log_normaliser(k1: float, k2: float, cos_w) -> np.ndarray:
@@ -208,9 +224,7 @@ def pair_log_normaliser(k1: float, k2: float, cos_w) -> np.ndarray:
     1e-12 (absolute) on a dense grid; the quadrature itself where no interpolant reaches
     that (concentrations in the hundreds and above)."""
     key = (float(k1), float(k2))
-    if key not in _PAIR_TABLES:
-        _PAIR_TABLES[key] = _pair_table(*key)
-    table = _PAIR_TABLES[key]
+    table = pair_table(*key)
     cw = np.clip(np.asarray(cos_w, dtype=float), -1.0, 1.0)
     if table is None:
         flat = np.ascontiguousarray(cw.ravel())

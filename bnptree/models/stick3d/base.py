@@ -13,13 +13,14 @@ from ...core.matrix_fisher import (
     mf_draw_scaled,
     mf_log_normaliser_pair,
     pair_log_normaliser,
+    pair_table,
 )
 from ...core.prior import TreePrior
 from ...core.special import gamma_logpdf1
 from ...engine.nodes import NodeArrays
 from ..stick2d.base import scale_anchor_log_prior
 from ..stick2d.hyper import rates
-from .kernels import rotation_chain
+from .kernels import log_base_nodes, rotation_chain
 from .state import directions, stick_lengths
 
 __all__ = ["cos_angle", "joint_means", "log_base", "log_c_pair", "log_prior",
@@ -99,6 +100,16 @@ def log_base(model, state, nodes=None) -> np.ndarray:
     """log G(phi_k | phi_parent) for ``nodes`` (default: all non-root nodes)."""
     h, b = model.hyper, rates(model.hyper, state)
     nodes = np.arange(1, state.parents.size) if nodes is None else np.atleast_1d(nodes)
+    if backend.compiled():
+        table = pair_table(h.kappa_nd, h.kappa_rho)
+        lo, hi, coef = (0.0, 1.0, np.zeros(1)) if table is None else table
+        return log_base_nodes(
+            *backend.ints(state.parents), *backend.fields(state, (
+                "R", "T", "s_x", "s_yh", "s_yv", "s_T")), *backend.ints(nodes),
+            float(h.a_sx), float(h.a_syh), float(h.a_syv), float(h.a_sT), float(b.s_x),
+            float(b.s_yh), float(b.s_yv), float(b.s_T), float(h.kappa_rho), float(h.kappa_nd),
+            float(mf_log_normaliser_pair(0.0, h.kappa_rho, 1.0)), table is not None,
+            float(lo), float(hi), np.ascontiguousarray(coef, dtype=float))
     par = state.parents[nodes]
     lp = (gamma_logpdf(state.s_x[nodes], h.a_sx, b.s_x)
           + gamma_logpdf(state.s_yh[nodes], h.a_syh, b.s_yh)

@@ -1,8 +1,9 @@
 """Compiled kernels of the 3-D stick model (docs/performance.md): the rotation chain of the
-base distribution and the rotation update. Each takes arrays, scalars and the chain's
-Generator and makes the same draws in the same order as the numpy code it replaces
-(:func:`.base.sample_rotation_chain`, :func:`.updates.update_R`, the rotations of
-:func:`.scan.param_scan`), which stays as its test oracle."""
+base distribution, the rotation update and the log joint's data and base terms. Each takes
+arrays, scalars and the chain's Generator and makes the same draws in the same order as the
+numpy code it replaces (:func:`.base.sample_rotation_chain`, :func:`.updates.update_R`, the
+rotations of :func:`.scan.param_scan`, :func:`.likelihood.log_lik_data`,
+:func:`.base.log_base`), which stays as its test oracle."""
 
 from __future__ import annotations
 
@@ -17,9 +18,12 @@ from ...core.matrix_fisher import (
     mf_draw_pair,
     mf_draw_scaled,
     mf_log_normaliser_pair,
+    pair_series1,
 )
+from ...core.special import LOG_2PI, gamma_logpdf1
 
-__all__ = ["rotation_chain", "rotation_update", "scan_rotations"]
+__all__ = ["log_base_nodes", "log_lik_markers", "rotation_chain", "rotation_update",
+           "scan_rotations"]
 
 
 @njit(cache=True)
@@ -147,3 +151,83 @@ def scan_rotations(R, A0, parents, node, kappa_rho, kappa_nd, rng, has_target, R
             logq += lq
             R[node, f] = new
     return logq
+
+
+@njit(cache=True)
+def log_lik_markers(X, M, Fi, indicators, R, T, s_x, s_yh, s_yv, y):
+    """Per marker log p(y_i | phi) + log p(x_i | y_i, phi) (:func:`.likelihood.log_lik_data`)."""
+    I, F = M.shape
+    out = np.empty(I)
+    for i in range(I):
+        k = indicators[i]
+        half = 3.0 / math.sqrt(s_yh[k])
+        ly = (0.5 * math.log(s_yh[k]) + math.log(s_yv[k]) - 1.5 * LOG_2PI
+              - 0.5 * s_yh[k] * (y[i, 0] - half) ** 2
+              - 0.5 * s_yv[k] * (y[i, 1] ** 2 + y[i, 2] ** 2))
+        sq = 0.0
+        for f in range(F):
+            m = M[i, f]
+            if m == 0.0:
+                continue
+            for a in range(3):
+                e = X[i, f, a] - T[k, f, a]
+                for b in range(3):
+                    e -= R[k, f, a, b] * y[i, b]
+                sq += m * e * e
+        out[i] = ly + 1.5 * Fi[i] * (math.log(s_x[k]) - LOG_2PI) - 0.5 * s_x[k] * sq
+    return out
+
+
+@njit(cache=True)
+def _log_c_pair(kappa_nd, kappa_rho, cos_w, series, lo, hi, coef):
+    """log c(kappa_nd P + kappa_rho Q) at the angle of P and Q: the Chebyshev series when
+    ``series`` (:func:`~bnptree.core.matrix_fisher.pair_table`), else the quadrature."""
+    if not series:
+        return mf_log_normaliser_pair(kappa_nd, kappa_rho, cos_w)
+    if coef.size == 1:
+        return coef[0]
+    return pair_series1(cos_w, kappa_nd, kappa_rho, lo, hi, coef)
+
+
+@njit(cache=True)
+def log_base_nodes(parents, R, T, s_x, s_yh, s_yv, s_T, nodes, a_sx, a_syh, a_syv, a_sT,
+                   b_sx, b_syh, b_syv, b_sT, kappa_rho, kappa_nd, log_c_first, series, lo, hi,
+                   coef):
+    """log G(phi_k | phi_parent) for ``nodes`` (:func:`.base.log_base`): the precisions'
+    Gammas, the joints around the parent's end and the matrix Fisher rotation chain;
+    ``log_c_first`` is log c(kappa_rho I), the pair normaliser's table as in
+    :func:`_log_c_pair`."""
+    F = R.shape[1]
+    out = np.empty(nodes.size)
+    for n in range(nodes.size):
+        k = nodes[n]
+        p = parents[k]
+        lp = (gamma_logpdf1(s_x[k], a_sx, b_sx) + gamma_logpdf1(s_yh[k], a_syh, b_syh)
+              + gamma_logpdf1(s_yv[k], a_syv, b_syv) + gamma_logpdf1(s_T[k], a_sT, b_sT))
+        L_p = 0.0 if p == 0 else 6.0 / math.sqrt(s_yh[p])
+        sq = 0.0
+        for f in range(F):
+            for a in range(3):
+                d = T[k, f, a] - T[p, f, a] - L_p * R[p, f, a, 0]
+                sq += d * d
+        sT = s_T[p]
+        lp += 1.5 * F * (math.log(sT) - LOG_2PI) - 0.5 * sT * sq
+        t = 0.0
+        for a in range(3):
+            for b in range(3):
+                t += R[p, 0, a, b] * R[k, 0, a, b]
+        lp += kappa_rho * t - log_c_first
+        for f in range(1, F):
+            t_prev = 0.0
+            t_par = 0.0
+            cross = 0.0
+            for a in range(3):
+                for b in range(3):
+                    t_prev += R[k, f - 1, a, b] * R[k, f, a, b]
+                    t_par += R[p, f, a, b] * R[k, f, a, b]
+                    cross += R[k, f - 1, a, b] * R[p, f, a, b]
+            lp += (kappa_nd * t_prev + kappa_rho * t_par
+                   - _log_c_pair(kappa_nd, kappa_rho, 0.5 * (cross - 1.0), series, lo, hi,
+                                 coef))
+        out[n] = lp
+    return out

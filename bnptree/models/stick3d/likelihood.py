@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core import backend
 from ...core.distributions import LOG_2PI
 from ...core.markers import MarkerData
 from ...engine.nodes import NodeArrays
 from ..stick2d.likelihood import log_lik_own
+from .kernels import log_lik_markers
 from .state import stick_lengths
 
 __all__ = ["log_lik_data", "log_lik_own", "log_lik_table", "observations", "require_3d",
@@ -91,8 +93,13 @@ def log_lik_table(model, state, data, params: NodeArrays | None = None, markers=
 
 
 def log_lik_data(model, state, data: MarkerData) -> np.ndarray:
-    """Per-marker log p(y_i | phi) + log p(x_i | y_i, phi)."""
+    """Per-marker log p(y_i | phi) + log p(x_i | y_i, phi) (the compiled backend runs
+    :func:`.kernels.log_lik_markers`)."""
     X, M, Fi = observations(model, state, data)
+    if backend.compiled():
+        return log_lik_markers(*(backend.frozen(v) for v in (X, M, Fi)),
+                               *backend.ints(state.indicators),
+                               *backend.fields(state, ("R", "T", "s_x", "s_yh", "s_yv", "y")))
     k = state.indicators
     L = stick_lengths(state.s_yh)
     y = state.y
