@@ -75,6 +75,23 @@ def laplace_log_length(c, C, sy, sT, A, B, u0, max_iter):
 
 
 @njit(cache=True)
+def gamma_step(rng, has_target, value, shape, rate):
+    """A Gamma(shape, rate) draw (``value`` when ``has_target``) and its log density: a
+    scan's precision proposal."""
+    v = value if has_target else rng.gamma(shape, 1.0 / rate)
+    return v, gamma_logpdf1(v, shape, rate)
+
+
+@njit(cache=True)
+def log_length_step(rng, has_target, value, c, C, sy, sT, A, B, u0):
+    """s_yh = e^u with u from the Laplace approximation of :func:`laplace_log_length`
+    (``value`` when ``has_target``) and the log density of s_yh."""
+    mode, sd = laplace_log_length(c, C, sy, sT, A, B, u0, 50)
+    u = math.log(value) if has_target else mode + sd * rng.standard_normal()
+    return math.exp(u), normal_logpdf1(u, mode, sd ** -2) - u
+
+
+@njit(cache=True)
 def _length(s_yh, k):
     return 0.0 if k == 0 else 6.0 / math.sqrt(s_yh[k])
 
@@ -306,14 +323,12 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
             ss_v += ym[j, 1] ** 2 + ysd[j, 1] ** 2
             sy += ym[j, 0]
             syy += ym[j, 0] ** 2 + ysd[j, 0] ** 2
-        shape, rate = a_sx + n_obs, b_sx + 0.5 * ss_x
-        v = t_s_x[node] if has_target else rng.gamma(shape, 1.0 / rate)
-        logq += gamma_logpdf1(v, shape, rate)
-        s_x[node] = v
-        shape, rate = a_syv + 0.5 * n, b_syv + 0.5 * ss_v
-        v = t_s_yv[node] if has_target else rng.gamma(shape, 1.0 / rate)
-        logq += gamma_logpdf1(v, shape, rate)
-        s_yv[node] = v
+        s_x[node], lq = gamma_step(rng, has_target, t_s_x[node], a_sx + n_obs,
+                                   b_sx + 0.5 * ss_x)
+        logq += lq
+        s_yv[node], lq = gamma_step(rng, has_target, t_s_yv[node], a_syv + 0.5 * n,
+                                    b_syv + 0.5 * ss_v)
+        logq += lq
         # s_yh (the length): Laplace in log s_yh with the expected y statistics
         A = 0.0
         for j in range(kids.size):
@@ -321,11 +336,10 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
                 A += ((T[kids[j], f, 0] - T[node, f, 0]) * math.cos(theta[node, f])
                       + (T[kids[j], f, 1] - T[node, f, 1]) * math.sin(theta[node, f]))
         B = float(kids.size * F)
-        mode, sd = laplace_log_length(a_syh + 0.5 * n, b_syh + 0.5 * syy, sy, s_T[node], A, B,
-                                      math.log(s_yh[node]), 50)
-        u = math.log(t_s_yh[node]) if has_target else mode + sd * rng.standard_normal()
-        logq += normal_logpdf1(u, mode, sd ** -2) - u
-        s_yh[node] = math.exp(u)
+        s_yh[node], lq = log_length_step(rng, has_target, t_s_yh[node], a_syh + 0.5 * n,
+                                         b_syh + 0.5 * syy, sy, s_T[node], A, B,
+                                         math.log(s_yh[node]))
+        logq += lq
         # s_T from its exact conditional, given the length just drawn
         L_k = _length(s_yh, node)
         sq = 0.0
@@ -335,13 +349,10 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
                 e2 = T[node, f, 1] + L_k * math.sin(theta[node, f])
                 d1, d2 = T[kids[j], f, 0] - e1, T[kids[j], f, 1] - e2
                 sq += d1 * d1 + d2 * d2
-        if node == 0:
-            shape, rate = a_0T + kids.size * F, b_0T + 0.5 * sq
-        else:
-            shape, rate = a_sT + kids.size * F, b_sT + 0.5 * sq
-        v = t_s_T[node] if has_target else rng.gamma(shape, 1.0 / rate)
-        logq += gamma_logpdf1(v, shape, rate)
-        s_T[node] = v
+        a_T, b_T = (a_0T, b_0T) if node == 0 else (a_sT, b_sT)
+        s_T[node], lq = gamma_step(rng, has_target, t_s_T[node], a_T + kids.size * F,
+                                   b_T + 0.5 * sq)
+        logq += lq
     return logq
 
 

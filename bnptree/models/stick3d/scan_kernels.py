@@ -10,9 +10,9 @@ import numpy as np
 from numba import njit
 
 from ...core.mvn_kernels import mvn_draw, mvn_draw_lowrank
-from ...core.special import gamma_logpdf1, normal_logpdf1, vonmises_logpdf1
+from ...core.special import vonmises_logpdf1
 from ...core.vonmises import vonmises_one
-from ..stick2d.kernels import laplace_log_length
+from ..stick2d.kernels import gamma_step, log_length_step
 from .kernels import scan_rotations
 
 __all__ = ["scan_nodes"]
@@ -248,25 +248,22 @@ def scan_nodes(X, M, Fi, parents, indicators, R, T, s_x, s_yh, s_yv, s_T, y, nod
             ss_v += ym[j, 1] ** 2 + ysd[j, 1] ** 2 + ym[j, 2] ** 2 + ysd[j, 2] ** 2
             sy += ym[j, 0]
             syy += ym[j, 0] ** 2 + ysd[j, 0] ** 2
-        shape, rate = a_sx + 1.5 * n_obs, b_sx + 0.5 * ss_x
-        v = t_s_x[node] if has_target else rng.gamma(shape, 1.0 / rate)
-        logq += gamma_logpdf1(v, shape, rate)
-        s_x[node] = v
-        shape, rate = a_syv + n, b_syv + 0.5 * ss_v
-        v = t_s_yv[node] if has_target else rng.gamma(shape, 1.0 / rate)
-        logq += gamma_logpdf1(v, shape, rate)
-        s_yv[node] = v
+        s_x[node], lq = gamma_step(rng, has_target, t_s_x[node], a_sx + 1.5 * n_obs,
+                                   b_sx + 0.5 * ss_x)
+        logq += lq
+        s_yv[node], lq = gamma_step(rng, has_target, t_s_yv[node], a_syv + n,
+                                    b_syv + 0.5 * ss_v)
+        logq += lq
         # s_yh (the length): Laplace in log s_yh with the expected y statistics
         A = 0.0
         for c in kids:
             for f in range(F):
                 for a in range(3):
                     A += (T[c, f, a] - T[node, f, a]) * R[node, f, a, 0]
-        mode, sd = laplace_log_length(a_syh + 0.5 * n, b_syh + 0.5 * syy, sy, s_T[node], A,
-                                      float(nk * F), math.log(s_yh[node]), 50)
-        u = math.log(t_s_yh[node]) if has_target else mode + sd * rng.standard_normal()
-        logq += normal_logpdf1(u, mode, sd ** -2) - u
-        s_yh[node] = math.exp(u)
+        s_yh[node], lq = log_length_step(rng, has_target, t_s_yh[node], a_syh + 0.5 * n,
+                                         b_syh + 0.5 * syy, sy, s_T[node], A, float(nk * F),
+                                         math.log(s_yh[node]))
+        logq += lq
         # s_T from its exact conditional, given the length just drawn
         l_k = _length(s_yh, node)
         sq = 0.0
@@ -275,11 +272,8 @@ def scan_nodes(X, M, Fi, parents, indicators, R, T, s_x, s_yh, s_yv, s_T, y, nod
                 for a in range(3):
                     e = T[c, f, a] - T[node, f, a] - l_k * R[node, f, a, 0]
                     sq += e * e
-        if node == 0:
-            shape, rate = a_0T + 1.5 * nk * F, b_0T + 0.5 * sq
-        else:
-            shape, rate = a_sT + 1.5 * nk * F, b_sT + 0.5 * sq
-        v = t_s_T[node] if has_target else rng.gamma(shape, 1.0 / rate)
-        logq += gamma_logpdf1(v, shape, rate)
-        s_T[node] = v
+        a_T, b_T = (a_0T, b_0T) if node == 0 else (a_sT, b_sT)
+        s_T[node], lq = gamma_step(rng, has_target, t_s_T[node], a_T + 1.5 * nk * F,
+                                   b_T + 0.5 * sq)
+        logq += lq
     return logq
