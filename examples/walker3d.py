@@ -2,13 +2,15 @@
 how often a stick holds two limbs, and how often the upper-arm markers (LUPA/RUPA,
 LELB/RELB) are off the torso's stick; the 3-D figures and the MAP skeleton as BVH.
 
-    python examples/walker3d.py [--fast] [--b-sx B] [--unit-free] [--out DIR]
+    python examples/walker3d.py [--fast] [--b-sx B] [--unit-free] [--init single|rigid]
+                                [--out DIR]
 
 Reads ../shared/data/walks/cmu_07_01.c3d ($BNPTREE_SHARED replaces ../shared); 4 chains x
 (150 + 150) sweeps from one stick for each model, seed 1. ``--b-sx`` sets the noise prior's
 rate for both models (the paper's 1 by default). ``--unit-free`` fits the positions as
 recorded (each frame centred, not rescaled) with learned scales and anchor (docs/model.md
-section 8), in 3-D and in the side view.
+section 8), in 3-D and in the side view; ``--init rigid`` starts the chains from rigid
+groups of markers (docs/sampling.md).
 """
 
 import os
@@ -42,7 +44,7 @@ def off_torso(trace, parts, names) -> dict:
 
 
 def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
-         unit_free: bool = False) -> None:
+         unit_free: bool = False, init: str = "single") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -56,7 +58,7 @@ def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
                     **({"scale": 1} if unit_free else {}))
         parts = body_parts(data.names)
         trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=1,
-                               progress=not fast)
+                               init=init, progress=not fast)
         K = np.asarray(trace.posterior["n_sticks"])
         scores = label_scores(trace, parts, BODY_PARTS, exclusive=LIMBS)
         print(f"{view}: {data!r}, b_sx = {b_sx:g}; sticks {K.min()}-{K.max()} "
@@ -80,4 +82,5 @@ if __name__ == "__main__":
     main(fast="--fast" in args,
          out=args[args.index("--out") + 1] if "--out" in args else "walker3d-figures",
          b_sx=float(args[args.index("--b-sx") + 1]) if "--b-sx" in args else 1.0,
-         unit_free="--unit-free" in args)
+         unit_free="--unit-free" in args,
+         init=args[args.index("--init") + 1] if "--init" in args else "single")
