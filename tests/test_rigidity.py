@@ -79,3 +79,14 @@ def test_fit_starts_from_rigid_groups_on_the_command_line(tmp_path):
     r = subprocess.run([sys.executable, "-m", "bnptree", "fit", str(path), "--init", "nosuch"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode != 0 and "Traceback" not in r.stderr and "--init" in r.stderr
+
+
+def test_a_model_without_rigid_starts_says_so():
+    from bnptree.models import GaussianTreeModel
+
+    model = GaussianTreeModel()
+    _, data = model.sample_prior(12, 2, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="unknown init 'rigid'"):
+        bnptree.sample(model, data, draws=2, tune=1, chains=1, init="rigid", progress=False)
+    with pytest.raises(ValueError, match="init must be one of"):
+        bnptree.sample(model, data, draws=2, tune=1, chains=1, init="rigidly", progress=False)
