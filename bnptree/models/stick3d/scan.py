@@ -115,7 +115,8 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
     log q)``: the log density of the values it produced (with the auxiliary roll's terms,
     :class:`_Roll`); with ``target`` the scan moves to the target's values, drawing only
     the auxiliary roll, and returns their density. ``markers`` is unused (y is integrated
-    out in the split-merge acceptance ratio)."""
+    out in the split-merge acceptance ratio). The compiled backend runs
+    :func:`.scan_kernels.scan_nodes` (the same draws)."""
     state = state.replace(**{f: np.array(getattr(state, f), dtype=float) for f in _SCANNED})
     X, M, Fi = observations(model, state, data)
     if backend.compiled():
