@@ -101,9 +101,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--growth", "-l", type=_positive_float, default=1.0, help="lambda")
     p.add_argument("--draws", "-n", type=_positive_int, default=10000, help="number of trees")
     p.add_argument("--seed", type=_non_negative_int, default=0, help="random seed")
-    p.add_argument("--init", choices=("single", "rigid", "prior"), default="single",
-                   help="how chains start: one stick; sticks on groups of markers that keep "
-                        "their distances (a different number per chain); a prior draw")
     p.add_argument("--no-progress", dest="progress", action="store_false",
                    help="do not show a progress bar")
     p.set_defaults(func=commands.cmd_prior)
