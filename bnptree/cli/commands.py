@@ -51,7 +51,7 @@ def _run(model, data, args, out: str, truth=None) -> int:
 
     if os.path.exists(os.path.join(out, "trace", "run.pkl")):
         raise UserError(f"{out} already holds a run; choose another --out")
-    model.init_state(data, np.random.default_rng(0), args.init)  # model and data fit together
+    model.init_state(data, np.random.default_rng(0))  # model and data fit together
     created = not os.path.exists(out)
     os.makedirs(out, exist_ok=True)
     t0 = time.perf_counter()
