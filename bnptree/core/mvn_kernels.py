@@ -69,37 +69,18 @@ def mvn_draw_lowrank(h, D, W, rng, has_target, value):
 
 @njit(cache=True)
 def mvn_draw(h, Lam, rng, has_target, value):
-    """Draw from N(Lam^{-1} h, Lam^{-1}) (or take ``value`` (2F,)); ``(draw, log density)``.
-    One Cholesky factorisation Lam = L L^T and triangular solves."""
+    """Draw from N(Lam^{-1} h, Lam^{-1}) (or take ``value``); ``(draw, log density)``. One
+    Cholesky factorisation Lam = L L^T and triangular solves."""
     n = h.size
     L = np.linalg.cholesky(Lam)  # LAPACK: at F in the hundreds this is the scan's cost
-    w = np.empty(n)  # L w = h
-    for i in range(n):
-        s = h[i]
-        for j in range(i):
-            s -= L[i, j] * w[j]
-        w[i] = s / L[i, i]
-    mean = np.empty(n)  # L^T mean = w
-    for i in range(n - 1, -1, -1):
-        s = w[i]
-        for j in range(i + 1, n):
-            s -= L[j, i] * mean[j]
-        mean[i] = s / L[i, i]
-    v = np.empty(n)
+    mean = lower_solve(L, lower_solve(L, h, False), True)
     if has_target:
-        for i in range(n):
-            v[i] = value[i]
+        v = value.copy()
     else:
         z = np.empty(n)
         for i in range(n):
             z[i] = rng.standard_normal()
-        for i in range(n - 1, -1, -1):  # L^T e = z
-            s = z[i]
-            for j in range(i + 1, n):
-                s -= L[j, i] * v[j]
-            v[i] = s / L[i, i]
-        for i in range(n):
-            v[i] += mean[i]
+        v = lower_solve(L, z, True) + mean
     quad = 0.0
     logdet = 0.0
     for i in range(n):  # |L^T (v - mean)|^2
