@@ -25,8 +25,9 @@ from ...core.mvn_kernels import mvn_draw, mvn_draw_lowrank
 from ...core.special import LOG_2PI, gamma_logpdf1, log_i0_1, normal_logpdf1, vonmises_logpdf1
 from ...core.vonmises import vonmises_draw, wrap
 
-__all__ = ["align_nodes", "laplace_log_length", "log_base_nodes", "log_lik_markers",
-           "rotations", "scan_nodes", "theta_chain", "woodbury_paired", "woodbury_table"]
+__all__ = ["align_nodes", "gamma_step", "laplace_log_length", "log_base_nodes",
+           "log_length_step", "log_lik_markers", "rotations", "scan_nodes", "stick_length",
+           "theta_chain", "woodbury_paired", "woodbury_table"]
 
 @njit(cache=True)
 def theta_chain(theta_rows, rows, kappa_rho, kappa_nd, rng):
@@ -92,7 +93,8 @@ def log_length_step(rng, has_target, value, c, C, sy, sT, A, B, u0):
 
 
 @njit(cache=True)
-def _length(s_yh, k):
+def stick_length(s_yh, k):
+    """Node k's length ``6 / sqrt(s_yh,k)``, the root's 0 (:func:`.state.stick_lengths`)."""
     return 0.0 if k == 0 else 6.0 / math.sqrt(s_yh[k])
 
 
@@ -163,7 +165,7 @@ def _theta_terms(X, M, parents, theta, T, s_x, s_yh, s_T, y, k, members, kids, a
     (:func:`.scan.theta_T_marginal_terms`)."""
     F = theta.shape[1]
     rho = parents[k]
-    L_rho, L_k = _length(s_yh, rho), _length(s_yh, k)
+    L_rho, L_k = stick_length(s_yh, rho), stick_length(s_yh, k)
     sx, sT, s_rho = s_x[k], s_T[k], s_T[rho]
     nk = kids.size
     for f in range(F):
@@ -209,7 +211,7 @@ def _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, ki
     F = theta.shape[1]
     n2 = 2 * F
     rho = parents[k]
-    L_rho, L_k = _length(s_yh, rho), _length(s_yh, k)
+    L_rho, L_k = stick_length(s_yh, rho), stick_length(s_yh, k)
     s_rho, sT, sx = s_T[rho], s_T[k], s_x[k]
     nk = kids.size
     n = members.size
@@ -341,7 +343,7 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
                                          math.log(s_yh[node]))
         logq += lq
         # s_T from its exact conditional, given the length just drawn
-        L_k = _length(s_yh, node)
+        L_k = stick_length(s_yh, node)
         sq = 0.0
         for j in range(kids.size):
             for f in range(F):
@@ -503,7 +505,7 @@ def rotations(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T, y, kap
                 a0[k, f] += s_x[k] * (y[i, 0] * d1 + y[i, 1] * d2)
                 b0[k, f] += s_x[k] * (y[i, 0] * d2 - y[i, 1] * d1)
     for k in range(1, K1):
-        w = s_T[k] * _length(s_yh, k)
+        w = s_T[k] * stick_length(s_yh, k)
         for j in range(n_kids[k]):
             c = kids_of[k, j]
             for f in range(F):
@@ -647,7 +649,7 @@ def log_base_nodes(parents, theta, T, s_x, s_yh, s_yv, s_T, nodes, a_sx, a_syh, 
         p = parents[k]
         lp = (gamma_logpdf1(s_x[k], a_sx, b_sx) + gamma_logpdf1(s_yh[k], a_syh, b_syh)
               + gamma_logpdf1(s_yv[k], a_syv, b_syv) + gamma_logpdf1(s_T[k], a_sT, b_sT))
-        L_p = _length(s_yh, p)
+        L_p = stick_length(s_yh, p)
         sq = 0.0
         for f in range(F):
             e1 = T[p, f, 0] + L_p * math.cos(theta[p, f])

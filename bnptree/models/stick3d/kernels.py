@@ -21,6 +21,7 @@ from ...core.matrix_fisher import (
     pair_series1,
 )
 from ...core.special import LOG_2PI, gamma_logpdf1
+from ..stick2d.kernels import stick_length
 
 __all__ = ["log_base_nodes", "log_lik_markers", "rotation_chain", "rotation_update",
            "scan_rotations"]
@@ -204,7 +205,7 @@ def log_base_nodes(parents, R, T, s_x, s_yh, s_yv, s_T, nodes, a_sx, a_syh, a_sy
         p = parents[k]
         lp = (gamma_logpdf1(s_x[k], a_sx, b_sx) + gamma_logpdf1(s_yh[k], a_syh, b_syh)
               + gamma_logpdf1(s_yv[k], a_syv, b_syv) + gamma_logpdf1(s_T[k], a_sT, b_sT))
-        L_p = 0.0 if p == 0 else 6.0 / math.sqrt(s_yh[p])
+        L_p = stick_length(s_yh, p)
         sq = 0.0
         for f in range(F):
             for a in range(3):

@@ -12,15 +12,10 @@ from numba import njit
 from ...core.mvn_kernels import mvn_draw, mvn_draw_lowrank
 from ...core.special import vonmises_logpdf1
 from ...core.vonmises import vonmises_one
-from ..stick2d.kernels import gamma_step, log_length_step
+from ..stick2d.kernels import gamma_step, log_length_step, stick_length
 from .kernels import scan_rotations
 
 __all__ = ["scan_nodes"]
-
-
-@njit(cache=True)
-def _length(s_yh, k):
-    return 0.0 if k == 0 else 6.0 / math.sqrt(s_yh[k])
 
 
 @njit(cache=True)
@@ -84,7 +79,7 @@ def _rotation_terms(X, M, parents, R, T, s_x, s_yh, s_T, y, k, members, kids):
     F = R.shape[1]
     rho = parents[k]
     sx, sT, s_rho = s_x[k], s_T[k], s_T[rho]
-    l_k, l_rho = _length(s_yh, k), _length(s_yh, rho)
+    l_k, l_rho = stick_length(s_yh, k), stick_length(s_yh, rho)
     nk = kids.size
     A = np.zeros((F, 3, 3))
     B0 = np.empty(3)
@@ -122,7 +117,7 @@ def _T_factors(X, M, Fi, parents, R, T, s_x, s_yh, s_yv, s_T, k, members, kids):
     precision ``diag(D) - W W^T`` (:func:`.conditionals.T_marginal_factors`)."""
     F = R.shape[1]
     rho = parents[k]
-    l_k, l_rho = _length(s_yh, k), _length(s_yh, rho)
+    l_k, l_rho = stick_length(s_yh, k), stick_length(s_yh, rho)
     s_rho, sT, sx = s_T[rho], s_T[k], s_x[k]
     nk = kids.size
     n = members.size
@@ -265,7 +260,7 @@ def scan_nodes(X, M, Fi, parents, indicators, R, T, s_x, s_yh, s_yv, s_T, y, nod
                                          math.log(s_yh[node]))
         logq += lq
         # s_T from its exact conditional, given the length just drawn
-        l_k = _length(s_yh, node)
+        l_k = stick_length(s_yh, node)
         sq = 0.0
         for c in kids:
             for f in range(F):
