@@ -80,19 +80,17 @@ def test_warm_up_compiles_what_a_run_uses():
     from bnptree.models.stick3d import kernels, scan_kernels
 
     assert isinstance(MODEL, Compiled)
-    from bnptree.core import matrix_fisher, vonmises
-
     MODEL.warm_up()
 
     def signatures():
         out = {name: len(getattr(kernels, name).signatures) for name in kernels.__all__}
         out["scan"] = len(scan_kernels.scan_nodes.signatures)
-        out["pair series"] = len(matrix_fisher._pair_series.signatures)
-        out["roll draw"] = len(vonmises.vonmises_one.signatures)
         return out
 
     before = signatures()
-    assert before["pair series"] >= 1  # the log joint's pairs of rotations
+    # the log joint's kernels (its pairs of rotations among them) and the split-merge scan
+    assert before["log_base_nodes"] >= 1 and before["log_lik_markers"] >= 1
+    assert before["scan"] >= 1
     state, data = MODEL.sample_prior(8, 4, np.random.default_rng(8))
     bnptree.sample(MODEL, data, draws=2, tune=2, chains=1, seed=3, progress=False)
     assert signatures() == before

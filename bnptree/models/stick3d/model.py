@@ -209,7 +209,7 @@ class StickFigure3DModel(LearnedScaleAnchor):
         tree = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 2, 3, 3]))
         state, data = self.sample_prior(6, 4, rng, tree=tree, scales=(1.0, 1.0),
                                         anchor=np.zeros(3))  # the rotation chains
-        self.log_joint(state, data)  # log c of pairs
+        self.log_joint(state, data)  # its data and base terms (log c of pairs)
         drawn, _ = self.param_scan(state, data, np.array([1, 2, 3]), None, rng)
         self.param_scan(state, data, np.array([1, 2, 3]), None, rng, target=drawn)
         U.update_R(self, state, data, rng)
