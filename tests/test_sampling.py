@@ -319,3 +319,51 @@ def test_learned_scales_are_held_for_the_first_half_of_the_warm_up(tmp_path):
     same(resumed, longer)
     # the paper's model has no staged warm-up
     assert StickFigureModel.paper().warmup_kernel() is None
+
+
+class _LoggedWarmUp(StickFigureModel):
+    """The stick model, writing each warm-up call's process and share to a file."""
+
+    log = None
+
+    def warm_up(self, part=0, parts=1):
+        with open(self.log, "a") as f:
+            f.write(f"{os.getpid()} {part} {parts}\n")
+        super().warm_up(part, parts)
+
+
+def test_two_shares_of_the_warm_up_compile_in_two_processes(small, tmp_path):
+    """With two worker processes, a helper compiles the warm-up's second share while the
+    sampler compiles the first, then the sampler loads all (docs/performance.md); the draws
+    are those of a run without the helper."""
+    _, data = small
+    model = _LoggedWarmUp.paper()
+    model.log = str(tmp_path / "calls")
+    trace = bnptree.sample(model, data, draws=3, tune=2, chains=2, cores=2, seed=4,
+                           progress=False)
+    calls = [line.split() for line in open(model.log).read().splitlines()]
+    me = str(os.getpid())
+    assert sorted(c[1:] for c in calls) == [["0", "1"], ["0", "2"], ["1", "2"]]
+    assert [c[1:] for c in calls if c[0] == me] == [["0", "2"], ["0", "1"]]
+    assert [c[0] for c in calls if c[1:] == ["1", "2"]] != [me]  # another process
+    same(trace, bnptree.sample(small[0], data, draws=3, tune=2, chains=2, cores=1, seed=4,
+                               progress=False))
+
+
+def test_warm_up_shares_partition_the_steps():
+    from bnptree.core.backend import run_share
+
+    done = []
+    steps = [(c, lambda i=i: done.append(i)) for i, c in enumerate([8.0, 1.0, 2.0, 3.0, 2.5])]
+    shares = []
+    for part in range(2):
+        done.clear()
+        run_share(steps, part, 2)
+        shares.append(list(done))
+    assert shares == [[0], [1, 2, 3, 4]]  # the costliest alone, in the steps' order
+    done.clear()
+    run_share(steps)
+    assert done == [0, 1, 2, 3, 4]
+    for part, parts in [(2, 2), (-1, 2), (0, 0), (0.5, 2)]:
+        with pytest.raises(ValueError, match="part must be"):
+            run_share(steps, part, parts)

@@ -11,7 +11,8 @@ from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["BACKENDS", "compiled", "fields", "frozen", "generator", "get", "ints", "use"]
+__all__ = ["BACKENDS", "compiled", "fields", "frozen", "generator", "get", "ints", "run_share",
+           "use"]
 
 BACKENDS = ("numba", "numpy")
 
@@ -74,3 +75,20 @@ def fields(source, names) -> tuple:
 def ints(*arrays) -> tuple:
     """The arrays as C-contiguous int64 arrays (a kernel's labels and indices)."""
     return tuple(np.ascontiguousarray(a, dtype=np.int64) for a in arrays)
+
+
+def run_share(steps, part: int = 0, parts: int = 1) -> None:
+    """Call share ``part`` of ``parts`` of ``steps``, a sequence of ``(cost, call)``: the
+    costliest first, each to the share with the least cost so far (so that processes
+    compiling different shares at once finish together); all of them when ``parts`` is 1."""
+    if not (isinstance(parts, int) and isinstance(part, int) and 0 <= part < parts):
+        raise ValueError(f"part must be in 0..parts - 1, got part={part!r}, parts={parts!r}")
+    load = [0.0] * parts
+    mine = []
+    for i in sorted(range(len(steps)), key=lambda i: -steps[i][0]):
+        j = load.index(min(load))
+        load[j] += steps[i][0]
+        if j == part:
+            mine.append(i)
+    for i in sorted(mine):
+        steps[i][1]()

@@ -206,6 +206,8 @@ class VectorParameters(Protocol):
 @runtime_checkable
 class Compiled(Protocol):
     """A model with compiled kernels: ``warm_up()`` calls each once on a toy problem, so
-    they are compiled (or loaded from numba's on-disk cache) before worker processes fork."""
+    they are compiled (or loaded from numba's on-disk cache) before worker processes fork.
+    A ``warm_up(part=0, parts=1)`` that compiles share ``part`` of ``parts`` of them lets
+    the sampler compile two shares in two processes at once (docs/performance.md)."""
 
     def warm_up(self) -> None: ...

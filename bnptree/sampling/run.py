@@ -11,6 +11,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import dataclasses
+import inspect
 import multiprocessing
 import os
 
@@ -103,19 +104,35 @@ def _blas_limit(threads):
     return threadpool_limits(limits=threads, user_api="blas")
 
 
-def _warm_up(job) -> None:
+def _warm_up(job, ctx=None) -> None:
     """Before the workers fork, compile the kernels once (or load them from numba's on-disk
-    cache), so that every worker inherits them: the model's own warm-up (:class:`Compiled`)
-    or else one sweep of ``job``'s kernel from its start on a scratch Generator. The chains'
-    own generators are not touched."""
+    cache), so that every worker inherits them: the model's own warm-up (:class:`Compiled`),
+    with a forked helper process (``ctx``) compiling the second of two shares into the
+    cache meanwhile when the model's warm-up takes shares; or else one sweep of ``job``'s
+    kernel from its start on a scratch Generator. The chains' own generators are not
+    touched."""
     if isinstance(job.model, Compiled):
-        job.model.warm_up()
+        if ctx is not None and _takes_shares(job.model.warm_up):
+            helper = ctx.Process(target=job.model.warm_up, args=(1, 2), daemon=True)
+            helper.start()
+            job.model.warm_up(0, 2)
+            helper.join()  # (had it failed, the call below compiles what it left)
+        job.model.warm_up()  # loads the helper's share from the cache
         return
     rng = np.random.default_rng(0)
     state = job.state if job.state is not None else _initial_state(job.model, job.data,
                                                                    job.init, rng)
     with _blas_limit(job.blas_threads):
         job.kernel.step(state, job.model, job.data, rng)
+
+
+def _takes_shares(warm_up) -> bool:
+    """Whether a model's ``warm_up`` takes ``(part, parts)`` (:class:`Compiled`)."""
+    try:
+        inspect.signature(warm_up).bind(1, 2)
+    except (TypeError, ValueError):
+        return False
+    return True
 
 
 def _run(jobs, executor, cores):
@@ -133,7 +150,7 @@ def _run(jobs, executor, cores):
     ctx = (multiprocessing.get_context("fork")
            if "fork" in multiprocessing.get_all_start_methods() else None)
     if ctx is not None and backend.compiled():
-        _warm_up(jobs[0])
+        _warm_up(jobs[0], ctx)
     with cf.ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
         return list(pool.map(_run_chain, jobs))
 

@@ -215,9 +215,10 @@ class StickFigureModel(LearnedScaleAnchor):
         """The rigid-fit launch and, for root children, the same sticks turned end for end."""
         return attachment.launch_variants(self, state, data, nodes)
 
-    def warm_up(self) -> None:
-        """Compile (or load from the on-disk cache) every kernel before a run."""
-        warmup.warm_up(self)
+    def warm_up(self, part: int = 0, parts: int = 1) -> None:
+        """Compile (or load from the on-disk cache) every kernel before a run, or share
+        ``part`` of ``parts`` of them."""
+        warmup.warm_up(self, part, parts)
 
     def param_scan(self, state, data, nodes, markers, rng, *, target=None):
         """A scan over ``nodes``' parameters (y integrated out) with its log density."""

@@ -15,6 +15,7 @@ from functools import partial
 
 import numpy as np
 
+from ...core import backend
 from ...core.markers import MarkerData
 from ...core.prior import TreePrior
 from ...engine.blocks import Block
@@ -202,18 +203,29 @@ class StickFigure3DModel(LearnedScaleAnchor):
         """Data-driven parameters for ``nodes`` (rigid fits)."""
         return fits.fit_nodes(self, state, data, nodes)
 
-    def warm_up(self) -> None:
-        """Compile (or load from the on-disk cache) every kernel before a run: each called
-        once on a toy problem with a real run's argument types (scratch Generator)."""
+    def warm_up(self, part: int = 0, parts: int = 1) -> None:
+        """Compile (or load from the on-disk cache) every kernel before a run, each called
+        once on a toy problem with a real run's argument types (scratch Generator), or share
+        ``part`` of ``parts`` of them (:func:`~bnptree.core.backend.run_share`; the costs
+        are the seconds each step took to compile on a 2-core machine)."""
         rng = np.random.default_rng(0)
         tree = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 2, 3, 3]))
+        # (the matrix Fisher kernels that every step calls compile here, in every share)
         state, data = self.sample_prior(6, 4, rng, tree=tree, scales=(1.0, 1.0),
-                                        anchor=np.zeros(3))  # the rotation chains
-        self.log_joint(state, data)  # its data and base terms (log c of pairs)
-        drawn, _ = self.param_scan(state, data, np.array([1, 2, 3]), None, rng)
-        self.param_scan(state, data, np.array([1, 2, 3]), None, rng, target=drawn)
-        U.update_R(self, state, data, rng)
-        indicator_loop.warm_up()  # the indicator sweep's datum loop
+                                        anchor=np.zeros(3))
+        nodes = np.array([1, 2, 3])
+
+        def scans():
+            drawn, _ = self.param_scan(state, data, nodes, None, rng)
+            self.param_scan(state, data, nodes, None, rng, target=drawn)
+
+        backend.run_share([
+            (2.5, lambda: self.sample_base(state, np.array([0, 1]), rng)),  # rotation chains
+            (1.9, lambda: self.log_joint(state, data)),  # data and base terms (pairs' log c)
+            (14.7, scans),
+            (2.9, lambda: U.update_R(self, state, data, rng)),
+            (1.6, indicator_loop.warm_up),  # the indicator sweep's datum loop
+        ], part, parts)
 
     # -- simulation and starting states -----------------------------------------------------
     def sample_prior(self, n_markers: int, n_frames: int, rng: np.random.Generator, *,
