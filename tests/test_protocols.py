@@ -91,3 +91,19 @@ def test_trace_names_the_coordinate_dimension_after_the_data():
     groups = trace.to_xarray(nodes=True)
     assert groups["posterior"]["node_T"].dims[-1] == "xy"
     assert groups["observed_data"]["positions"].dims == ("marker", "frame", "xy")
+
+
+@pytest.mark.parametrize("make", [StickFigureModel, "3d"])
+def test_blocks_are_declared_once_per_model_and_survive_pickling(make):
+    import pickle
+
+    from bnptree import StickFigure3DModel
+
+    model = StickFigure3DModel() if make == "3d" else make()
+    first = model.blocks()
+    first.pop("T")  # the caller's copy
+    second = model.blocks()
+    assert "T" in second and second["y"] is first["y"]
+    other = pickle.loads(pickle.dumps(model))
+    assert other.blocks()["T"].update.args == (other,)  # bound to the copy, not the original
+    assert type(model)().blocks()["T"] is not second["T"]

@@ -146,9 +146,19 @@ class StickFigure3DModel(LearnedScaleAnchor):
         return self.log_prior(state) + float(np.sum(self.log_lik_own(state, data)))
 
     # -- parameter blocks and schedules -----------------------------------------------------
-    def blocks(self) -> dict[str, Block]:
-        """The parameter blocks, each bound to this model."""
+    _blocks = None
 
+    def blocks(self) -> dict[str, Block]:
+        """The parameter blocks, each bound to this model (declared once per model: the
+        parameter moves look them up at every step)."""
+        if self._blocks is None:
+            self._blocks = self._declare_blocks()
+        return dict(self._blocks)
+
+    def __getstate__(self):  # pickled without the declared blocks (local functions)
+        return {k: v for k, v in self.__dict__.items() if k != "_blocks"}
+
+    def _declare_blocks(self) -> dict[str, Block]:
         def bind(fn):
             return partial(fn, self)
 
