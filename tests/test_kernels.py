@@ -301,10 +301,11 @@ def _dispatchers():
     import bnptree.engine.moves.indicator_loop
     import bnptree.models.stick2d.fit_kernels
     import bnptree.models.stick2d.kernels
+    import bnptree.models.stick2d.update_kernels
 
     mods = (bnptree.core.prior, bnptree.core.vonmises, bnptree.engine.allocation,
             bnptree.engine.moves.indicator_loop, bnptree.models.stick2d.fit_kernels,
-            bnptree.models.stick2d.kernels)
+            bnptree.models.stick2d.kernels, bnptree.models.stick2d.update_kernels)
     return {f"{m.__name__}.{k}": f for m in mods for k, f in vars(m).items()
             if isinstance(f, CPUDispatcher)}
 
@@ -319,6 +320,7 @@ def test_warm_up_compiles_what_a_run_uses(options):
     before = {k: len(f.signatures) for k, f in _dispatchers().items()}
     assert before["bnptree.models.stick2d.kernels.scan_nodes"] >= 1
     assert before["bnptree.models.stick2d.fit_kernels.fit_nodes_kernel"] >= 1
+    assert before["bnptree.models.stick2d.update_kernels.length_slice"] >= 1
     data, _ = articulated_arm(seed=0)
     bnptree.sample(model, occlude(data, 0.2), draws=4, tune=2, chains=1, seed=3,
                    progress=False)
@@ -428,3 +430,29 @@ def test_gaussian_draw_kernels_are_their_oracles(n_cols):
         assert la == pytest.approx(lb, rel=1e-12)
     with pytest.raises(np.linalg.LinAlgError):
         mvn_draw(h, -Lam, np.random.default_rng(1), False, h)
+
+
+@pytest.mark.parametrize("case", range(6))
+@pytest.mark.parametrize("move, field", [(bnptree.moves.LocalPositions, "y"),
+                                         (bnptree.moves.Translations, "T"),
+                                         (bnptree.moves.NoisePrecisions, "s_x"),
+                                         (bnptree.moves.JointPrecisions, "s_T"),
+                                         (bnptree.moves.LengthPrecisions, "s_yh")])
+def test_parameter_update_kernels_are_their_oracles(case, move, field):
+    """The compiled conditionals of y, T, s_x and s_T and the compiled slice update of log s_yh
+    give the numpy code's draws from the same seed (the last case: a node with no markers,
+    only a child)."""
+    model, state, data, _ = _scan_cases()[min(case, 3)]
+    if case == 5:
+        state = state.replace(indicators=np.where(np.arange(12) == 7, 5, state.indicators))
+    m = move()
+
+    def run():
+        new, info = m.step(state, model, data, np.random.default_rng(case))
+        return new, info.counts, getattr(m, "last_evaluations", None)
+
+    (a, ca, ea), (b, cb, eb) = _both(run)
+    for f in ("y", "T", "s_x", "s_T", "s_yh"):
+        np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=1e-10, atol=1e-12)
+    assert ca == cb and ea == eb
+    assert not np.allclose(getattr(a, field), getattr(state, field))  # the move moved it

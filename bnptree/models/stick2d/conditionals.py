@@ -7,11 +7,13 @@ import math
 
 import numpy as np
 
+from ...core import backend
 from ...core.distributions import log_i0
 from .base import joint_means
 from .hyper import rates
 from .likelihood import observations
 from .state import rotate, stick_lengths
+from .update_kernels import T_conditional_nodes, joint_node_sums, residual_node_sums
 
 __all__ = [
     "T_conditional",
@@ -54,11 +56,17 @@ def T_conditional(model, state, data, nodes):
     ``nodes`` must not contain a parent and its child (their conditionals are coupled).
     Precision ``s_rho,T + n_kf s_x + |H_k| s_kT``; mean
     ``[s_rho,T (R L + T)_rho + s_x sum_i (x_if - R_kf y_i) + s_kT sum_c (T_cf - R_kf L_k)] / prec``.
+    The compiled backend runs :func:`.update_kernels.T_conditional_nodes`.
     """
     X, M, Fi = observations(model, state, data)
     p, c = state.parents, state.indicators
     K1 = p.size
     nodes = np.asarray(nodes, dtype=np.int64)
+    if backend.compiled():
+        return T_conditional_nodes(
+            backend.frozen(X), backend.frozen(M), *backend.ints(p, c),
+            *backend.fields(state, ("theta", "T", "s_x", "s_yh", "s_T", "y")),
+            *backend.ints(nodes))
     L = stick_lengths(state.s_yh)
     RL = L[:, None, None] * np.stack([np.cos(state.theta), np.sin(state.theta)], axis=-1)
     n_kf = group_sum(c, M, K1)[nodes]  # (n, F)
@@ -139,13 +147,17 @@ def theta_correction(model, theta, parents):
 def s_x_conditional(model, state, data):
     """Shape and rate (K+1,) of s_x,k | rest: Gamma(a + sum_i F_i, b + 1/2 sum |x - R y - T|^2)."""
     h = model.hyper
-    X, M, Fi, res = _residuals(model, state, data)
     K1 = state.parents.size
     c = state.indicators
+    if backend.compiled():
+        X, M, Fi = observations(model, state, data)
+        sq = residual_node_sums(backend.frozen(X), backend.frozen(M), *backend.ints(c),
+                                *backend.fields(state, ("theta", "T", "y")), K1)
+    else:
+        X, M, Fi, res = _residuals(model, state, data)
+        sq = np.bincount(c, weights=np.sum(M * np.sum(res**2, -1), 1), minlength=K1)
     shape = h.a_sx + np.bincount(c, weights=Fi, minlength=K1)
-    rate = rates(h, state).s_x + 0.5 * np.bincount(c, weights=np.sum(M * np.sum(res**2, -1), 1),
-                                      minlength=K1)
-    return shape, rate
+    return shape, rates(h, state).s_x + 0.5 * sq
 
 
 def s_yv_conditional(model, state, data):
@@ -167,15 +179,19 @@ def s_T_conditional(model, state, data):
     h = model.hyper
     p = state.parents
     K1, F = state.theta.shape
-    ends = joint_means(state)
     kids = np.arange(1, K1)
-    sq = np.sum((state.T[kids] - ends[p[kids]]) ** 2, axis=(1, 2))
+    if backend.compiled():
+        sums = joint_node_sums(*backend.ints(p), *backend.fields(state, ("theta", "T", "s_yh")))
+    else:
+        ends = joint_means(state)
+        sq = np.sum((state.T[kids] - ends[p[kids]]) ** 2, axis=(1, 2))
+        sums = np.bincount(p[kids], weights=sq, minlength=K1)
     n_children = np.bincount(p[kids], minlength=K1)
     r = rates(h, state)
     a = np.full(K1, h.a_sT)
     b = np.full(K1, r.s_T)
     a[0], b[0] = h.a_0T, r.root_T
-    return a + n_children * F, b + 0.5 * np.bincount(p[kids], weights=sq, minlength=K1)
+    return a + n_children * F, b + 0.5 * sums
 
 
 def anchor_conditional(model, state):

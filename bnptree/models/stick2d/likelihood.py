@@ -11,6 +11,7 @@ from ...core.markers import MarkerData
 from ...engine.nodes import NodeArrays
 from .kernels import log_lik_markers, woodbury_paired, woodbury_table
 from .state import rotate, rotate_t, stick_lengths
+from .update_kernels import y_conditional_markers
 
 __all__ = [
     "initial_imputation",
@@ -201,9 +202,15 @@ def sample_latents(model, state, data, markers, rng):
     """Draw y_i from its Gaussian conditional for ``markers`` (docs/model.md section 4)."""
     X, M, Fi = observations(model, state, data)
     markers = np.atleast_1d(np.asarray(markers, dtype=np.int64))
-    k = state.indicators[markers]
-    mean, sd = y_conditional(X[markers], M[markers], Fi[markers], state.s_x[k],
-                             state.s_yh[k], state.s_yv[k], state.T[k], state.theta[k])
+    if backend.compiled():  # (the same draws: the kernel gives y's mean and sd only)
+        mean, sd = y_conditional_markers(
+            *_contiguous(X, M, Fi), *backend.ints(state.indicators),
+            *backend.fields(state, ("theta", "T", "s_x", "s_yh", "s_yv")),
+            *backend.ints(markers))
+    else:
+        k = state.indicators[markers]
+        mean, sd = y_conditional(X[markers], M[markers], Fi[markers], state.s_x[k],
+                                 state.s_yh[k], state.s_yv[k], state.T[k], state.theta[k])
     y = np.array(state.y)
     y[markers] = mean + sd * rng.standard_normal(mean.shape)
     return state.replace(y=y)

@@ -7,10 +7,15 @@ log s_yh, and the imputed observations in ``missing="impute"`` mode.
 
 from __future__ import annotations
 
+import numpy as np
+
+from ...core import backend
 from ...engine.move import Move, MoveInfo
 from ...engine.moves import NamedBlock, Slice
 from ...engine.registry import register
-from .conditionals import theta_correction
+from .conditionals import s_yh_log_conditional, theta_correction
+from .hyper import rates
+from .update_kernels import length_slice
 from .updates import update_theta
 
 __all__ = [
@@ -119,6 +124,22 @@ class LengthPrecisions(Slice):
 
     def __init__(self, width: float | None = None, max_steps: int = 32):
         super().__init__("s_yh", width=width, max_steps=max_steps)
+
+    def step(self, state, model, data, rng):
+        # the 2-D model's own conditional runs in the compiled kernel (the same draws)
+        b = model.blocks().get(self.block)
+        if not (backend.compiled() and b is not None
+                and getattr(b.log_conditional, "func", None) is s_yh_log_conditional):
+            return super().step(state, model, data, rng)
+        h = model.hyper
+        s_yh = np.array(state.s_yh, dtype=float)
+        self.last_evaluations = int(length_slice(
+            *backend.ints(state.parents, state.indicators),
+            *backend.fields(state, ("theta", "T", "s_T", "y")), s_yh, float(h.a_syh),
+            float(rates(h, state).s_yh), float(b.width if self.width is None else self.width),
+            self.max_steps, rng))
+        n = state.parents.size - 1
+        return state.replace(s_yh=s_yh), MoveInfo.single(self.name, n, n)
 
     def __repr__(self) -> str:
         return "LengthPrecisions()"

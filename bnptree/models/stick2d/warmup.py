@@ -12,8 +12,19 @@ from ...core.prior import TreePrior
 from ...engine.moves import indicator_loop
 from ...engine.restricted import Restriction, restricted_scan
 from . import fits, scan, updates
+from .moves import LengthPrecisions
 
 __all__ = ["warm_up"]
+
+
+def fixed_tree(model, state, data, rng) -> None:
+    """The compiled fixed-tree updates of y, T, s_x, s_T and log s_yh
+    (:mod:`.update_kernels`)."""
+    updates.update_y(model, state, data, rng)
+    updates.update_T(model, state, data, rng)
+    updates.update_s_x(model, state, data, rng)
+    updates.update_s_T(model, state, data, rng)
+    LengthPrecisions().step(state, model, data, rng)
 
 
 def warm_up(model, part: int = 0, parts: int = 1) -> None:
@@ -47,6 +58,7 @@ def warm_up(model, part: int = 0, parts: int = 1) -> None:
         (2.4, lambda: fits.align_rotations(model, state, data, nodes)),
         (1.1, lambda: fits.fit_nodes(model, state, data, nodes)),  # the rigid fit
         (1.7, lambda: updates.update_theta(model, state, data, rng)),  # rotations kernel
+        (1.9, lambda: fixed_tree(model, state, data, rng)),
         (0.3, lambda: TreePrior(1.0).reduced_weights(
             state.parents, np.bincount(state.indicators, minlength=4))),
         (1.1, indicator_loop.warm_up),  # the indicator sweep's datum loop
