@@ -1,5 +1,7 @@
 """von Mises over the whole kappa range, the product helper, and the slice sampler."""
 
+import math
+
 import numpy as np
 import pytest
 from scipy import integrate, special, stats
@@ -99,9 +101,12 @@ def test_slice_sampler_recovers_a_gamma():
 def test_slice_sampler_recovers_a_bimodal_target():
     w, m1, s1, m2, s2 = 0.3, -3.0, 0.5, 2.0, 0.7
 
+    def log_normal(x, m, s):  # scipy.stats.norm.logpdf without its per-call overhead
+        return -0.5 * ((x - m) / s) ** 2 - math.log(s) - 0.5 * math.log(2 * math.pi)
+
     def logp(x):
-        return np.logaddexp(np.log(w) + stats.norm.logpdf(x, m1, s1),
-                            np.log(1 - w) + stats.norm.logpdf(x, m2, s2))
+        return np.logaddexp(math.log(w) + log_normal(x, m1, s1),
+                            math.log(1 - w) + log_normal(x, m2, s2))
 
     rng = np.random.default_rng(9)
     xs = run_slice(logp, 0.0, 40_000, rng, width=3.0, max_steps=50)
