@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Block"]
+__all__ = ["Block", "DeclaredBlocks"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,3 +59,23 @@ class Block:
                 raise ValueError(f"slice block {self.name!r} needs {', '.join(missing)}")
         elif self.update is None:
             raise ValueError(f"{self.kind} block {self.name!r} needs an update function")
+
+
+class DeclaredBlocks:
+    """A model's ``blocks()`` from its ``_declare_blocks()``, built on the first call and
+    handed out as copies (the parameter moves look them up at every step); pickles leave
+    them out (a copy declares its own, bound to itself)."""
+
+    _blocks = None
+
+    def blocks(self) -> dict[str, Block]:
+        """The parameter blocks, each bound to this model."""
+        if self._blocks is None:
+            self._blocks = self._declare_blocks()
+        return dict(self._blocks)
+
+    def _declare_blocks(self) -> dict[str, Block]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k != "_blocks"}

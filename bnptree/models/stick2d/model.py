@@ -22,7 +22,7 @@ import numpy as np
 
 from ...core.markers import MarkerData
 from ...core.prior import TreePrior
-from ...engine.blocks import Block
+from ...engine.blocks import Block, DeclaredBlocks
 from ...engine.kernel import Sequence
 from ...engine.moves import Growth
 from ...engine.nodes import NodeArrays
@@ -49,7 +49,7 @@ __all__ = ["MISSING_MODES", "StickFigureModel"]
 MISSING_MODES = ("marginalize", "impute")
 
 
-class StickFigureModel(LearnedScaleAnchor):
+class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor):
     """The stick-figure model on the tree prior (paper section 2; docs/model.md sections 2-4).
 
     Parameters
@@ -163,19 +163,9 @@ class StickFigureModel(LearnedScaleAnchor):
         return self.log_prior(state) + float(np.sum(self.log_lik_own(state, data)))
 
     # -- parameter blocks and schedules (docs/model.md section 4) ---------------------------
-    _blocks = None
-
-    def blocks(self) -> dict[str, Block]:
-        """The parameter blocks, each bound to this model (declared once per model: the
-        parameter moves look them up at every step)."""
-        if self._blocks is None:
-            self._blocks = self._declare_blocks()
-        return dict(self._blocks)
-
-    def __getstate__(self):  # pickled without the declared blocks (local functions)
-        return {k: v for k, v in self.__dict__.items() if k != "_blocks"}
-
     def _declare_blocks(self) -> dict[str, Block]:
+        """The parameter blocks, each bound to this model."""
+
         def bind(fn):
             return partial(fn, self)
 

@@ -18,7 +18,7 @@ import numpy as np
 from ...core import backend
 from ...core.markers import MarkerData
 from ...core.prior import TreePrior
-from ...engine.blocks import Block
+from ...engine.blocks import Block, DeclaredBlocks
 from ...engine.kernel import Sequence
 from ...engine.moves import GibbsIndicators, Growth, indicator_loop
 from ...engine.nodes import NodeArrays
@@ -44,7 +44,7 @@ __all__ = ["GIBBS_REFRESH", "StickFigure3DModel"]
 GIBBS_REFRESH = 4
 
 
-class StickFigure3DModel(LearnedScaleAnchor):
+class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
     """The stick-figure model in three dimensions (docs/model.md section 10).
 
     Parameters
@@ -146,19 +146,9 @@ class StickFigure3DModel(LearnedScaleAnchor):
         return self.log_prior(state) + float(np.sum(self.log_lik_own(state, data)))
 
     # -- parameter blocks and schedules -----------------------------------------------------
-    _blocks = None
-
-    def blocks(self) -> dict[str, Block]:
-        """The parameter blocks, each bound to this model (declared once per model: the
-        parameter moves look them up at every step)."""
-        if self._blocks is None:
-            self._blocks = self._declare_blocks()
-        return dict(self._blocks)
-
-    def __getstate__(self):  # pickled without the declared blocks (local functions)
-        return {k: v for k, v in self.__dict__.items() if k != "_blocks"}
-
     def _declare_blocks(self) -> dict[str, Block]:
+        """The parameter blocks, each bound to this model."""
+
         def bind(fn):
             return partial(fn, self)
 
