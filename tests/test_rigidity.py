@@ -90,3 +90,24 @@ def test_a_model_without_rigid_starts_says_so():
         bnptree.sample(model, data, draws=2, tune=1, chains=1, init="rigid", progress=False)
     with pytest.raises(ValueError, match="init must be one of"):
         bnptree.sample(model, data, draws=2, tune=1, chains=1, init="rigidly", progress=False)
+
+
+def test_distance_spread_kernel_is_its_oracle():
+    """The compiled pair-distance spread against its numpy body, with gaps (pairs sharing
+    fewer than two frames: NaN in both) and 3-D trajectories."""
+    from bnptree.core import backend
+    from bnptree.core.rigidity import _pair_distance_spread_numpy, pair_distance_spread
+
+    rng = np.random.default_rng(4)
+    x = rng.normal(size=(9, 12, 3))
+    m = rng.random((9, 12)) > 0.3
+    m[0] = False
+    m[0, 3] = True  # marker 0 seen once: no spread with anyone
+    x = np.where(m[..., None], x, 0.0)
+    a, b = pair_distance_spread(x, m), _pair_distance_spread_numpy(x, m)
+    np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-12)
+    assert np.isnan(a[0, 1:]).all() and np.isfinite(a[1:, 1:]).all()
+    data, _ = articulated_arm(seed=0)
+    with backend.use("numpy"):
+        slow = distance_spread(data)
+    np.testing.assert_allclose(distance_spread(data), slow, rtol=1e-10, atol=1e-12)

@@ -6,36 +6,79 @@ groups with ``init="rigid"`` (docs/sampling.md)."""
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
+import numpy as np
+from numba import njit
+
+from . import backend
 from .markers import MarkerData
 
-__all__ = ["distance_spread", "rigid_groups", "rigid_start"]
+__all__ = ["distance_spread", "pair_distance_spread", "rigid_groups", "rigid_start"]
+
+
+@njit(cache=True)
+def pair_distance_spread(x, m):
+    """(I, I): the standard deviation over the frames both observe of the distance between
+    each pair of trajectories ``x`` (I, F, D) with mask ``m`` (I, F); NaN where fewer than
+    two frames are shared (the compiled kernel; :func:`_pair_distance_spread_numpy` is its
+    oracle)."""
+    n_data, n_frames, n_dims = x.shape
+    out = np.full((n_data, n_data), np.nan)
+    for i in range(n_data):
+        out[i, i] = 0.0
+        for j in range(i + 1, n_data):
+            n, total, sq = 0, 0.0, 0.0
+            for f in range(n_frames):
+                if m[i, f] and m[j, f]:
+                    d2 = 0.0
+                    for e in range(n_dims):
+                        diff = x[i, f, e] - x[j, f, e]
+                        d2 += diff * diff
+                    d = math.sqrt(d2)
+                    n += 1
+                    total += d
+                    sq += d * d
+            if n >= 2:
+                mean = total / n
+                out[i, j] = out[j, i] = math.sqrt(max(sq / n - mean * mean, 0.0))
+    return out
+
+
+def _pair_distance_spread_numpy(x, m) -> np.ndarray:
+    """:func:`pair_distance_spread` in numpy, a marker at a time (memory O(I F))."""
+    I = x.shape[0]
+    out = np.full((I, I), np.nan)
+    for i in range(I):
+        d = np.linalg.norm(x - x[i], axis=-1)  # (I, F)
+        seen = m & m[i]
+        n = seen.sum(axis=-1)
+        filled = np.where(seen, d, 0.0)
+        mean = filled.sum(axis=-1) / np.maximum(n, 1)
+        dev = np.where(seen, filled - mean[:, None], 0.0)
+        row = np.sqrt((dev**2).sum(axis=-1) / np.maximum(n, 1))
+        out[i] = np.where(n >= 2, row, np.nan)
+        out[i, i] = 0.0
+    return out
 
 
 def distance_spread(data: MarkerData, max_frames: int = 200) -> np.ndarray:
     """(I, I): the standard deviation over frames of each pair's distance, over the frames
     where both are observed (at most ``max_frames`` of them, spread evenly over the
     recording); pairs seen together in fewer than two frames get the largest spread found
-    (they cannot be told rigid). Memory O(I F), time O(I^2 F)."""
+    (they cannot be told rigid). Time O(I^2 F), compiled (:func:`pair_distance_spread`)."""
     x = np.asarray(data.positions, dtype=float)  # (I, F, D), NaN where unobserved
+    m = np.asarray(data.mask, dtype=bool)
     F = x.shape[1]
     if F > max_frames:
-        x = x[:, np.linspace(0, F - 1, max_frames).round().astype(int)]
-    I = x.shape[0]
-    spread = np.zeros((I, I))
-    n = np.zeros((I, I), dtype=np.int64)
-    for i in range(I):
-        d = np.linalg.norm(x - x[i], axis=-1)  # (I, F)
-        seen = np.isfinite(d)
-        n[i] = seen.sum(axis=-1)
-        filled = np.where(seen, d, 0.0)
-        mean = filled.sum(axis=-1) / np.maximum(n[i], 1)
-        dev = np.where(seen, filled - mean[:, None], 0.0)
-        spread[i] = np.sqrt((dev**2).sum(axis=-1) / np.maximum(n[i], 1))
-    ok = n >= 2
-    spread[~ok] = spread[ok].max() if ok.any() else 1.0
-    np.fill_diagonal(spread, 0.0)
+        frames = np.linspace(0, F - 1, max_frames).round().astype(int)
+        x, m = x[:, frames], m[:, frames]
+    x = np.ascontiguousarray(np.where(m[..., None], x, 0.0))
+    m = np.ascontiguousarray(m)
+    spread = (pair_distance_spread(x, m) if backend.compiled()
+              else _pair_distance_spread_numpy(x, m))
+    ok = np.isfinite(spread)  # (the diagonal's zeros among them)
+    spread[~ok] = spread[ok].max()
     return spread
 
 

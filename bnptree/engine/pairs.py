@@ -15,42 +15,14 @@ alone (not on the state) cancels from the acceptance ratio and leaves the move e
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from numba import njit
+
+from ..core.rigidity import pair_distance_spread
 
 __all__ = ["PAIRS", "InformedPairs", "UniformPairs", "dissimilarity", "pair_choice"]
 
 PAIRS = ("uniform", "informed")
 MAX_FRAMES = 128  # frames (evenly spread) the dissimilarity of trajectories looks at
-
-
-@njit(cache=True)
-def _distance_spread(x, m):
-    """(I, I): the standard deviation over the frames both observe of the distance between
-    each pair of trajectories ``x`` (I, F, D) with mask ``m`` (I, F); NaN where fewer than
-    two frames are shared."""
-    n_data, n_frames, n_dims = x.shape
-    out = np.full((n_data, n_data), np.nan)
-    for i in range(n_data):
-        out[i, i] = 0.0
-        for j in range(i + 1, n_data):
-            n, total, sq = 0, 0.0, 0.0
-            for f in range(n_frames):
-                if m[i, f] and m[j, f]:
-                    d2 = 0.0
-                    for e in range(n_dims):
-                        diff = x[i, f, e] - x[j, f, e]
-                        d2 += diff * diff
-                    d = math.sqrt(d2)
-                    n += 1
-                    total += d
-                    sq += d * d
-            if n >= 2:
-                mean = total / n
-                out[i, j] = out[j, i] = math.sqrt(max(sq / n - mean * mean, 0.0))
-    return out
 
 
 def dissimilarity(data) -> np.ndarray:
@@ -71,7 +43,7 @@ def dissimilarity(data) -> np.ndarray:
                        .astype(np.int64))
     m = np.ascontiguousarray(np.asarray(data.mask, dtype=bool)[:, frames])
     xs = np.ascontiguousarray(np.where(m[..., None], x[:, frames], 0.0))
-    s = _distance_spread(xs, m)
+    s = pair_distance_spread(xs, m)
     bad = np.isnan(s)
     if bad.any():
         off = s[~bad & ~np.eye(s.shape[0], dtype=bool)]
