@@ -7,7 +7,8 @@ numpy code it replaced (its oracle), timed in the same run, with the ratio; time
 every move of the default kernel and of a full sweep, compiled and numpy, on the arm
 (I = 32, F = 33) and at giraffe size (a model draw with I = 58, F = 30 and 10 sticks);
 full-sweep time over a scaling series in I x F (and its fitted exponent) and in K; the
-kernels' compile cost (a fresh process with an empty and with a warm on-disk cache); on
+kernels' compile cost (a fresh process with an empty and with a warm on-disk cache, and
+the warm-up in one process against the two shares ``sample()`` compiles side by side); on
 the arm from the single-node start, the median over seeds of the seconds until the true
 4-stick chain is first reached, and ESS per second of lp and n_sticks (ArviZ); the 3-D
 model's kernels and its full sweep beside the 2-D sweep on the CMU walk; the peak
@@ -248,6 +249,23 @@ def compile_cost(quick: bool) -> None:
                   f"steady one {float(out[1]):6.2f}")
     print("  (bnptree.sample compiles or loads once in the parent before its worker "
           "processes fork)")
+    if quick:
+        return
+    # the model's warm-up in one process, and as bnptree.sample runs it with two worker
+    # processes (two shares compiled side by side), each from an empty cache
+    setup = ("import time, numpy as np, bnptree; from bnptree.data import articulated_arm; "
+             "d, _ = articulated_arm(); m = bnptree.StickFigureModel(); "
+             "t = time.perf_counter(); ")
+    calls = {"warm-up, one process": "m.warm_up()",
+             "sample(), 2 chains x 2 sweeps": ("bnptree.sample(m, d, draws=1, tune=1, "
+                                               "chains=2, seed=0, progress=False)")}
+    for label, call in calls.items():
+        with tempfile.TemporaryDirectory() as cache:
+            out = subprocess.run([sys.executable, "-c", setup + call
+                                  + "; print(time.perf_counter() - t)"],
+                                 env=dict(os.environ, NUMBA_CACHE_DIR=cache),
+                                 capture_output=True, text=True, check=True).stdout.split()
+        print(f"  empty cache  {label:32s} {float(out[-1]):6.2f}")
 
 
 def sweep_ms(model, I, F, K, repeat, rng, budget, compare=False):
