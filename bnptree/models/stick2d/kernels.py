@@ -25,9 +25,10 @@ from ...core.mvn_kernels import mvn_draw, mvn_draw_lowrank
 from ...core.special import LOG_2PI, gamma_logpdf1, log_i0_1, normal_logpdf1, vonmises_logpdf1
 from ...core.vonmises import vonmises_draw, wrap
 
-__all__ = ["align_nodes", "gamma_step", "laplace_log_length", "log_base_nodes",
-           "log_length_step", "log_lik_markers", "rotations", "scan_nodes", "stick_length",
-           "theta_chain", "woodbury_paired", "woodbury_table"]
+__all__ = ["align_nodes", "children_along_axis", "children_off_end", "gamma_step",
+           "laplace_log_length", "log_base_nodes", "log_length_step", "log_lik_markers",
+           "rotations", "scan_nodes", "stick_length", "theta_chain", "woodbury_paired",
+           "woodbury_table"]
 
 @njit(cache=True)
 def theta_chain(theta_rows, rows, kappa_rho, kappa_nd, rng):
@@ -96,6 +97,32 @@ def log_length_step(rng, has_target, value, c, C, sy, sT, A, B, u0):
 def stick_length(s_yh, k):
     """Node k's length ``6 / sqrt(s_yh,k)``, the root's 0 (:func:`.state.stick_lengths`)."""
     return 0.0 if k == 0 else 6.0 / math.sqrt(s_yh[k])
+
+
+@njit(cache=True)
+def children_along_axis(T, theta, k, kids):
+    """``A = sum_c sum_f (T_cf - T_kf) . e_kf`` over node k's children ``kids`` (e the
+    stick's direction; :func:`.conditionals.s_yh_terms`)."""
+    A = 0.0
+    for j in range(kids.size):
+        for f in range(theta.shape[1]):
+            A += ((T[kids[j], f, 0] - T[k, f, 0]) * math.cos(theta[k, f])
+                  + (T[kids[j], f, 1] - T[k, f, 1]) * math.sin(theta[k, f]))
+    return A
+
+
+@njit(cache=True)
+def children_off_end(T, theta, s_yh, k, kids):
+    """``sum_c sum_f |T_cf - (R_kf L_k + T_kf)|^2`` over node k's children ``kids``: their
+    joints' squared distances from k's end (s_T's conditional)."""
+    L_k = stick_length(s_yh, k)
+    sq = 0.0
+    for j in range(kids.size):
+        for f in range(theta.shape[1]):
+            d1 = T[kids[j], f, 0] - (T[k, f, 0] + L_k * math.cos(theta[k, f]))
+            d2 = T[kids[j], f, 1] - (T[k, f, 1] + L_k * math.sin(theta[k, f]))
+            sq += d1 * d1 + d2 * d2
+    return sq
 
 
 @njit(cache=True)
@@ -332,25 +359,14 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
                                     b_syv + 0.5 * ss_v)
         logq += lq
         # s_yh (the length): Laplace in log s_yh with the expected y statistics
-        A = 0.0
-        for j in range(kids.size):
-            for f in range(F):
-                A += ((T[kids[j], f, 0] - T[node, f, 0]) * math.cos(theta[node, f])
-                      + (T[kids[j], f, 1] - T[node, f, 1]) * math.sin(theta[node, f]))
+        A = children_along_axis(T, theta, node, kids)
         B = float(kids.size * F)
         s_yh[node], lq = log_length_step(rng, has_target, t_s_yh[node], a_syh + 0.5 * n,
                                          b_syh + 0.5 * syy, sy, s_T[node], A, B,
                                          math.log(s_yh[node]))
         logq += lq
         # s_T from its exact conditional, given the length just drawn
-        L_k = stick_length(s_yh, node)
-        sq = 0.0
-        for j in range(kids.size):
-            for f in range(F):
-                e1 = T[node, f, 0] + L_k * math.cos(theta[node, f])
-                e2 = T[node, f, 1] + L_k * math.sin(theta[node, f])
-                d1, d2 = T[kids[j], f, 0] - e1, T[kids[j], f, 1] - e2
-                sq += d1 * d1 + d2 * d2
+        sq = children_off_end(T, theta, s_yh, node, kids)
         a_T, b_T = (a_0T, b_0T) if node == 0 else (a_sT, b_sT)
         s_T[node], lq = gamma_step(rng, has_target, t_s_T[node], a_T + kids.size * F,
                                    b_T + 0.5 * sq)

@@ -19,7 +19,13 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import _residual_sums, _y_conditional, stick_length
+from .kernels import (
+    _residual_sums,
+    _y_conditional,
+    children_along_axis,
+    children_off_end,
+    stick_length,
+)
 
 __all__ = ["T_conditional_nodes", "joint_node_sums", "length_slice", "residual_node_sums",
            "y_conditional_markers"]
@@ -100,15 +106,9 @@ def residual_node_sums(X, M, indicators, theta, T, y, n_nodes):
 @njit(cache=True)
 def joint_node_sums(parents, theta, T, s_yh):
     """``sum_c sum_f |T_cf - (R_kf L_k + T_kf)|^2`` over each node's children (K+1,)."""
-    K1, F = theta.shape
-    out = np.zeros(K1)
-    for c in range(1, K1):
-        k = parents[c]
-        Lk = stick_length(s_yh, k)
-        for f in range(F):
-            d1 = T[c, f, 0] - (T[k, f, 0] + Lk * math.cos(theta[k, f]))
-            d2 = T[c, f, 1] - (T[k, f, 1] + Lk * math.sin(theta[k, f]))
-            out[k] += d1 * d1 + d2 * d2
+    out = np.zeros(parents.size)
+    for k in range(parents.size):
+        out[k] = children_off_end(T, theta, s_yh, k, np.flatnonzero(parents == k))
     return out
 
 
@@ -137,14 +137,9 @@ def length_slice(parents, indicators, theta, T, s_T, y, s_yh, a_syh, b_syh, widt
                 n += 1.0
                 sy += y[i, 0]
                 syy += y[i, 0] * y[i, 0]
-        A = 0.0
-        B = 0.0
-        for c in range(1, K1):
-            if parents[c] == k:
-                B += F
-                for f in range(F):
-                    A += ((T[c, f, 0] - T[k, f, 0]) * math.cos(theta[k, f])
-                          + (T[c, f, 1] - T[k, f, 1]) * math.sin(theta[k, f]))
+        kids = np.flatnonzero(parents == k)
+        A = children_along_axis(T, theta, k, kids)
+        B = float(kids.size * F)
         sT = s_T[k]
         x0 = math.log(s_yh[k])
         f0 = _log_length(x0, a_syh, b_syh, n, sy, syy, A, B, sT)
