@@ -14,7 +14,8 @@ from numba import njit
 from . import backend
 from .markers import MarkerData
 
-__all__ = ["distance_spread", "pair_distance_spread", "rigid_groups", "rigid_start"]
+__all__ = ["distance_spread", "frame_spread", "pair_distance_spread", "rigid_groups",
+           "rigid_start"]
 
 
 @njit(cache=True)
@@ -62,21 +63,25 @@ def _pair_distance_spread_numpy(x, m) -> np.ndarray:
     return out
 
 
+def frame_spread(data, max_frames: int) -> np.ndarray:
+    """(I, I): :func:`pair_distance_spread` of ``data``'s trajectories over at most
+    ``max_frames`` frames spread evenly over the recording (NaN for pairs sharing fewer than
+    two of them); the numpy loop under the numpy backend."""
+    x = np.asarray(data.positions, dtype=float)  # (I, F, D), NaN where unobserved
+    frames = np.unique(np.linspace(0, x.shape[1] - 1, min(x.shape[1], max_frames)).round()
+                       .astype(np.int64))
+    m = np.ascontiguousarray(np.asarray(data.mask, dtype=bool)[:, frames])
+    x = np.ascontiguousarray(np.where(m[..., None], x[:, frames], 0.0))
+    return (pair_distance_spread(x, m) if backend.compiled()
+            else _pair_distance_spread_numpy(x, m))
+
+
 def distance_spread(data: MarkerData, max_frames: int = 200) -> np.ndarray:
     """(I, I): the standard deviation over frames of each pair's distance, over the frames
     where both are observed (at most ``max_frames`` of them, spread evenly over the
     recording); pairs seen together in fewer than two frames get the largest spread found
-    (they cannot be told rigid). Time O(I^2 F), compiled (:func:`pair_distance_spread`)."""
-    x = np.asarray(data.positions, dtype=float)  # (I, F, D), NaN where unobserved
-    m = np.asarray(data.mask, dtype=bool)
-    F = x.shape[1]
-    if F > max_frames:
-        frames = np.linspace(0, F - 1, max_frames).round().astype(int)
-        x, m = x[:, frames], m[:, frames]
-    x = np.ascontiguousarray(np.where(m[..., None], x, 0.0))
-    m = np.ascontiguousarray(m)
-    spread = (pair_distance_spread(x, m) if backend.compiled()
-              else _pair_distance_spread_numpy(x, m))
+    (they cannot be told rigid). Time O(I^2 F), compiled (:func:`frame_spread`)."""
+    spread = frame_spread(data, max_frames)
     ok = np.isfinite(spread)  # (the diagonal's zeros among them)
     spread[~ok] = spread[ok].max()
     return spread

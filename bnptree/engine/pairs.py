@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.rigidity import pair_distance_spread
+from ..core.rigidity import frame_spread
 
 __all__ = ["PAIRS", "InformedPairs", "UniformPairs", "dissimilarity", "pair_choice"]
 
@@ -39,11 +39,7 @@ def dissimilarity(data) -> np.ndarray:
         return np.sqrt(np.sum(diff * diff, axis=-1))
     if x.ndim != 3:
         raise ValueError(f"positions must be (I, D) or (I, F, D), got shape {x.shape}")
-    frames = np.unique(np.linspace(0, x.shape[1] - 1, min(x.shape[1], MAX_FRAMES)).round()
-                       .astype(np.int64))
-    m = np.ascontiguousarray(np.asarray(data.mask, dtype=bool)[:, frames])
-    xs = np.ascontiguousarray(np.where(m[..., None], x[:, frames], 0.0))
-    s = pair_distance_spread(xs, m)
+    s = frame_spread(data, MAX_FRAMES)
     bad = np.isnan(s)
     if bad.any():
         off = s[~bad & ~np.eye(s.shape[0], dtype=bool)]
