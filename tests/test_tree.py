@@ -98,6 +98,23 @@ def test_add_remove_reattach_keep_the_tree_valid(seed, n):
         T.reattach(p, r, bad)
 
 
+def test_joint_form_ignores_where_a_chain_is_hung():
+    c = np.repeat([1, 2, 3, 4], 2)
+    from_end = np.array([-1, 0, 1, 2, 3])           # root -> 1 -> 2 -> 3 -> 4
+    from_middle = np.array([-1, 2, 0, 0, 3])        # root -> 2 -> 1 and root -> 3 -> 4
+    assert T.canonical_form(from_end, c) != T.canonical_form(from_middle, c)
+    assert T.joint_form(from_end, c) == T.joint_form(from_middle, c)
+    # relabelled nodes: the same form
+    assert T.joint_form(np.array([-1, 2, 3, 0, 1]), np.repeat([3, 2, 1, 4], 2)) == \
+        T.joint_form(from_end, c)
+    # a branch where the chain had a joint, or a marker moved, is another figure
+    star = np.array([-1, 0, 1, 1, 3])               # 2 and 3 both hang from 1's end
+    assert T.joint_form(star, c) != T.joint_form(from_end, c)
+    moved = c.copy()
+    moved[1] = 2
+    assert T.joint_form(from_end, moved) != T.joint_form(from_end, c)
+
+
 @settings(max_examples=100, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 25))
 def test_relabel_and_canonical_form(seed, n):

@@ -22,6 +22,7 @@ __all__ = [
     "children",
     "depths",
     "in_subtree",
+    "joint_form",
     "ancestor_matrix",
     "node_counts",
     "node_sets",
@@ -271,6 +272,27 @@ def relabel(parents, indicators) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     newp = np.full(K + 1, -1, dtype=np.int64)
     newp[1:] = new_of_old[p[old_of_new[1:]]]
     return newp, new_of_old[c], old_of_new
+
+
+def joint_form(parents, indicators) -> tuple[tuple[int, ...], frozenset]:
+    """A hashable form of a stick figure that does not say which joint is the root: the
+    partition (as in :func:`canonical_form`) and the set of joints, each the set of sticks
+    meeting there (a stick and its children at its end; the root's children at the
+    anchor), joints of one stick left out.
+
+    A chain hung from its end and the same chain hung from a joint in its middle have the
+    same form; per-frame centring removes what tells them apart (docs/model.md section 8).
+    """
+    p, c = validate(parents, indicators)
+    name = np.full(p.size, np.iinfo(np.int64).max)
+    np.minimum.at(name, c, np.arange(c.size))
+    name[0] = -1
+    joints = []
+    for k in range(p.size):
+        members = [int(name[j]) for j in np.flatnonzero(p == k)] + ([int(name[k])] if k else [])
+        if len(members) >= 2:
+            joints.append(frozenset(members))
+    return tuple(int(v) for v in name[c]), frozenset(joints)
 
 
 def canonical_form(parents, indicators) -> tuple[tuple[int, ...], tuple[int, ...]]:
