@@ -129,7 +129,7 @@ def initial_scales(model, data: MarkerData) -> tuple[float, float]:
     the data's units, so a chain on data in other units is the same chain rescaled."""
     if not model.hyper.learns_scale:
         return 1.0, 1.0
-    x = data.positions
+    x = data.positions[:, data.mask.any(axis=0)]  # frames with a marker seen
     r2 = float(np.nanmean(np.sum((x - np.nanmean(x, axis=0)) ** 2, axis=-1)))
     r2 = r2 if r2 > 0 else 1.0
     return r2, r2
