@@ -189,7 +189,7 @@ def three_d_table(repeat, rng) -> None:
 
     from .diagnostics import body_parts
 
-    m2, m3 = bnptree.StickFigureModel(), StickFigure3DModel()
+    m2, m3 = bnptree.StickFigureModel.paper(), StickFigure3DModel.paper()
     views = _walk_views()
     if views is not None:
         d2, d3 = views
@@ -232,7 +232,7 @@ def compile_cost(quick: bool) -> None:
 
     code = ("import time; t0 = time.perf_counter(); import numpy as np, bnptree; "
             "from bnptree.data import articulated_arm; d, _ = articulated_arm(); "
-            "m = bnptree.StickFigureModel(); r = np.random.default_rng(0); "
+            "m = bnptree.StickFigureModel.paper(); r = np.random.default_rng(0); "
             "s = m.init_state(d, r, 'single'); k = bnptree.default_kernel(m); "
             "t1 = time.perf_counter(); [k.step(s, m, d, r) for _ in range(3)]; "
             "t2 = time.perf_counter(); k.step(s, m, d, r); t3 = time.perf_counter(); "
@@ -254,7 +254,7 @@ def compile_cost(quick: bool) -> None:
     # the model's warm-up in one process, and as bnptree.sample runs it with two worker
     # processes (two shares compiled side by side), each from an empty cache
     setup = ("import time, numpy as np, bnptree; from bnptree.data import articulated_arm; "
-             "d, _ = articulated_arm(); m = bnptree.StickFigureModel(); "
+             "d, _ = articulated_arm(); m = bnptree.StickFigureModel.paper(); "
              "t = time.perf_counter(); ")
     calls = {"warm-up, one process": "m.warm_up()",
              "sample(), 2 chains x 2 sweeps": ("bnptree.sample(m, d, draws=1, tune=1, "
@@ -311,7 +311,7 @@ def main(quick: bool = False) -> None:
     from bnptree.data import articulated_arm
 
     header()
-    model = bnptree.StickFigureModel()
+    model = bnptree.StickFigureModel.paper()
     rng = np.random.default_rng(0)
     repeat = 3 if quick else 20
 

@@ -3,11 +3,11 @@ plane, fitted in 3-D from one stick; the posterior of the tree, the MAP segmenta
 log joint of the true tree beside the chains', the figures in 3-D with side and front
 views, and the MAP stick figure out as BVH.
 
-    python examples/arm3d.py [--fast] [--b-sx B] [--unit-free] [--seed S]
+    python examples/arm3d.py [--fast] [--b-sx B] [--paper] [--seed S]
 
 ``--b-sx`` sets the noise prior's rate (the paper's 1 by default; 0.01 sharpens it);
-``--unit-free`` learns the scales and the anchor (``StickFigure3DModel.unit_free()``,
-docs/model.md section 8) instead of the paper's fixed ones.
+the model learns its scales and anchor (docs/model.md section 8); ``--paper`` fixes them as
+the paper does (``StickFigure3DModel.paper()``).
 """
 
 import argparse
@@ -34,14 +34,14 @@ def true_tree_log_joint(model, data, truth, sweeps, rng) -> float:
     return model.log_joint(state, data)
 
 
-def main(fast: bool, b_sx: float, seed: int, unit_free: bool = False) -> None:
+def main(fast: bool, b_sx: float, seed: int, paper: bool = False) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     from bnptree import plot
 
     data, truth = articulated_arm_3d(seed=0, n_frames=8 if fast else 33)
-    model = (bnptree.StickFigure3DModel.unit_free(b_sx=b_sx) if unit_free
+    model = (bnptree.StickFigure3DModel.paper(b_sx=b_sx) if paper
              else bnptree.StickFigure3DModel(b_sx=b_sx))
     draws, tune, chains = (3, 2, 2) if fast else (150, 150, 4)
     trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=seed,
@@ -49,7 +49,7 @@ def main(fast: bool, b_sx: float, seed: int, unit_free: bool = False) -> None:
     K = np.asarray(trace.posterior["n_sticks"])
     values, counts = np.unique(K, return_counts=True)
     print(f"3-D arm: {data!r}; {chains} chains x ({tune} + {draws}) sweeps, b_sx = {b_sx:g}"
-          + (", learned scales and anchor" if unit_free else ""))
+          + (", the paper's fixed scales" if paper else ", learned scales and anchor"))
     print("posterior of the number of sticks: " + ", ".join(
         f"K = {v}: {c / K.size:.2f}" for v, c in zip(values, counts, strict=True)))
     true = T.canonical_form(truth.parents, truth.indicators)
@@ -76,7 +76,7 @@ if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--fast", action="store_true", help="a few draws only (a smoke test)")
     p.add_argument("--b-sx", type=float, default=1.0, help="rate of the noise prior")
-    p.add_argument("--unit-free", action="store_true", help="learn the scales and anchor")
+    p.add_argument("--paper", action="store_true", help="the paper's fixed scales and root")
     p.add_argument("--seed", type=int, default=1)
     args = p.parse_args()
-    main(args.fast, args.b_sx, args.seed, args.unit_free)
+    main(args.fast, args.b_sx, args.seed, args.paper)

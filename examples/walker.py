@@ -2,14 +2,14 @@
 database, seen from the side, and how often the posterior gives each limb a stick of its
 own; then the paper's Figs. 7 and 11 for the walker.
 
-    python examples/walker.py [--fast] [--trc] [--unit-free] [--init single|rigid] [--out DIR]
+    python examples/walker.py [--fast] [--trc] [--paper] [--init single|rigid] [--out DIR]
 
 Reads ../shared/data/walks/cmu_07_01.c3d (41 markers), or with --trc OpenSim's example
 walk opensim_markers_walk.trc ($BNPTREE_SHARED replaces ../shared). Body parts come from
 the standard marker names (bnptree.diagnostics.body_parts); the shoulder markers count
-with the torso. ``--unit-free`` fits the positions as recorded (each frame centred, not
-rescaled) with learned scales and anchor (StickFigureModel.unit_free(), docs/model.md
-section 8) instead of the paper's model on the rescaled walk. ``--init rigid`` starts each
+with the torso. The default model learns its scales and anchor (docs/model.md section 8);
+``--paper`` fits the paper's model, with its fixed scales, to the walk as the reader
+rescales it. ``--init rigid`` starts each
 chain from sticks on groups of markers that keep their distances (docs/sampling.md) instead
 of one stick.
 """
@@ -37,17 +37,17 @@ def limb_criteria(scores) -> dict:
 
 
 def main(fast: bool = False, trc: bool = False, out: str = "walker-figures",
-         unit_free: bool = False, init: str = "single") -> None:
+         paper: bool = False, init: str = "single") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     from bnptree.plot import plot_imputed, plot_posterior_samples, plot_predictive_density
 
     path = os.path.join(WALKS, "opensim_markers_walk.trc" if trc else "cmu_07_01.c3d")
-    data = load(path, n_frames=8 if fast else 35, **({"scale": 1} if unit_free else {}))
+    data = load(path, n_frames=8 if fast else 35)
     parts = body_parts(data.names)
     print(f"walker: {os.path.basename(path)}, {data!r}")
-    model = bnptree.StickFigureModel.unit_free() if unit_free else bnptree.StickFigureModel()
+    model = bnptree.StickFigureModel.paper() if paper else bnptree.StickFigureModel()
     draws, tune, chains = (4, 2, 2) if fast else (200, 300, 4)
     trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=1,
                            init=init, progress=not fast)
@@ -65,7 +65,7 @@ def main(fast: bool = False, trc: bool = False, out: str = "walker-figures",
         os.path.join(out, "fig7_density.png"), dpi=90)
     # Fig. 11: a bar passes over the walker; the hidden markers are imputed
     hidden = occlude(data, width=WIDTH)
-    imputing = (bnptree.StickFigureModel.unit_free if unit_free else bnptree.StickFigureModel)
+    imputing = bnptree.StickFigureModel.paper if paper else bnptree.StickFigureModel
     occluded = bnptree.sample(imputing(missing="impute"), hidden,
                               draws=draws, tune=tune, chains=chains, seed=2,
                               progress=not fast)
@@ -84,5 +84,5 @@ if __name__ == "__main__":
     args = sys.argv[1:]
     main(fast="--fast" in args, trc="--trc" in args,
          out=args[args.index("--out") + 1] if "--out" in args else "walker-figures",
-         unit_free="--unit-free" in args,
+         paper="--paper" in args,
          init=args[args.index("--init") + 1] if "--init" in args else "single")

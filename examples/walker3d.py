@@ -2,14 +2,14 @@
 how often a stick holds two limbs, and how often the upper-arm markers (LUPA/RUPA,
 LELB/RELB) are off the torso's stick; the 3-D figures and the MAP skeleton as BVH.
 
-    python examples/walker3d.py [--fast] [--b-sx B] [--unit-free] [--init single|rigid]
+    python examples/walker3d.py [--fast] [--b-sx B] [--paper] [--init single|rigid]
                                 [--out DIR]
 
 Reads ../shared/data/walks/cmu_07_01.c3d ($BNPTREE_SHARED replaces ../shared); 4 chains x
 (150 + 150) sweeps from one stick for each model, seed 1. ``--b-sx`` sets the noise prior's
-rate for both models (the paper's 1 by default). ``--unit-free`` fits the positions as
-recorded (each frame centred, not rescaled) with learned scales and anchor (docs/model.md
-section 8), in 3-D and in the side view; ``--init rigid`` starts the chains from rigid
+rate for both models (the paper's 1 by default). The models learn their scales and anchor
+(docs/model.md section 8); ``--paper`` fixes them as the paper does, in 3-D and in the side
+view; ``--init rigid`` starts the chains from rigid
 groups of markers (docs/sampling.md).
 """
 
@@ -44,7 +44,7 @@ def off_torso(trace, parts, names) -> dict:
 
 
 def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
-         unit_free: bool = False, init: str = "single") -> None:
+         paper: bool = False, init: str = "single") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -53,16 +53,16 @@ def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
     draws, tune, chains = (3, 2, 2) if fast else (150, 150, 4)
     os.makedirs(out, exist_ok=True)
     for view, cls in (("3d", bnptree.StickFigure3DModel), ("side", bnptree.StickFigureModel)):
-        model = cls.unit_free(b_sx=b_sx) if unit_free else cls(b_sx=b_sx)
-        data = load(WALK, n_frames=8 if fast else 35, view=view,
-                    **({"scale": 1} if unit_free else {}))
+        model = cls.paper(b_sx=b_sx) if paper else cls(b_sx=b_sx)
+        data = load(WALK, n_frames=8 if fast else 35, view=view)
         parts = body_parts(data.names)
         trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=1,
                                init=init, progress=not fast)
         K = np.asarray(trace.posterior["n_sticks"])
         scores = label_scores(trace, parts, BODY_PARTS, exclusive=LIMBS)
-        print(f"{view}: {data!r}, b_sx = {b_sx:g}; sticks {K.min()}-{K.max()} "
-              f"(mean {K.mean():.1f})")
+        print(f"{view}: {data!r}, b_sx = {b_sx:g}"
+              + (", the paper's fixed scales" if paper else ", learned scales and anchor")
+              + f"; sticks {K.min()}-{K.max()} (mean {K.mean():.1f})")
         for limb in LIMBS:
             print(f"  {limb}: a stick of its own in {scores.own_stick[limb]:.0%} of draws, "
                   f"a stick shared with another limb in {scores.shared[limb]:.0%}")
@@ -82,5 +82,5 @@ if __name__ == "__main__":
     main(fast="--fast" in args,
          out=args[args.index("--out") + 1] if "--out" in args else "walker3d-figures",
          b_sx=float(args[args.index("--b-sx") + 1]) if "--b-sx" in args else 1.0,
-         unit_free="--unit-free" in args,
+         paper="--paper" in args,
          init=args[args.index("--init") + 1] if "--init" in args else "single")

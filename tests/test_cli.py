@@ -1,5 +1,6 @@
 """The command line, end to end in a subprocess."""
 
+import re
 import subprocess
 import sys
 
@@ -117,8 +118,8 @@ def test_fit_summary_and_plot_end_to_end(arm_file, tmp_path):
     assert r.returncode == 2 and "both chain and draw" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_fit_with_the_unit_free_model(tmp_path):
-    # the arm in millimetres, as recorded (no centring, no rescale), through --model
+def test_fit_with_the_default_model_in_the_files_units(tmp_path):
+    # the arm in millimetres, as recorded (no centring, no rescale): learned scales
     import numpy as np
 
     from bnptree.data import articulated_arm
@@ -127,7 +128,7 @@ def test_fit_with_the_unit_free_model(tmp_path):
     path = tmp_path / "arm_mm.npz"
     np.savez(path, positions=1000 * data.positions)
     out = tmp_path / "free"
-    r = run("fit", str(path), "--model", "stick2d-free", "--option", "centre=none",
+    r = run("fit", str(path), "--option", "centre=none",
             "--option", "scale=1", "--draws", "4", "--tune", "4", "--chains", "1",
             "--out", str(out), "--no-progress")
     assert r.returncode == 0, r.stderr
@@ -139,9 +140,7 @@ def test_fit_with_the_unit_free_model(tmp_path):
     assert run_["warmup"] is not None
     assert "Scales" in repr(run_["kernel"]) and "Scales" not in repr(run_["warmup"])
     # stick lengths come out in the file's units (the arm's sticks are about 600 mm)
-    import re
-
-    lengths = [float(v) for v in re.findall(r"length ([\d.]+)", r.stdout)]
+    lengths = [float(v) for v in re.findall(r"length ([\d.]+)", r.stdout) if float(v) > 0]
     assert lengths and all(100 < v < 3000 for v in lengths), r.stdout
 
 
@@ -173,10 +172,39 @@ def test_rhat_text_for_stuck_chains():
     assert _rhat_text(float("nan")).strip() == "nan"
 
 
+@pytest.mark.slow
+def test_fit_of_a_csv_with_no_options_gives_the_true_figure(tmp_path):
+    # the arm as a user's file (centimetres, away from the origin) and every default: the
+    # reader centres each frame, the model learns its scales (docs/model.md section 8)
+    import bnptree
+    from bnptree.core.tree import joint_form
+    from bnptree.data import articulated_arm
+    from bnptree.diagnostics import adjusted_rand_index
+
+    data, truth = articulated_arm(seed=0)
+    path = tmp_path / "arm.csv"
+    x = 100 * data.positions + [250.0, 40.0]
+    with open(path, "w") as fh:
+        fh.write("marker,frame,x,y\n")
+        for i in range(data.n_markers):
+            for f in range(data.n_frames):
+                fh.write(f"m{i},{f},{x[i, f, 0]:.6f},{x[i, f, 1]:.6f}\n")
+    out = tmp_path / "fit"
+    r = run("fit", str(path), "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    best = bnptree.load_trace(str(out / "trace")).map_state()
+    assert joint_form(best.parents, best.indicators) == joint_form(truth.parents,
+                                                                   truth.indicators)
+    assert adjusted_rand_index(truth.indicators, best.indicators) >= 0.95
+    # the summary gives the sticks' lengths in the file's units (true: 55-65 cm)
+    lengths = [float(v) for v in re.findall(r"length ([\d.]+)", r.stdout) if float(v) > 0]
+    assert lengths and all(30 < v < 90 for v in lengths), r.stdout
+
+
 def test_fit_lists_models_and_formats_from_their_registries(arm_file):
     r = run("fit", "--help")
     assert r.returncode == 0
-    assert "--model {stick2d,stick2d-free,stick3d,stick3d-free}" in r.stdout
+    assert "--model {stick2d,stick2d-paper,stick3d,stick3d-paper}" in r.stdout
     for name in ("bvh", "c3d", "csv", "hopkins", "npz", "trc"):
         assert f"{name} (." in r.stdout, name
     # a reader option the format does not take names the format's options

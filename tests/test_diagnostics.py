@@ -67,13 +67,13 @@ def test_emcee_crosscheck_catches_a_wrong_conditional():
 
 # the 3-D model (docs/model.md section 10): one stick, two frames, markers spread across the
 # stick (a_syv = 4) so that each rotation is well determined, rotations as rotation vectors
-MODEL_3D = StickFigure3DModel(a_sx=1000.0, b_sx=1.0, a_syv=4.0)
+MODEL_3D = StickFigure3DModel.paper(a_sx=1000.0, b_sx=1.0, a_syv=4.0)
 # and with the learned scales and anchor (docs/model.md section 8): every continuous
 # parameter of the 3-D model is compared. The anchor prior is narrow (sd 0.15): with the
 # markers spread across the stick, the figure's common translation (anchor, T and y moving
 # together) is otherwise held only by y's wide prior, and both samplers then mix slowly
 # along it (at sd 0.5, 20000 draws, translation means differ by ~3 batch-means SEs)
-MODEL_3D_FREE = StickFigure3DModel(a_sx=1000.0, b_sx=1.0, a_syv=4.0, scale_prior=(20.0, 20.0),
+MODEL_3D_FREE = StickFigure3DModel.paper(a_sx=1000.0, b_sx=1.0, a_syv=4.0, scale_prior=(20.0, 20.0),
                                    anchor_sd=0.15)
 
 

@@ -89,11 +89,11 @@ def test_example_runs(script, tmp_path):
 
 
 @pytest.mark.parametrize("script", ["arm3d.py", "walker3d.py"])
-def test_3d_examples_run_with_learned_scales(script, tmp_path):
-    r = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), "--fast", "--unit-free"],
+def test_3d_examples_run_with_the_papers_model(script, tmp_path):
+    r = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), "--fast", "--paper"],
                        capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "learned scales" in r.stdout or "scale=1)" in r.stdout, r.stdout
+    assert "the paper's fixed scales" in r.stdout and "learned scales" not in r.stdout, r.stdout
 
 
 @pytest.mark.parametrize("script", ["custom_move.py", "toy_model.py"])

@@ -146,7 +146,7 @@ def test_bad_skeletons_are_refused(tmp_path):
 
 def test_export_from_a_trace(tmp_path):
     data, _ = bnptree.data.articulated_arm(seed=0, n_frames=6)
-    trace = bnptree.sample(bnptree.StickFigureModel(), data, draws=3, tune=2, chains=1,
+    trace = bnptree.sample(bnptree.StickFigureModel.paper(), data, draws=3, tune=2, chains=1,
                            seed=1, progress=False)
     path = bnptree.export_bvh(trace, tmp_path / "map.bvh")
     best = trace.map_state()

@@ -10,20 +10,20 @@ from bnptree import Repeat, moves, parameter_kernel
 from bnptree.models.stick3d import Rotations3D, StickFigure3DModel
 
 TREE = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 3, 3]))  # a chain and a fork
-COUPLED = StickFigure3DModel(kappa_rho=3.0, kappa_nd=3.0)  # rotations strongly tied
+COUPLED = StickFigure3DModel.paper(kappa_rho=3.0, kappa_nd=3.0)  # rotations strongly tied
 RUN = dict(n_forward=4000, n_chains=400, n_steps=20)
 # the tree varying: lambda learned; for the chain reversal the root's joint precision wide
 # enough (a_0T = b_0T = 1) that turning a root child end for end is accepted (about 10% of
 # proposals on prior draws, none under the paper's a_0T = 100)
-STICK = StickFigure3DModel(growth_prior=(2.0, 2.0))
-WIDE_ROOT = StickFigure3DModel(growth_prior=(2.0, 2.0), a_0T=1.0, b_0T=1.0)
+STICK = StickFigure3DModel.paper(growth_prior=(2.0, 2.0))
+WIDE_ROOT = StickFigure3DModel.paper(growth_prior=(2.0, 2.0), a_0T=1.0, b_0T=1.0)
 # the learned scales and anchor (docs/model.md section 8), with priors narrow enough for
 # forward draws and data near the origin
-ANCHORED = StickFigure3DModel(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0),
+ANCHORED = StickFigure3DModel.paper(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0),
                               anchor_sd=1.5)
 # (a_0T = b_0T = 4 for the anchor's cases: the root children's joints about the anchor
 # keep finite fourth moments, which the test's squared statistics need)
-FREE = StickFigure3DModel(growth_prior=(2.0, 2.0), a_0T=4.0, b_0T=4.0,
+FREE = StickFigure3DModel.paper(growth_prior=(2.0, 2.0), a_0T=4.0, b_0T=4.0,
                           scale_prior=(20.0, 20.0), anchor_sd=1.5)
 
 

@@ -7,7 +7,7 @@ import pytest
 from bnptree.core import backend
 from bnptree.models.stick3d import StickFigure3DModel, base, updates
 
-MODEL = StickFigure3DModel(kappa_rho=2.0, kappa_nd=3.0)
+MODEL = StickFigure3DModel.paper(kappa_rho=2.0, kappa_nd=3.0)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -101,7 +101,7 @@ def test_log_joint_kernels_match_numpy(case):
     """The 3-D log joint's data and base terms: the paper's concentrations (the pair
     normaliser's Chebyshev series), concentrations only the quadrature reaches, and learned
     scales and anchor with gaps."""
-    model = (MODEL, StickFigure3DModel(kappa_rho=400.0, kappa_nd=900.0),
+    model = (MODEL, StickFigure3DModel.paper(kappa_rho=400.0, kappa_nd=900.0),
              StickFigure3DModel.unit_free())[case]
     rng = np.random.default_rng(20 + case)
     mask = rng.random((8, 4)) > (0.3 if case == 2 else 0.0)

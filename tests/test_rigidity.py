@@ -41,7 +41,7 @@ def test_distance_spread_with_gaps_and_bad_group_counts():
 @pytest.mark.parametrize("three_d", [False, True])
 def test_rigid_starts_are_fitted_states_that_differ_by_chain(three_d):
     data, _ = articulated_arm_3d(0) if three_d else articulated_arm(0)
-    model = bnptree.StickFigure3DModel() if three_d else bnptree.StickFigureModel()
+    model = bnptree.StickFigure3DModel.paper() if three_d else bnptree.StickFigureModel.paper()
     sizes = set()
     for seed in range(8):
         rng = np.random.default_rng(seed)
@@ -58,7 +58,7 @@ def test_rigid_starts_are_fitted_states_that_differ_by_chain(three_d):
 
 def test_the_arm_from_rigid_starts_finds_the_true_chain():
     data, truth = articulated_arm(0)
-    trace = bnptree.sample(bnptree.StickFigureModel(), data, draws=60, tune=120, chains=2,
+    trace = bnptree.sample(bnptree.StickFigureModel.paper(), data, draws=60, tune=120, chains=2,
                            seed=4, init="rigid", progress=False)
     from bnptree.core.tree import canonical_form
 

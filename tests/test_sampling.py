@@ -303,7 +303,7 @@ def test_sampling_with_progress_into_a_pipe(tmp_path):
 def test_learned_scales_are_held_for_the_first_half_of_the_warm_up(tmp_path):
     # the stick model's warmup_kernel (StagedWarmUp): without the scales move for tune // 2
     # sweeps, then the default kernel; an explicit kernel runs as given from the start
-    model = StickFigureModel(scale_prior=(2.0, 2.0))
+    model = StickFigureModel.paper(scale_prior=(2.0, 2.0))
     data, _ = articulated_arm(seed=0)
     args = dict(draws=3, tune=8, chains=1, seed=1, progress=False)
     rec = bnptree.sample(model, data, checkpoint=str(tmp_path / "run"), **args).records[0]

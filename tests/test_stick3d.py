@@ -10,7 +10,7 @@ from bnptree.core.matrix_fisher import matrix_fisher_sample
 from bnptree.models.stick3d import StickFigure3DModel
 from bnptree.models.stick3d import conditionals as C
 
-MODEL = StickFigure3DModel(kappa_rho=3.0, kappa_nd=2.0)
+MODEL = StickFigure3DModel.paper(kappa_rho=3.0, kappa_nd=2.0)
 TREE = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 3, 3, 2]))
 
 
@@ -157,7 +157,7 @@ def test_base_distribution_draws_rotations_and_joints():
         MODEL.log_lik_own(state, bnptree.MarkerData(np.zeros((6, 4, 2))))
 
 
-FREE = StickFigure3DModel(kappa_rho=3.0, kappa_nd=2.0, scale_prior=(3.0, 2.0), anchor_sd=2.0)
+FREE = StickFigure3DModel.paper(kappa_rho=3.0, kappa_nd=2.0, scale_prior=(3.0, 2.0), anchor_sd=2.0)
 
 
 def test_scale_and_anchor_conditionals_match_the_log_joint():
@@ -292,7 +292,7 @@ def test_the_3d_arm_bends_out_of_every_plane():
     # positions over all frames is far from zero
     pts = np.concatenate([truth.T[2:], ends[-1:]]).reshape(-1, 3)
     assert np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)[-1] > 0.5
-    assert np.isfinite(StickFigure3DModel().log_joint(truth, data))
+    assert np.isfinite(StickFigure3DModel.paper().log_joint(truth, data))
 
 
 def test_fit_with_the_3d_model_from_the_command_line(tmp_path):

@@ -1,21 +1,32 @@
-"""The model with learned scales and anchor (docs/model.md section 8) is equivariant: the
-same motion in other units, turned and moved, gives the same chain, transformed."""
+"""The default model learns its scales and anchor (docs/model.md section 8), so it is
+equivariant: the same motion in other units, turned and moved, gives the same chain,
+transformed, and the same stick figure."""
+
+from collections import Counter
 
 import numpy as np
 import pytest
+from shared_data import data_file
 
 import bnptree
-from bnptree.data import articulated_arm
+from bnptree.core.tree import canonical_form, joint_form
+from bnptree.data import articulated_arm, load_hopkins
+from bnptree.diagnostics import adjusted_rand_index, purity
 
-UNIT_FREE = bnptree.StickFigureModel.unit_free()
+UNIT_FREE = bnptree.StickFigureModel()  # the default: learned scales and anchor
 
 
-def _arm(scale):
+UNITS = (0.01, 1.0, 100.0, 1000.0)
+
+
+def _arm(scale, centre="none"):
+    """The arm in other units, turned by 30 degrees and moved; centred as asked, never
+    rescaled (the model must handle the units)."""
     data, _ = articulated_arm(seed=0)
     th = np.pi / 6
     R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
     raw = scale * (np.einsum("ab,ifb->ifa", R, data.positions) + np.array([3.0, -7.0]))
-    return bnptree.MarkerData(raw, labels=data.labels)
+    return bnptree.MarkerData.from_raw(raw, centre=centre, scale=1.0, labels=data.labels)
 
 
 def _chain(data, n=25, model=UNIT_FREE):
@@ -97,22 +108,19 @@ def test_the_anchor_starts_at_the_marker_that_moves_least():
     np.testing.assert_allclose(start.T[0], np.broadcast_to(
         data.positions[np.argmin(spread)].mean(0), start.T[0].shape))
     # the paper's model keeps the root at the origin
-    paper = bnptree.StickFigureModel().init_state(data, np.random.default_rng(0))
+    paper = bnptree.StickFigureModel.paper().init_state(data, np.random.default_rng(0))
     assert np.all(paper.T[0] == 0)
 
 
 @pytest.mark.slow
 def test_the_arm_in_any_units_gives_the_true_chain():
-    # raw positions in other units, turned and moved, neither centred nor rescaled; 4 chains
-    from collections import Counter
-
-    from bnptree.core.tree import canonical_form
-    from bnptree.diagnostics import adjusted_rand_index
+    # raw positions in other units, turned and moved, neither centred nor rescaled (the
+    # pivot stays fixed, so the chain hangs from it); 4 chains
 
     _, truth = articulated_arm(seed=0)
     true = canonical_form(truth.parents, truth.indicators)
     lengths = {}
-    for scale in (0.01, 1.0, 1000.0):
+    for scale in UNITS:
         data = _arm(scale)
         trace = bnptree.sample(UNIT_FREE, data, draws=100, tune=150, chains=4, seed=1,
                                progress=False)
@@ -130,6 +138,50 @@ def test_the_arm_in_any_units_gives_the_true_chain():
         lengths[scale] = (np.mean(on_true, axis=0), np.std(on_true, axis=0))
     # the lengths in the file's units agree across scales within their posterior sd (the
     # chains are the same up to rounding, which long runs can amplify into other draws)
-    for scale in (0.01, 1000.0):
+    for scale in UNITS:
         (m, sd), (m1, sd1) = lengths[scale], lengths[1.0]
         assert np.all(np.abs(m - m1) <= np.maximum(sd, sd1)), (scale, m, m1, sd1)
+
+
+def _modal_figure(trace):
+    forms = Counter(joint_form(s.parents, s.indicators)
+                    for c in range(trace.n_chains) for s in trace.states(c))
+    return forms.most_common(1)[0]
+
+
+@pytest.mark.slow
+def test_the_arm_centred_per_frame_in_any_units_gives_the_true_figure():
+    # each frame centred (the readers' default), not rescaled; the default model, kernel,
+    # start and sample() settings (4 chains x (200 + 1000)). Centring per frame moves the
+    # arm's pivot in every frame, so nothing in the data says which joint is the root: the
+    # figure is compared as sticks and the joints where they meet (joint_form)
+    _, truth = articulated_arm(seed=0)
+    true = joint_form(truth.parents, truth.indicators)
+    groups = [np.flatnonzero(truth.indicators == k)[0] for k in range(1, 5)]
+    lengths = {}
+    for scale in UNITS:
+        data = _arm(scale, centre="frame")
+        trace = bnptree.sample(bnptree.StickFigureModel(), data, seed=0, progress=False)
+        top, n = _modal_figure(trace)
+        assert top == true, (scale, n)
+        best = trace.map_state()
+        assert adjusted_rand_index(data.labels, best.indicators) >= 0.95
+        # each true stick's length in the file's units, over the draws of the true figure
+        on = [s.lengths[s.indicators[groups]] * data.scale / scale
+              for c in range(4) for s in trace.states(c)
+              if joint_form(s.parents, s.indicators) == true]
+        lengths[scale] = (np.mean(on, axis=0), np.std(on, axis=0))
+    for scale in UNITS:
+        (m, sd), (m1, sd1) = lengths[scale], lengths[1.0]
+        assert np.all(np.abs(m - m1) <= np.maximum(sd, sd1)), (scale, m, m1, sd1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("coordinates", ["pixel", "normalized"])
+def test_the_hopkins_arm_in_pixels_and_normalised_coordinates(coordinates):
+    # the benchmark's feature tracks as given (each frame centred, not rescaled)
+    data = load_hopkins(data_file("hopkins155", "arm_truth.mat"), coordinates=coordinates,
+                        scale=1.0)
+    trace = bnptree.sample(bnptree.StickFigureModel(), data, seed=0, progress=False)
+    best = trace.map_state()
+    assert purity(best.indicators, data.labels) >= 0.9 and best.n_nodes <= 6, coordinates

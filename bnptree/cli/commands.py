@@ -84,7 +84,7 @@ def cmd_demo(args) -> int:
         args.draws, args.tune, args.chains = 30, 10, 2
     print(f"bnptree demo: the articulated arm (I = {data.n_markers}, F = {data.n_frames}), "
           f"{args.chains} chains x ({args.tune} + {args.draws}) sweeps of the default kernel")
-    return _run(StickFigureModel(), data, args, args.out, truth)
+    return _run(StickFigureModel.paper(), data, args, args.out, truth)
 
 
 def cmd_fit(args) -> int:

@@ -131,11 +131,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "each format's options are its reader's keyword arguments, docs/data.md)")
     _add_run_options(f, out="bnptree-fit", draws=300)
     f.add_argument("--model", choices=list(MARKER_MODELS), default="stick2d",
-                   help="the model to fit: stick2d, the paper's; stick2d-free, with learned "
-                   "scales and anchor, for positions in their own units (with --option "
-                   "scale=1; docs/model.md section 8); stick3d, the model in 3-D (readers "
-                   "with a view option then read in 3-D; docs/model.md section 10); "
-                   "stick3d-free, the 3-D model with learned scales and anchor")
+                   help="the model to fit: stick2d, with learned scales and anchor, for "
+                   "positions in any units (docs/model.md section 8); stick2d-paper, the "
+                   "paper's fixed scales, for data rescaled to its units (the readers' "
+                   "default scale=auto); stick3d, the model in 3-D (readers with a view "
+                   "option then read in 3-D; docs/model.md section 10); stick3d-paper")
     f.add_argument("--missing", choices=("marginalize", "impute"), default="marginalize",
                    help="how unobserved markers are handled (docs/model.md section 3)")
     f.add_argument("--occlude", type=_positive_float, default=None, metavar="WIDTH",

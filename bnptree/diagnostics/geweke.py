@@ -177,7 +177,7 @@ def geweke_test(model, move, *, n_markers: int = 5, n_frames: int = 3, n_forward
     Examples
     --------
     >>> from bnptree import StickFigureModel, moves
-    >>> res = geweke_test(StickFigureModel(), moves.NoisePrecisions(), n_forward=200,
+    >>> res = geweke_test(StickFigureModel.paper(), moves.NoisePrecisions(), n_forward=200,
     ...                   n_chains=20, n_steps=4)
     >>> res.z.shape == (len(res.names),)
     True

@@ -9,12 +9,13 @@ __all__ = ["MARKER_MODELS", "make_model"]
 
 # name -> (module, factory): a class or a "Class.method" that builds the model
 MARKER_MODELS = {
+    # learned scales and anchor (docs/model.md section 8): data in any units
     "stick2d": ("bnptree.models.stick2d", "StickFigureModel"),
-    # learned scales and anchor (docs/model.md section 8): for data in their own units
-    "stick2d-free": ("bnptree.models.stick2d", "StickFigureModel.unit_free"),
+    # the paper's fixed scales and root at the origin: data in the paper's units
+    "stick2d-paper": ("bnptree.models.stick2d", "StickFigureModel.paper"),
     # the 3-D model (docs/model.md section 10): for recordings read with view="3d"
     "stick3d": ("bnptree.models.stick3d", "StickFigure3DModel"),
-    "stick3d-free": ("bnptree.models.stick3d", "StickFigure3DModel.unit_free"),
+    "stick3d-paper": ("bnptree.models.stick3d", "StickFigure3DModel.paper"),
 }
 
 

@@ -19,18 +19,19 @@ VAGUE_ANCHOR_SD = 1e6
 class StickHyperparameters:
     """Hyperparameters Theta and lambda (docs/model.md sections 2 and 8).
 
-    Gamma priors are given by shape ``a_*`` and rate ``b_*`` (the paper's values). With
-    ``scale_prior`` (shape, rate) the model also learns two scales (docs/model.md section 8):
-    the length-type precisions s_yh, s_yv, s_T and the root's s_0T have rates
-    ``b * omega``, the noise precision s_x has rate ``b_sx * nu``, and omega and nu each
-    have that Gamma prior (``VAGUE_SCALE_PRIOR`` is about log-uniform over 24 orders of
-    magnitude). The default, ``scale_prior=None``, fixes omega = nu = 1: the paper's model,
-    whose priors assume data in units where sticks are about 0.6 long (the readers' default
-    normalisation; :meth:`paper`).
+    Gamma priors are given by shape ``a_*`` and rate ``b_*`` (the paper's values). The model
+    learns two scales (docs/model.md section 8): the length-type precisions s_yh, s_yv, s_T
+    and the root's s_0T have rates ``b * omega``, the noise precision s_x has rate
+    ``b_sx * nu``, and omega and nu each have the Gamma prior ``scale_prior`` (shape, rate;
+    the default ``VAGUE_SCALE_PRIOR`` is about log-uniform over 24 orders of magnitude), so
+    that the data's units do not matter. ``scale_prior=None`` fixes omega = nu = 1: the
+    paper's model, whose priors assume data in units where sticks are about 0.6 long
+    (:meth:`paper`).
 
-    With ``anchor_sd`` the root's position (the anchor, where the root's children attach;
-    constant over frames) is learned under a N(0, anchor_sd^2 I) prior (docs/model.md
-    section 8); the default None fixes it at the origin.
+    The root's position (the anchor, where the root's children attach; constant over
+    frames) is learned under a N(0, anchor_sd^2 I) prior (docs/model.md section 8; the
+    default ``VAGUE_ANCHOR_SD`` is flat over any recording); ``anchor_sd=None`` fixes it
+    at the origin, as the paper does.
 
     ``a_0T, b_0T`` are the root's joint precision prior (default: ``a_sT, b_sT``).
     ``growth_prior`` is None (lambda fixed at ``growth``) or a pair (shape, rate) of a Gamma
@@ -51,13 +52,14 @@ class StickHyperparameters:
     kappa_nd: float = 1.0
     growth: float = 1.0
     growth_prior: tuple[float, float] | None = None
-    scale_prior: tuple[float, float] | None = None
-    anchor_sd: float | None = None
+    scale_prior: tuple[float, float] | None = VAGUE_SCALE_PRIOR
+    anchor_sd: float | None = VAGUE_ANCHOR_SD
 
     @classmethod
     def paper(cls, **overrides) -> StickHyperparameters:
-        """The paper's model: its hyperparameters with the scales fixed (omega = nu = 1), for
-        data brought to its units (``MarkerData.from_raw(raw, scale="auto")``)."""
+        """The paper's model: its hyperparameters with the scales fixed (omega = nu = 1) and
+        the root at the origin, for data brought to its units
+        (``MarkerData.from_raw(raw, scale="auto")``)."""
         return cls(**{"scale_prior": None, "anchor_sd": None, **overrides})
 
     @property

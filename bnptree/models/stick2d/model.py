@@ -55,7 +55,9 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor):
     Parameters
     ----------
     hyper : StickHyperparameters, optional
-        Hyperparameters (default: the paper's). Keyword arguments override single fields.
+        Hyperparameters (default: the paper's, with the scales and the anchor learned under
+        vague priors, docs/model.md section 8; :meth:`paper` fixes them as the paper does).
+        Keyword arguments override single fields.
     missing : {"marginalize", "impute"}
         How unobserved entries are handled (docs/model.md section 3): integrated out
         exactly, or kept as state variables redrawn every sweep (the paper).
@@ -95,8 +97,8 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor):
 
     @classmethod
     def unit_free(cls, missing: str = "marginalize", **overrides) -> StickFigureModel:
-        """The model with learned scales and anchor under vague priors (docs/model.md
-        section 8): free of the data's units and placement, for positions as recorded."""
+        """The default model, named: learned scales and anchor under vague priors
+        (docs/model.md section 8), free of the data's units and placement."""
         return cls(StickHyperparameters(**{"scale_prior": VAGUE_SCALE_PRIOR,
                                            "anchor_sd": VAGUE_ANCHOR_SD, **overrides}),
                    missing=missing)

@@ -50,10 +50,10 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
     Parameters
     ----------
     hyper : StickHyperparameters, optional
-        The paper's hyperparameters by default (kappa_rho and kappa_nd are the matrix Fisher
-        concentrations); keyword arguments override single fields. With ``scale_prior`` and
-        ``anchor_sd`` the model learns the scales omega, nu and the anchor T_0 as in 2-D
-        (docs/model.md section 8; :meth:`unit_free`).
+        The paper's hyperparameters (kappa_rho and kappa_nd are the matrix Fisher
+        concentrations) with learned scales omega, nu and anchor T_0 as in 2-D (docs/model.md
+        section 8); keyword arguments override single fields; :meth:`paper` fixes the scales
+        and the anchor.
     missing : {"marginalize"}
         Unobserved entries are integrated out exactly (imputation is 2-D only).
 
@@ -86,9 +86,15 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
         self.hyper = hyper
 
     @classmethod
+    def paper(cls, **overrides) -> StickFigure3DModel:
+        """The paper's hyperparameters with the scales fixed at 1 and the root at the origin
+        (:meth:`StickHyperparameters.paper`), for data in the paper's units."""
+        return cls(StickHyperparameters.paper(**overrides))
+
+    @classmethod
     def unit_free(cls, **overrides) -> StickFigure3DModel:
-        """The 3-D model with learned scales and anchor under vague priors (docs/model.md
-        section 8): free of the data's units and placement, for positions as recorded."""
+        """The default 3-D model, named: learned scales and anchor under vague priors
+        (docs/model.md section 8), free of the data's units and placement."""
         return cls(StickHyperparameters(**{"scale_prior": VAGUE_SCALE_PRIOR,
                                            "anchor_sd": VAGUE_ANCHOR_SD, **overrides}))
 
