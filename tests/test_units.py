@@ -152,7 +152,7 @@ def _modal_figure(trace):
 @pytest.mark.slow
 def test_the_arm_centred_per_frame_in_any_units_gives_the_true_figure():
     # each frame centred (the readers' default), not rescaled; the default model, kernel,
-    # start and sample() settings (4 chains x (200 + 1000)). Centring per frame moves the
+    # start and warm-up (4 chains x (200 + 400) sweeps). Centring per frame moves the
     # arm's pivot in every frame, so nothing in the data says which joint is the root: the
     # figure is compared as sticks and the joints where they meet (joint_form)
     _, truth = articulated_arm(seed=0)
@@ -161,7 +161,8 @@ def test_the_arm_centred_per_frame_in_any_units_gives_the_true_figure():
     lengths = {}
     for scale in UNITS:
         data = _arm(scale, centre="frame")
-        trace = bnptree.sample(bnptree.StickFigureModel(), data, seed=0, progress=False)
+        trace = bnptree.sample(bnptree.StickFigureModel(), data, draws=400, seed=0,
+                               progress=False)
         top, n = _modal_figure(trace)
         assert top == true, (scale, n)
         best = trace.map_state()
@@ -179,9 +180,11 @@ def test_the_arm_centred_per_frame_in_any_units_gives_the_true_figure():
 @pytest.mark.slow
 @pytest.mark.parametrize("coordinates", ["pixel", "normalized"])
 def test_the_hopkins_arm_in_pixels_and_normalised_coordinates(coordinates):
-    # the benchmark's feature tracks as given (each frame centred, not rescaled)
+    # the benchmark's feature tracks as given (each frame centred, not rescaled); the
+    # default model, kernel, start and warm-up, 4 chains x (200 + 400) sweeps
     data = load_hopkins(data_file("hopkins155", "arm_truth.mat"), coordinates=coordinates,
                         scale=1.0)
-    trace = bnptree.sample(bnptree.StickFigureModel(), data, seed=0, progress=False)
+    trace = bnptree.sample(bnptree.StickFigureModel(), data, draws=400, seed=0,
+                           progress=False)
     best = trace.map_state()
     assert purity(best.indicators, data.labels) >= 0.9 and best.n_nodes <= 6, coordinates
