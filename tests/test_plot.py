@@ -107,6 +107,10 @@ def test_imputed_against_true_markers_and_the_animation(tmp_path):
     path = plot.animate(truth, data, str(tmp_path / "arm.gif"), fps=10)
     with Image.open(path) as im:
         assert im.n_frames == data.n_frames
+        assert im.info["duration"] == 100 and im.info["loop"] == 0
+        first = np.asarray(im.convert("RGB"))
+        im.seek(data.n_frames // 2)
+        assert np.any(np.asarray(im.convert("RGB")) != first)  # the figure moves
 
 
 def test_fit_and_truth_colour_the_same_part_alike():

@@ -9,7 +9,14 @@ import numpy as np
 
 from ..core import tree as _tree
 from ..data.recording import view_matrix
-from ..models.stick2d.figures import frame_axes, pooled_draws, stick_colours, structure_frames
+from ..models.stick2d.figures import (
+    canvas_image,
+    frame_axes,
+    pooled_draws,
+    save_gif,
+    stick_colours,
+    structure_frames,
+)
 from ..models.stick3d.state import stick_lengths
 
 __all__ = ["animate", "plot_posterior_samples", "plot_predictive_density", "plot_stick_figure",
@@ -189,23 +196,20 @@ def plot_posterior_samples(trace, frame: int | None = None, n: int = 3):
 def animate(state, data, path: str, fps: int = 8):
     """Write an animated GIF of the 3-D stick figure over all frames; returns ``path``."""
     import matplotlib.pyplot as plt
-    from matplotlib.animation import FuncAnimation, PillowWriter
 
     x = data.to_original(data.positions)
     lims = _limits(x.reshape(-1, 3))
     fig = plt.figure(figsize=(4, 4))
     ax = fig.add_subplot(projection="3d")
     colours = stick_colours(state, data.labels)
-
-    def frame(f):
+    images = []
+    for f in range(data.n_frames):
         ax.clear()
-        _draw(ax, state, data, int(f), colours)
+        _draw(ax, state, data, f, colours)
         for setter, lim in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), lims, strict=True):
             setter(*lim)
         ax.set_title(f"frame {f}", fontsize=9)
-        return []
-
-    anim = FuncAnimation(fig, frame, frames=data.n_frames, blit=False)
-    anim.save(path, writer=PillowWriter(fps=fps))
+        images.append(canvas_image(fig))
     plt.close(fig)
+    save_gif(images, path, fps)
     return path

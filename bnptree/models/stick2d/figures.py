@@ -302,29 +302,70 @@ def plot_imputed(trace, truth, frames=None, bar=None):
     return fig
 
 
+def canvas_image(fig):
+    """The figure as drawn now, a palette image for a GIF frame (PIL)."""
+    from PIL import Image
+
+    fig.canvas.draw()
+    rgb = Image.frombuffer("RGBA", fig.canvas.get_width_height(),
+                           fig.canvas.buffer_rgba()).convert("RGB")
+    return rgb.quantize(colors=64, method=Image.Quantize.FASTOCTREE)
+
+
+def save_gif(images, path: str, fps: int) -> None:
+    """Write palette images as a looping GIF at ``fps`` frames a second."""
+    images[0].save(path, save_all=True, append_images=images[1:], duration=1000 / fps,
+                   loop=0)
+
+
+def _stick_segments(state, data) -> tuple[np.ndarray, np.ndarray]:
+    """Every stick's joint and distal end over all frames, in original units:
+    ``(starts, ends)``, each (K, F, 2) for sticks 1..K."""
+    L = stick_lengths(state.s_yh)[1:, None, None]
+    th = state.theta[1:]
+    starts = state.T[1:]
+    ends = starts + L * np.stack([np.cos(th), np.sin(th)], axis=-1)
+    return starts * data.scale + data.offset, ends * data.scale + data.offset
+
+
 def animate(state, data, path: str, fps: int = 8):
     """Write an animated GIF of a state's stick figure over all frames; returns ``path``.
 
     Each frame's axes follow the figure (centred on that frame's markers) at one scale for
     the whole motion, so the figure keeps its size as it moves; they carry no ticks (the
-    window moves with the figure, and ticks would be most of the drawing time)."""
+    window moves with the figure, and ticks would be most of the drawing time). The
+    figure's artists are drawn once and moved frame by frame."""
     import matplotlib.pyplot as plt
-    from matplotlib.animation import FuncAnimation, PillowWriter
 
     limits = _panel_limits(data, np.arange(data.n_frames))
     fig, ax = plt.subplots(figsize=(4, 4))
     colours = stick_colours(state, data.labels)
+    x = data.to_original(data.positions)
+    starts, ends = _stick_segments(state, data)
+    K = state.parents.size - 1
+    members = [state.indicators == k for k in range(1, K + 1)]
+    dots = [ax.scatter(x[m, 0, 0], x[m, 0, 1], s=18, color=colours[k],
+                       marker=MARKERS[k % len(MARKERS)]) for k, m in enumerate(members)]
+    lines = [ax.plot(*np.stack([starts[k, 0], ends[k, 0]]).T, "-", color=colours[k], lw=2.5,
+                     alpha=0.85)[0] for k in range(K)]
+    radii = data.scale / np.sqrt(state.s_T[1:])
+    circles = [ax.add_patch(plt.Circle(ends[k, 0], radii[k], fill=False, color=colours[k],
+                                       lw=1)) for k in range(K)]
+    ax.set_xticks([])
+    ax.set_yticks([])
+    title = ax.set_title("", fontsize=9)
 
-    def frame(f):
-        ax.clear()
-        _draw_state(ax, state, data, int(f), colours)
-        frame_axes(ax, limits[int(f)])
+    images = []
+    for f in range(data.n_frames):
+        for k in range(K):
+            dots[k].set_offsets(x[members[k], f])
+            lines[k].set_data(*np.stack([starts[k, f], ends[k, f]]).T)
+            circles[k].center = ends[k, f]
+        frame_axes(ax, limits[f])
         ax.set_xticks([])
         ax.set_yticks([])
-        ax.set_title(f"frame {f}", fontsize=9)
-        return []
-
-    anim = FuncAnimation(fig, frame, frames=data.n_frames, blit=False)
-    anim.save(path, writer=PillowWriter(fps=fps))
+        title.set_text(f"frame {f}")
+        images.append(canvas_image(fig))
     plt.close(fig)
+    save_gif(images, path, fps)
     return path
