@@ -124,12 +124,12 @@ def test_view_none_keeps_3d_like_view_3d():
 
 @pytest.mark.slow
 def test_the_cmu_walk_gives_every_limb_a_stick_of_its_own():
-    """The walker (examples/walker.py --unit-free; docs/data.md): the side view of the
-    positions as recorded (each frame centred, not rescaled) under learned scales and
-    anchor, 4 chains x (300 + 200) sweeps from one stick: each limb has a stick holding only
+    """The walker (examples/walker.py; docs/data.md): the side view of the positions as
+    recorded (each frame centred, not rescaled) under the default model's learned scales
+    and anchor, 4 chains x (300 + 200) sweeps from one stick: each limb has a stick holding only
     its markers in at least 90% of the draws, and no stick holds two limbs' markers in 90%."""
     data = load(C3D, scale=1)
-    trace = sample(StickFigureModel.unit_free(), data, draws=200, tune=300, chains=4, seed=1,
+    trace = sample(StickFigureModel(), data, draws=200, tune=300, chains=4, seed=1,
                    progress=False)
     scores = label_scores(trace, body_parts(data.names), BODY_PARTS, exclusive=LIMBS)
     for limb in LIMBS:
