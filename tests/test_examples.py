@@ -73,9 +73,16 @@ def _walker3d(out, cwd):
     assert os.path.getsize(os.path.join(cwd, "walker3d-figures", "walk3d.bvh")) > 1_000
 
 
+def _units(out, cwd):
+    # the arm's chains scored against the true figure, the MAP's lengths in the file's units
+    assert "the default model, seed 0" in out, out
+    assert re.search(r"draws on the true figure, per chain: [\d. ]+", out), out
+    assert re.search(r"MAP: \d+ sticks, lengths in the file's units: [\d.]+", out), out
+
+
 CHECKS = {"arm3d.py": _arm3d, "walker3d.py": _walker3d, "custom_move.py": _custom_move,
           "toy_model.py": _toy_model, "custom_schedule.py": _custom_schedule,
-          "tree_clustering.py": _tree_clustering, "walker.py": _walker}
+          "tree_clustering.py": _tree_clustering, "walker.py": _walker, "units.py": _units}
 
 
 @pytest.mark.parametrize("script", sorted(f for f in os.listdir(EXAMPLES) if f.endswith(".py")))
