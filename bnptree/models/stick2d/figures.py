@@ -121,11 +121,9 @@ def _draw_sticks(ax, state, data, f: int, colours, lw=2.5, ls="-", circles=True)
     """One state's sticks at frame f (original units)."""
     import matplotlib.pyplot as plt
 
-    L = stick_lengths(state.s_yh)
+    starts, ends = _stick_segments(state, data)
     for k in range(1, state.parents.size):
-        start = state.T[k, f]
-        end = start + L[k] * np.array([np.cos(state.theta[k, f]), np.sin(state.theta[k, f])])
-        seg = np.stack([start, end]) * data.scale + data.offset[f]
+        seg = np.stack([starts[k - 1, f], ends[k - 1, f]])
         ax.plot(seg[:, 0], seg[:, 1], ls, color=colours[k - 1], lw=lw, alpha=0.85)
         if circles:
             radius = data.scale / np.sqrt(state.s_T[k])
