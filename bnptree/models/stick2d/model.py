@@ -30,7 +30,7 @@ from ...engine.schedule import structure_moves
 from . import attachment, base, fits, likelihood, scan, simulate, skeleton, summaries, warmup
 from . import updates as U
 from .conditionals import s_yh_log_conditional
-from .hyper import VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR, StickHyperparameters
+from .hyper import StickHyperparameters
 from .learned import LearnedScaleAnchor
 from .moves import (
     Impute,
@@ -99,9 +99,7 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor):
     def unit_free(cls, missing: str = "marginalize", **overrides) -> StickFigureModel:
         """The default model, named: learned scales and anchor under vague priors
         (docs/model.md section 8), free of the data's units and placement."""
-        return cls(StickHyperparameters(**{"scale_prior": VAGUE_SCALE_PRIOR,
-                                           "anchor_sd": VAGUE_ANCHOR_SD, **overrides}),
-                   missing=missing)
+        return cls(missing=missing, **overrides)
 
     def __repr__(self) -> str:
         return f"StickFigureModel({self.hyper!r}, missing={self.missing!r})"

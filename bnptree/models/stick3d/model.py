@@ -23,7 +23,7 @@ from ...engine.kernel import Sequence
 from ...engine.moves import GibbsIndicators, Growth, indicator_loop
 from ...engine.nodes import NodeArrays
 from ...engine.schedule import structure_moves
-from ..stick2d.hyper import VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR, StickHyperparameters
+from ..stick2d.hyper import StickHyperparameters
 from ..stick2d.learned import LearnedScaleAnchor
 from ..stick2d.moves import (
     JointPrecisions,
@@ -95,8 +95,7 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
     def unit_free(cls, **overrides) -> StickFigure3DModel:
         """The default 3-D model, named: learned scales and anchor under vague priors
         (docs/model.md section 8), free of the data's units and placement."""
-        return cls(StickHyperparameters(**{"scale_prior": VAGUE_SCALE_PRIOR,
-                                           "anchor_sd": VAGUE_ANCHOR_SD, **overrides}))
+        return cls(**overrides)
 
     def __repr__(self) -> str:
         return f"StickFigure3DModel({self.hyper!r})"
