@@ -349,6 +349,7 @@ def animate(state, data, path: str, fps: int = 8):
     radii = data.scale / np.sqrt(state.s_T[1:])
     circles = [ax.add_patch(plt.Circle(ends[k, 0], radii[k], fill=False, color=colours[k],
                                        lw=1)) for k in range(K)]
+    frame_axes(ax, limits[0])
     ax.set_xticks([])
     ax.set_yticks([])
     title = ax.set_title("", fontsize=9)
@@ -359,9 +360,9 @@ def animate(state, data, path: str, fps: int = 8):
             dots[k].set_offsets(x[members[k], f])
             lines[k].set_data(*np.stack([starts[k, f], ends[k, f]]).T)
             circles[k].center = ends[k, f]
-        frame_axes(ax, limits[f])
-        ax.set_xticks([])
-        ax.set_yticks([])
+        (x0, x1), (y0, y1) = limits[f]
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
         title.set_text(f"frame {f}")
         images.append(canvas_image(fig))
     plt.close(fig)
