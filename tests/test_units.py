@@ -116,7 +116,6 @@ def test_the_anchor_starts_at_the_marker_that_moves_least():
 def test_the_arm_in_any_units_gives_the_true_chain():
     # raw positions in other units, turned and moved, neither centred nor rescaled (the
     # pivot stays fixed, so the chain hangs from it); 4 chains
-
     _, truth = articulated_arm(seed=0)
     true = canonical_form(truth.parents, truth.indicators)
     lengths = {}
@@ -136,17 +135,16 @@ def test_the_arm_in_any_units_gives_the_true_chain():
         on_true = [np.sort(s.lengths[1:]) / scale for c in range(4) for s in trace.states(c)
                    if canonical_form(s.parents, s.indicators) == true]
         lengths[scale] = (np.mean(on_true, axis=0), np.std(on_true, axis=0))
-    # the lengths in the file's units agree across scales within their posterior sd (the
-    # chains are the same up to rounding, which long runs can amplify into other draws)
+    _assert_lengths_agree(lengths)
+
+
+def _assert_lengths_agree(lengths):
+    """The lengths in the file's units, ``{scale: (mean, sd)}``, agree across scales within
+    their posterior sd (the chains are the same up to rounding, which long runs can amplify
+    into other draws)."""
     for scale in UNITS:
         (m, sd), (m1, sd1) = lengths[scale], lengths[1.0]
         assert np.all(np.abs(m - m1) <= np.maximum(sd, sd1)), (scale, m, m1, sd1)
-
-
-def _modal_figure(trace):
-    forms = Counter(joint_form(s.parents, s.indicators)
-                    for c in range(trace.n_chains) for s in trace.states(c))
-    return forms.most_common(1)[0]
 
 
 @pytest.mark.slow
@@ -163,18 +161,17 @@ def test_the_arm_centred_per_frame_in_any_units_gives_the_true_figure():
         data = _arm(scale, centre="frame")
         trace = bnptree.sample(bnptree.StickFigureModel(), data, draws=400, seed=0,
                                progress=False)
-        top, n = _modal_figure(trace)
+        draws = [s for c in range(4) for s in trace.states(c)]
+        forms = [joint_form(s.parents, s.indicators) for s in draws]
+        (top, n), = Counter(forms).most_common(1)
         assert top == true, (scale, n)
         best = trace.map_state()
         assert adjusted_rand_index(data.labels, best.indicators) >= 0.95
         # each true stick's length in the file's units, over the draws of the true figure
         on = [s.lengths[s.indicators[groups]] * data.scale / scale
-              for c in range(4) for s in trace.states(c)
-              if joint_form(s.parents, s.indicators) == true]
+              for s, form in zip(draws, forms, strict=True) if form == true]
         lengths[scale] = (np.mean(on, axis=0), np.std(on, axis=0))
-    for scale in UNITS:
-        (m, sd), (m1, sd1) = lengths[scale], lengths[1.0]
-        assert np.all(np.abs(m - m1) <= np.maximum(sd, sd1)), (scale, m, m1, sd1)
+    _assert_lengths_agree(lengths)
 
 
 @pytest.mark.slow
