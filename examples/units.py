@@ -9,7 +9,10 @@ instead (docs/model.md section 8).
 Prints the share of each chain's draws on the true stick figure (the arm; compared by
 ``joint_form``, which does not ask which joint is the root) or the MAP's purity and
 adjusted Rand index (Hopkins), the MAP's number of sticks and its lengths in the file's
-units. Reads ../shared/data/hopkins155/arm_truth.mat ($BNPTREE_SHARED replaces ../shared).
+units, and beside the MAP sticks' marker noise (sd, file's units) how far each labelled
+group is from moving rigidly (``group_rigidity``: a group whose rigid misfit is well above
+the noise cannot sit on one stick). Reads ../shared/data/hopkins155/arm_truth.mat
+($BNPTREE_SHARED replaces ../shared).
 """
 
 import argparse
@@ -20,7 +23,7 @@ import numpy as np
 import bnptree
 from bnptree.core.tree import joint_form
 from bnptree.data import articulated_arm, load_hopkins
-from bnptree.diagnostics import adjusted_rand_index, purity
+from bnptree.diagnostics import adjusted_rand_index, group_rigidity, purity
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SHARED = os.environ.get("BNPTREE_SHARED", os.path.join(HERE, "..", "..", "shared"))
@@ -61,6 +64,11 @@ def main(data_name: str, units: float, paper: bool, seed: int, fast: bool) -> No
     lengths = best.lengths[1:] * data.scale
     print(f"MAP: {best.n_nodes} sticks, lengths in the file's units: "
           + ", ".join(f"{v:.3g}" for v in lengths))
+    noise = data.scale / np.sqrt(best.s_x[1:])
+    print("MAP sticks' marker noise sd: " + ", ".join(f"{v:.3g}" for v in noise))
+    for g in group_rigidity(data):
+        print(f"group {g.label} ({g.n_markers} markers) misfit: rigid {g.rigid:.3g}, "
+              f"similarity {g.similarity:.3g}, affine {g.affine:.3g}")
 
 
 if __name__ == "__main__":

@@ -78,6 +78,9 @@ def _units(out, cwd):
     assert "the default model, seed 0" in out, out
     assert re.search(r"draws on the true figure, per chain: [\d. ]+", out), out
     assert re.search(r"MAP: \d+ sticks, lengths in the file's units: [\d.]+", out), out
+    # the sticks' noise beside each labelled group's misfit (the arm's four sticks)
+    assert re.search(r"MAP sticks' marker noise sd: [\d.]+", out), out
+    assert len(re.findall(r"group \d \(8 markers\) misfit: rigid [\d.]+, similarity", out)) == 4
 
 
 CHECKS = {"arm3d.py": _arm3d, "walker3d.py": _walker3d, "custom_move.py": _custom_move,
