@@ -6,10 +6,13 @@ The bar is a tenth of the arm's horizontal extent wide. With a bar twice as wide
 sticks vanish in some frames (15 stick-frames); the paper's kappa_nd = 1 then leaves their
 angles almost free there, and no model-based imputation of those markers can be good.
 
-    python examples/occluded_arm.py [--fast] [--marginalize]
+    python examples/occluded_arm.py [--fast] [--marginalize] [--paper] [--seed S]
+
+``--paper`` fits the paper's model (fixed scales, the root at the origin) instead of the
+default (docs/model.md section 8).
 """
 
-import sys
+import argparse
 
 import numpy as np
 
@@ -20,14 +23,16 @@ from bnptree.diagnostics import adjusted_rand_index
 WIDTH = 0.1
 
 
-def main(fast: bool = False, missing: str = "impute") -> None:
+def main(fast: bool = False, missing: str = "impute", paper: bool = False,
+         seed: int = 0) -> None:
     data, truth = articulated_arm(seed=0)
     hidden = occlude(data, width=WIDTH)
     print(f"occluded arm: {(~hidden.mask).sum()} of {hidden.mask.size} marker positions "
           f"hidden by the bar; missing data: {missing}")
-    model = bnptree.StickFigureModel(missing=missing)
+    model = (bnptree.StickFigureModel.paper if paper else bnptree.StickFigureModel)(
+        missing=missing)
     draws, tune, chains = (4, 2, 1) if fast else (200, 400, 4)
-    trace = bnptree.sample(model, hidden, draws=draws, tune=tune, chains=chains, seed=0,
+    trace = bnptree.sample(model, hidden, draws=draws, tune=tune, chains=chains, seed=seed,
                            progress=not fast)
     best = trace.map_state()
     ari = adjusted_rand_index(truth.indicators, best.indicators)
@@ -44,5 +49,10 @@ def main(fast: bool = False, missing: str = "impute") -> None:
 
 
 if __name__ == "__main__":
-    main(fast="--fast" in sys.argv, missing="marginalize" if "--marginalize" in sys.argv
-         else "impute")
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--fast", action="store_true", help="a few draws only")
+    p.add_argument("--marginalize", action="store_true", help="integrate the gaps out")
+    p.add_argument("--paper", action="store_true", help="the paper's model")
+    p.add_argument("--seed", type=int, default=0, help="the chains' seed")
+    a = p.parse_args()
+    main(a.fast, "marginalize" if a.marginalize else "impute", a.paper, a.seed)

@@ -103,18 +103,34 @@ def test_3d_anchor_without_the_frame_count_fails():
     assert res.worst(1)[0][0].startswith("T_from_anchor")
 
 
+def _compiled_scan_without_the_roll_density():
+    """The compiled 3-D scan recompiled from its source with the auxiliary roll's h term
+    (docs/model.md section 10) left out of the log density, each proposed node's log q(psi)
+    kept: the mutant of the numpy oracle's ``_Roll.log_h`` returning 0, at compiled speed."""
+    import inspect
+
+    from numba import njit
+
+    from bnptree.models.stick3d import scan_kernels
+
+    src = inspect.getsource(scan_kernels.scan_nodes.py_func)
+    term = "logq -= vonmises_logpdf1(psi, _roll_vm(launch, R[node])[0], k_h)"
+    assert src.count(term) == 1 and src.startswith("@njit(cache=True)\n")
+    namespace = dict(vars(scan_kernels))
+    exec(src.replace(term, "pass").replace("@njit(cache=True)\n", "", 1), namespace)
+    return njit(namespace["scan_nodes"])
+
+
 @pytest.mark.slow
 def test_3d_split_merge_without_the_auxiliary_rolls_density_fails(monkeypatch):
-    """Mutant: the scan's auxiliary roll (docs/model.md section 10) with its h term left
-    out of the log density (each proposed node's log q(psi) kept), planted in the scan's
-    numpy body: the oracle that the compiled scan matches draw for draw
-    (tests/test_kernels_3d.py), run here in its place."""
-    import types
-
+    """Mutant: the split-merge scan without the auxiliary roll's h term in its log density
+    (:func:`_compiled_scan_without_the_roll_density`, in place of the compiled scan that
+    tests/test_kernels_3d.py checks draw for draw against the numpy oracle)."""
+    from bnptree.core import backend
     from bnptree.models.stick3d import scan
 
-    monkeypatch.setattr(scan, "backend", types.SimpleNamespace(compiled=lambda: False))
-    monkeypatch.setattr(scan._Roll, "log_h", lambda self, rho: 0.0)
+    assert backend.compiled()
+    monkeypatch.setattr(scan, "scan_nodes", _compiled_scan_without_the_roll_density())
     res = shared_geweke_test(STICK, moves.SplitMerge(), n_markers=5, n_frames=2, seed=3,
                              **dict(RUN, n_steps=10))
     assert not res.passed(4.0), res.summary()
