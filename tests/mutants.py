@@ -3,7 +3,7 @@ statistical tests can show that they catch it (docs/diagnostics.md)."""
 
 import numpy as np
 
-from bnptree.engine.move import MoveInfo
+from bnptree.engine.move import Move, MoveInfo
 from bnptree.engine.moves import ChainReversal, GibbsIndicators, NeighbourSplitMerge, SplitMerge
 from bnptree.engine.moves.reversal import reverse_chain
 from bnptree.engine.restricted import LOG_SPLIT_TYPE
@@ -107,3 +107,45 @@ class SplitMergePairsFromTheState(SplitMerge):
     def propose(self, state, model, data, rng):
         self.pairs = _PairsFromTheState(state.indicators)
         return super().propose(state, model, data, rng)
+
+
+class UntemperedNoise(Move):
+    """Mutant: s_x of a tempered model (docs/model.md section 8) drawn with the untempered
+    shape a + sum_i F_i instead of a + beta sum_i F_i."""
+
+    def step(self, state, model, data, rng):
+        from bnptree.models.stick2d.conditionals import s_x_conditional
+
+        shape, rate = s_x_conditional(model, state, data)
+        h = model.hyper
+        shape = shape + (1.0 - h.likelihood_power) * (shape - h.a_sx) / h.likelihood_power
+        s = np.array(state.s_x)
+        s[1:] = rng.gamma(shape[1:], 1.0 / rate[1:])
+        return state.replace(s_x=s), MoveInfo.single("s_x", 1, 1)
+
+
+class _UntemperedTable:
+    """A tempered model whose likelihood table leaves out (s_x)^(-(1 - beta) D / 2)."""
+
+    def __init__(self, model):
+        self._model = model
+
+    def __getattr__(self, name):
+        return getattr(self._model, name)
+
+    def log_lik_table(self, state, data, params=None, markers=None, paired=False):
+        table = self._model.log_lik_table(state, data, params, markers, paired)
+        if params is None:
+            params = {"s_x": state.s_x[1:]}
+        X, M, Fi = self._model.observations(state, data)
+        Fi = Fi if markers is None else Fi[markers]
+        s_x = np.asarray(params["s_x"], dtype=float)
+        beta = self._model.hyper.likelihood_power
+        return table + (1.0 - beta) * Fi[:, None] * np.log(s_x if paired else s_x[None, :])
+
+
+class UntemperedGibbs(GibbsIndicators):
+    """Mutant: the Gibbs indicator weights of a tempered model without its tempering term."""
+
+    def step(self, state, model, data, rng):
+        return super().step(state, _UntemperedTable(model), data, rng)

@@ -156,7 +156,8 @@ def s_x_conditional(model, state, data):
     else:
         X, M, Fi, res = _residuals(model, state, data)
         sq = np.bincount(c, weights=np.sum(M * np.sum(res**2, -1), 1), minlength=K1)
-    shape = h.a_sx + np.bincount(c, weights=Fi, minlength=K1)
+    # (tempered, docs/model.md section 8: the likelihood's count of observations times beta)
+    shape = h.a_sx + h.likelihood_power * np.bincount(c, weights=Fi, minlength=K1)
     return shape, rates(h, state).s_x + 0.5 * sq
 
 
@@ -218,7 +219,7 @@ def scales_conditional(model, state):
     rate_omega = (b0 + h.b_syh * np.sum(state.s_yh[sticks]) + h.b_syv * np.sum(state.s_yv[sticks])
                   + h.b_sT * np.sum(state.s_T[sticks]) + h.b_0T * state.s_T[0])
     shape_nu = a0 + K * h.a_sx
-    rate_nu = b0 + h.b_sx * np.sum(state.s_x[sticks])
+    rate_nu = b0 + h.b_sx / h.likelihood_power * np.sum(state.s_x[sticks])
     return float(shape_omega), float(rate_omega), float(shape_nu), float(rate_nu)
 
 

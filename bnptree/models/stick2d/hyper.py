@@ -33,6 +33,10 @@ class StickHyperparameters:
     default ``VAGUE_ANCHOR_SD`` is flat over any recording); ``anchor_sd=None`` fixes it
     at the origin, as the paper does.
 
+    ``likelihood_power`` (beta, 0 < beta <= 1; default 1) tempers the model: its target is
+    p(tree, phi) p(x | tree, phi)^beta, held in the coordinates s_x = beta times the noise
+    precision (docs/model.md section 8, "Tempered models").
+
     ``a_0T, b_0T`` are the root's joint precision prior (default: ``a_sT, b_sT``).
     ``growth_prior`` is None (lambda fixed at ``growth``) or a pair (shape, rate) of a Gamma
     prior on lambda.
@@ -54,6 +58,7 @@ class StickHyperparameters:
     growth_prior: tuple[float, float] | None = None
     scale_prior: tuple[float, float] | None = VAGUE_SCALE_PRIOR
     anchor_sd: float | None = VAGUE_ANCHOR_SD
+    likelihood_power: float = 1.0
 
     @classmethod
     def paper(cls, **overrides) -> StickHyperparameters:
@@ -86,6 +91,10 @@ class StickHyperparameters:
                 raise ValueError(f"hyperparameter {name} must be a positive finite number, "
                                  f"got {v!r}")
             object.__setattr__(self, name, float(v))
+        beta = self.likelihood_power
+        if not (isinstance(beta, int | float | np.floating | np.integer) and 0 < beta <= 1):
+            raise ValueError(f"likelihood_power must be a number in (0, 1], got {beta!r}")
+        object.__setattr__(self, "likelihood_power", float(beta))
         for name in ("kappa_rho", "kappa_nd"):
             v = getattr(self, name)
             if not (isinstance(v, int | float | np.floating | np.integer) and np.isfinite(v)
@@ -118,7 +127,8 @@ class Rates(NamedTuple):
 
 
 def rates(hyper: StickHyperparameters, state) -> Rates:
-    """The rates of ``state``'s precisions: ``b_sx nu`` and the length-type ``b omega``."""
+    """The rates of ``state``'s precisions: ``b_sx nu / beta`` (beta the likelihood power) and
+    the length-type ``b omega``."""
     omega, nu = state.omega, state.nu
-    return Rates(hyper.b_sx * nu, hyper.b_syh * omega, hyper.b_syv * omega, hyper.b_sT * omega,
-                 hyper.b_0T * omega)
+    return Rates(hyper.b_sx * nu / hyper.likelihood_power, hyper.b_syh * omega,
+                 hyper.b_syv * omega, hyper.b_sT * omega, hyper.b_0T * omega)

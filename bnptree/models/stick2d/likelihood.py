@@ -88,8 +88,14 @@ def log_lik_table(model, state, data, params: NodeArrays | None = None,
     if params is None:
         params = {f: getattr(state, f)[1:] for f in model.node_fields}
     if paired:
-        return woodbury_log_lik_paired(X, M, Fi, params)
-    return woodbury_log_lik(X, M, Fi, params)
+        table = woodbury_log_lik_paired(X, M, Fi, params)
+    else:
+        table = woodbury_log_lik(X, M, Fi, params)
+    beta = model.hyper.likelihood_power
+    if beta != 1.0:  # tempered: each observation's (s_x)^(-(1 - beta) D / 2)
+        s_x = np.asarray(params["s_x"], dtype=float)
+        table = table - (1.0 - beta) * Fi[:, None] * np.log(s_x if paired else s_x[None, :])
+    return table
 
 
 def log_lik_own(model, state, data) -> np.ndarray:
@@ -103,9 +109,10 @@ def log_lik_data(model, state, data: MarkerData) -> np.ndarray:
     """Per-marker log p(y_i | phi) + log p(x_i | y_i, phi) (observed or imputed entries)."""
     X, M, Fi = observations(model, state, data)
     if backend.compiled():
-        return log_lik_markers(*_contiguous(X, M, Fi), *backend.ints(state.indicators),
-                               *backend.fields(state, ("theta", "T", "s_x", "s_yh", "s_yv",
-                                                       "y")))
+        out = log_lik_markers(*_contiguous(X, M, Fi), *backend.ints(state.indicators),
+                              *backend.fields(state, ("theta", "T", "s_x", "s_yh", "s_yv",
+                                                      "y")))
+        return _tempered(model, state, Fi, out)
     k = state.indicators
     L = stick_lengths(state.s_yh)
     ly = (0.5 * (np.log(state.s_yh[k]) + np.log(state.s_yv[k])) - LOG_2PI
@@ -114,7 +121,16 @@ def log_lik_data(model, state, data: MarkerData) -> np.ndarray:
     res = X - rotate(state.theta[k], state.y[:, None, :]) - state.T[k]
     sq = np.sum(M * np.sum(res**2, axis=-1), axis=1)
     lx = Fi * (np.log(state.s_x[k]) - LOG_2PI) - 0.5 * state.s_x[k] * sq
-    return ly + lx
+    return _tempered(model, state, Fi, ly + lx)
+
+
+def _tempered(model, state, Fi, per_marker):
+    """Per-marker log likelihoods with a tempered model's (s_x)^(-(1 - beta) D / 2) for each
+    observation (docs/model.md section 8); unchanged at beta = 1."""
+    beta = model.hyper.likelihood_power
+    if beta == 1.0:
+        return per_marker
+    return per_marker - (1.0 - beta) * Fi * np.log(state.s_x[state.indicators])
 
 
 def y_conditional(X, M, Fi, s_x, s_yh, s_yv, T, theta):

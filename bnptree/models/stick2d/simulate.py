@@ -34,6 +34,10 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
     if I < 1 or F < 2:
         raise ValueError(f"need n_markers >= 1 and n_frames >= 2, got {I}, {F}")
     growth, parents, indicators = draw_tree(h, I, rng, tree)
+    counts = _counts(model, I, F, mask)
+    if h.likelihood_power != 1.0:  # the tempered prior's tree weights (by rejection)
+        while tree is None and rng.random() >= tempered_tree_weight(h, indicators, counts, 2):
+            growth, parents, indicators = draw_tree(h, I, rng, None)
     omega, nu = draw_scales(h, rng, scales)
     K = parents.size - 1
     nan = np.full(K + 1, np.nan)
@@ -46,6 +50,8 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
                        T=T, theta=np.zeros((K + 1, F)),
                        y=np.zeros((I, 2)), growth=growth, omega=omega, nu=nu)
     state = draw_nodes_in_tree_order(model, state, rng)
+    if h.likelihood_power != 1.0:
+        state = tempered_noise(h, state, counts, 2, rng, scales is None)
     if mask is None:
         data = MarkerData(np.zeros((I, F, 2)), _checked=True)
     else:
@@ -56,6 +62,56 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
         x[~m] = np.nan
         data = MarkerData(x)
     return sample_data(model, state, rng, data=data, latents=True)
+
+
+def _counts(model, n_markers, n_frames, mask) -> np.ndarray:
+    """Each marker's number of frames in the likelihood (all of them in ``impute`` mode)."""
+    if mask is None or model.missing == "impute":
+        return np.full(n_markers, float(n_frames))
+    return np.asarray(mask, dtype=bool).sum(axis=1).astype(float)
+
+
+def _tilts(hyper, indicators, counts, n_dims) -> np.ndarray:
+    """c_k = (1 - beta) D / 2 sum_{i in k} F_i per node: a tempered model's prior carries
+    (s_x,k)^(-c_k) (docs/model.md section 8); a ValueError where that prior is improper."""
+    total = (1.0 - hyper.likelihood_power) * 0.5 * n_dims * float(np.sum(counts))
+    if total >= hyper.a_sx:
+        raise ValueError(f"a tempered model's prior is proper only for data with (1 - beta) D "
+                         f"/ 2 x (observations per coordinate) < a_sx; here {total:.3g} >= "
+                         f"{hyper.a_sx:.3g} (forward draws are for small data only)")
+    c = np.bincount(indicators, weights=counts, minlength=int(indicators.max()) + 1)
+    return (1.0 - hyper.likelihood_power) * 0.5 * n_dims * c
+
+
+def tempered_tree_weight(hyper, indicators, counts, n_dims) -> float:
+    """The acceptance probability of a prior tree under a tempered model's prior:
+    prod_k Gamma(a - c_k) / Gamma(a), normalised by its largest value over trees (every
+    observation on one node): exp(sum_k g(c_k) - g(C)), g(c) = log Gamma(a - c) -
+    log Gamma(a) + c psi(a), which is convex with g(0) = 0, so the ratio is at most 1."""
+    from scipy.special import digamma, gammaln
+
+    a = hyper.a_sx
+    c = _tilts(hyper, indicators, counts, n_dims)
+
+    def g(v):
+        return gammaln(a - v) - gammaln(a) + v * digamma(a)
+
+    return float(np.exp(np.sum(g(c)) - g(np.sum(c))))
+
+
+def tempered_noise(hyper, state, counts, n_dims, rng, draw_nu: bool):
+    """A tempered model's prior draws of nu (when learned and not given: Gamma(a_w + C, b_w),
+    C = sum_k c_k) and of s_x,k ~ Gamma(a_sx - c_k, b_sx nu / beta)."""
+    c = _tilts(hyper, state.indicators, counts, n_dims)
+    c = np.concatenate([c, np.zeros(state.parents.size - c.size)])
+    nu = state.nu
+    if draw_nu and hyper.learns_scale:
+        a, b = hyper.scale_prior
+        nu = float(rng.gamma(a + np.sum(c), 1.0 / b))
+    rate = hyper.b_sx * nu / hyper.likelihood_power
+    s_x = np.array(state.s_x)
+    s_x[1:] = rng.gamma(hyper.a_sx - c[1:], 1.0 / rate)
+    return state.replace(s_x=s_x, nu=nu)
 
 
 def draw_scales(hyper, rng, scales=None) -> tuple[float, float]:

@@ -1,0 +1,131 @@
+"""Tempered stick models (docs/model.md section 8, "Tempered models"): the target
+p(tree, phi) p(x | tree, phi)^beta in the coordinates s_x = beta x the noise precision. Its
+log joint against the definition, Geweke tests of the moves at beta < 1 (forward draws
+from the tempered prior), and the mutants that leave the tempering out of one move."""
+
+import numpy as np
+import pytest
+from forward_cache import shared_geweke_test
+from mutants import UntemperedGibbs, UntemperedNoise
+
+from bnptree import StickFigureModel, default_kernel, moves, parameter_kernel
+from bnptree.models.stick2d.simulate import tempered_tree_weight
+
+BETA = 0.6
+TEMPERED = StickFigureModel.paper(growth_prior=(2.0, 2.0), likelihood_power=BETA)
+# learned scales and anchor as in tests/test_structure_moves.py (a_0T = b_0T = 4: the root
+# children's joints about the anchor keep finite fourth moments, which the test's squared
+# statistics need)
+TEMPERED_SCALED = StickFigureModel.paper(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0),
+                                         anchor_sd=1.5, a_0T=4.0, b_0T=4.0,
+                                         likelihood_power=BETA)
+RUN = dict(n_forward=4000, n_chains=400, n_steps=10, seed=3, n_markers=5, n_frames=2)
+
+
+def _log_p_x_given_y(state, data, s_x):
+    """log p(x | y, tree, phi) at noise precisions ``s_x`` (docs/model.md section 3):
+    x_if ~ N(R(theta_kf) y_i + T_kf, I / s_x,k) over the observed entries."""
+    k = state.indicators
+    th = state.theta[k]
+    c, s = np.cos(th), np.sin(th)
+    y = state.y
+    mean = np.stack([c * y[:, :1] - s * y[:, 1:], s * y[:, :1] + c * y[:, 1:]], -1) + state.T[k]
+    sq = np.where(data.mask, np.sum((data.filled - mean) ** 2, -1), 0.0).sum(axis=1)
+    n = data.mask.sum(axis=1)
+    return float(np.sum(n * (np.log(s_x[k]) - np.log(2 * np.pi)) - 0.5 * s_x[k] * sq))
+
+
+def _untempered_log_joint(state, data):
+    """log p(tree, phi) + beta log p(x | tree, phi) at the noise precisions s_x / beta, plus
+    the log Jacobian -K log beta of s_x -> beta s_x: the definition of the target, with
+    log p(y | phi) + beta log p(x | y, phi) for the data's part."""
+    base = StickFigureModel.paper(growth_prior=(2.0, 2.0))
+    s = state.replace(s_x=state.s_x / BETA)
+    K = state.parents.size - 1
+    prior = base.log_prior(s) - K * np.log(BETA)
+    x_part = _log_p_x_given_y(s, data, s.s_x)
+    y_part = float(np.sum(base.log_lik_data(s, data))) - x_part
+    return prior + y_part + BETA * x_part
+
+
+def _log_y_conditional(state, data):
+    """log p(y | x, tree, phi) of the state's y: the Gaussian of docs/model.md section 4 at
+    the state's noise precisions."""
+    from scipy.stats import norm
+
+    from bnptree.models.stick2d.likelihood import y_conditional
+
+    k = state.indicators
+    mean, sd = y_conditional(data.filled, data.mask_float, data.n_observed_float, state.s_x[k],
+                             state.s_yh[k], state.s_yv[k], state.T[k], state.theta[k])
+    return float(np.sum(norm.logpdf(state.y, mean, sd)))
+
+
+def test_the_log_joint_is_the_tempered_target_up_to_a_constant():
+    # with y: against the definition, the same constant for states of different trees and
+    # sizes on the same data (one entry unobserved); with y integrated out: the joint less
+    # the log density of y's conditional
+    rng = np.random.default_rng(0)
+    _, data = TEMPERED.sample_prior(5, 3, rng, mask=np.arange(15).reshape(5, 3) != 4)
+    diffs, sizes = [], set()
+    for _ in range(12):
+        state, _ = TEMPERED.sample_prior(5, 3, rng)
+        sizes.add(state.parents.size)
+        joint = TEMPERED.log_joint(state, data)
+        diffs.append(joint - _untempered_log_joint(state, data))
+        np.testing.assert_allclose(joint - TEMPERED.log_joint_marginal(state, data),
+                                   _log_y_conditional(state, data), atol=1e-8)
+    assert len(sizes) > 1
+    np.testing.assert_allclose(diffs, diffs[0], atol=1e-8)
+
+
+def test_the_tempered_prior_tree_weight_is_a_probability_and_one_on_a_single_node():
+    h = TEMPERED.hyper
+    counts = np.full(5, 2.0)
+    assert tempered_tree_weight(h, np.ones(5, int), counts, 2) == pytest.approx(1.0)
+    w = [tempered_tree_weight(h, np.array(c), counts, 2)
+         for c in ([1, 1, 2, 2, 3], [1, 2, 3, 4, 5], [1, 1, 1, 1, 2])]
+    assert all(0 < v < 1 for v in w)
+    with pytest.raises(ValueError, match="proper only"):
+        tempered_tree_weight(h, np.ones(40, int), np.full(40, 2.0), 2)
+
+
+def test_tempering_is_checked():
+    with pytest.raises(ValueError, match="likelihood_power"):
+        StickFigureModel(likelihood_power=0.0)
+    with pytest.raises(ValueError, match="likelihood_power"):
+        StickFigureModel(likelihood_power=1.5)
+    from bnptree import StickFigure3DModel
+
+    with pytest.raises(ValueError, match="2-D model only"):
+        StickFigure3DModel(likelihood_power=0.5)
+
+
+CASES = {
+    "indicators": (TEMPERED, moves.GibbsIndicators()),
+    "split-merge": (TEMPERED, moves.SplitMerge()),
+    "subtree": (TEMPERED, moves.SubtreeMove()),
+    "reversal": (TEMPERED, moves.ChainReversal()),
+    "parameter-kernel": (TEMPERED, parameter_kernel(TEMPERED)),
+    "default-kernel-scales": (TEMPERED_SCALED, default_kernel(TEMPERED_SCALED)),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_tempered_move_leaves_the_tempered_joint_invariant(name):
+    model, move = CASES[name]
+    res = shared_geweke_test(model, move, **RUN)
+    assert res.passed(4.0), res.summary()
+
+
+@pytest.mark.slow
+def test_noise_drawn_with_the_untempered_shape_fails():
+    res = shared_geweke_test(TEMPERED, UntemperedNoise(), **RUN)
+    assert not res.passed(4.0), res.summary()
+
+
+@pytest.mark.slow
+def test_gibbs_without_the_tempering_term_fails():
+    res = shared_geweke_test(TEMPERED, UntemperedGibbs(), **RUN)
+    assert not res.passed(4.0), res.summary()
