@@ -4,7 +4,13 @@ statistical tests can show that they catch it (docs/diagnostics.md)."""
 import numpy as np
 
 from bnptree.engine.move import Move, MoveInfo
-from bnptree.engine.moves import ChainReversal, GibbsIndicators, NeighbourSplitMerge, SplitMerge
+from bnptree.engine.moves import (
+    ChainReversal,
+    GibbsIndicators,
+    NeighbourSplitMerge,
+    ReRoot,
+    SplitMerge,
+)
 from bnptree.engine.moves.reversal import reverse_chain
 from bnptree.engine.restricted import LOG_SPLIT_TYPE
 from bnptree.models.stick2d.conditionals import anchor_conditional
@@ -82,6 +88,19 @@ class ReversalAnchorAtNewChild(ChainReversal):
             T[0] = out.T[int(path[-1])].mean(axis=0)
             out = out.replace(T=T)
         return out
+
+
+class RerootKeepingRootChildren(ReRoot):
+    """A re-rooting whose map leaves the root's other children at the root (only the path
+    end's children move): not an involution, so the joint ratio and the choice ratio are
+    the wrong acceptance ratio."""
+
+    def remap(self, model, state, path, carry):
+        below = [int(u) for u in np.flatnonzero(state.parents == path[-1]) if u not in path]
+        out = reverse_chain(model, state, path, carry)
+        parents = np.array(out.parents)
+        parents[np.asarray(below, dtype=np.int64)] = 0
+        return out.replace(parents=parents)
 
 
 class _PairsFromTheState:

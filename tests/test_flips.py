@@ -94,3 +94,39 @@ def test_shift_and_refit_proposals_are_counted():
     _, info = st.step(truth, MODEL, data, rng)
     # (proposals for the root child of a chain have no candidate parent and are skipped)
     assert info.counts["subtree.refit"][0] > 0 and info.counts["subtree"][0] == 0
+
+
+def test_rerooting_hangs_the_same_figure_from_another_joint_and_back():
+    from bnptree.core.tree import joint_form
+    from bnptree.engine.moves.reroot import reroot, single_child_chain
+
+    data, truth = articulated_arm(seed=0)
+    model = StickFigureModel()  # the anchor learned, carried to the new root joint
+    truth = truth.replace(omega=1.0, nu=1.0)
+    # the arm hung from its middle joint: two branches, the same sticks and joints
+    middle = reroot(model, truth, [1, 2], carry=True)
+    np.testing.assert_array_equal(middle.parents, [-1, 2, 0, 0, 3])
+    assert joint_form(middle.parents, middle.indicators) == joint_form(truth.parents,
+                                                                       truth.indicators)
+    np.testing.assert_allclose(fitted_positions(middle), fitted_positions(truth), atol=1e-12)
+    # (the anchor shifted by the new root child's mean joint less the old one's)
+    shift = model.joint_means(truth)[2].mean(axis=0) - truth.T[1].mean(axis=0)
+    np.testing.assert_allclose(middle.T[0], truth.T[0] + shift, atol=1e-12)
+    # the reversed path is a choice of the reverse move, and the map takes it back
+    assert single_child_chain(middle.parents, 2)[:2] == [2, 1]
+    back = reroot(model, middle, [2, 1], carry=True)
+    for f in ("parents", "T", "y"):
+        np.testing.assert_allclose(getattr(back, f), getattr(truth, f), atol=1e-12)
+    # an involution on prior draws of every shape, with the reverse choice available
+    rng = np.random.default_rng(1)
+    anchored = StickFigureModel.paper(growth=3.0, anchor_sd=1.5)
+    for _ in range(100):
+        s, _ = anchored.sample_prior(6, 2, rng)
+        chain = single_child_chain(s.parents, int(rng.choice(np.flatnonzero(s.parents == 0))))
+        path = chain[: int(rng.integers(len(chain))) + 1]
+        a = reroot(anchored, s, path, carry=True)
+        assert single_child_chain(a.parents, path[-1])[: len(path)] == path[::-1]
+        b = reroot(anchored, a, path[::-1], carry=True)
+        for f in ("parents", "indicators", "T", "y", "s_T"):
+            np.testing.assert_allclose(getattr(b, f), getattr(s, f), atol=1e-12)
+        np.testing.assert_allclose(np.exp(1j * b.theta), np.exp(1j * s.theta), atol=1e-12)

@@ -69,6 +69,10 @@ STRUCTURE = {
     "subtree": (STICK, moves.SubtreeMove()),
     "reversal": (WIDE_ROOT, moves.ChainReversal()),
     "reversal-anchor": (FREE, moves.ChainReversal()),
+    # re-rooting where a flip costs little and joints are loose (tests/test_structure_moves.py)
+    "reroot": (StickFigure3DModel.paper(growth=3.0, kappa_rho=0.0, a_sT=4.0, b_sT=4.0,
+                                        a_0T=4.0, b_0T=4.0, anchor_sd=1.5),
+               moves.ReRoot(n_proposals=3)),
     "default-kernel": (WIDE_ROOT, WIDE_ROOT.default_kernel()),
     "default-kernel-scales-anchor": (FREE, FREE.default_kernel()),
 }

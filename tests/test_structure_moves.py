@@ -7,6 +7,7 @@ from forward_cache import shared_geweke_test
 from mutants import (
     NeighbourNoChildAssignment,
     PaperWeights,
+    RerootKeepingRootChildren,
     ReversalAnchorAtNewChild,
     SplitMergeNoChildAssignment,
     SplitMergePairsFromTheState,
@@ -22,6 +23,11 @@ SCALED = StickFigureModel.paper(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0
 # its proposals are accepted often enough to test (a_0T = b_0T = 4: the root children's
 # joints keep finite fourth moments, which the test's squared statistics need)
 ANCHORED = StickFigureModel.paper(growth_prior=(2.0, 2.0), a_0T=4.0, b_0T=4.0, anchor_sd=1.5)
+# re-rooting (moves.ReRoot) is accepted often enough to test when a flip costs little
+# (kappa_rho = 0: no rotation coupling to the parent), joints are loose (a_sT = b_sT = 4
+# for every parent, finite fourth moments) and trees are large (lambda = 3, six data)
+LOOSE = StickFigureModel.paper(growth=3.0, kappa_rho=0.0, a_sT=4.0, b_sT=4.0, a_0T=4.0,
+                               b_0T=4.0, anchor_sd=1.5)
 GAUSS = GaussianTreeModel(growth=3.0)
 RUN = dict(n_forward=4000, n_chains=400, n_steps=20, seed=3)
 STRUCTURE = ["K", "depth", "root_children", "largest_node"]
@@ -50,6 +56,8 @@ CASES = {
     # rates and the root's position
     "stick-default-kernel-scales": (SCALED, default_kernel(SCALED), 5),
     "stick-reversal-anchor": (ANCHORED, moves.ChainReversal(), 5),
+    "stick-reroot": (STICK, moves.ReRoot(), 5),
+    "stick-reroot-loose": (LOOSE, moves.ReRoot(n_proposals=3), 6),
     "gauss-indicators": (GAUSS, moves.GibbsIndicators(), 6),
     "gauss-indicators-reuse": (GAUSS, moves.GibbsIndicators(refresh=1), 6),
     "gauss-subtree": (GAUSS, moves.SubtreeMove(), 6),
@@ -77,6 +85,14 @@ def test_structure_move_leaves_the_joint_invariant(name):
     run = dict(RUN, n_steps=10) if name in SHORT else RUN
     run = dict(run, seed=SEEDS.get(name, run["seed"]))
     check(shared_geweke_test(model, move, n_markers=n, n_frames=2, **run))
+
+
+@pytest.mark.slow
+def test_reroot_that_leaves_the_root_children_in_place_fails():
+    res = shared_geweke_test(LOOSE, RerootKeepingRootChildren(n_proposals=3), n_markers=6,
+                             n_frames=2, **RUN)
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
 
 
 @pytest.mark.slow

@@ -5,7 +5,7 @@ parameter moves and full schedule; :class:`~bnptree.engine.protocols.TreeModel`)
 from __future__ import annotations
 
 from .kernel import Sequence, Sometimes, as_move
-from .protocols import Flippable, Reattachable, SplitMergeable
+from .protocols import Flippable, MovableAnchor, Reattachable, SplitMergeable
 from .registry import make
 
 __all__ = ["default_kernel", "parameter_kernel", "structure_moves"]
@@ -20,7 +20,10 @@ def structure_moves(model) -> list:
     out of local modes with shifted boundaries, docs/moves.md); for
     :class:`~bnptree.engine.protocols.Reattachable` models sub-tree moves; for
     :class:`~bnptree.engine.protocols.Flippable` ones a chain reversal
-    (:class:`~bnptree.engine.moves.ChainReversal`)."""
+    (:class:`~bnptree.engine.moves.ChainReversal`), and when they learn the anchor
+    (:class:`~bnptree.engine.protocols.MovableAnchor`) a re-rooting
+    (:class:`~bnptree.engine.moves.ReRoot`): with the root free to move, the same figure
+    hung from another joint is a local mode that no other move leaves."""
     structure = ["indicators"]
     if isinstance(model, SplitMergeable):
         structure += ["split-merge", Sometimes(make("split-merge-neighbour", n_scans=5), 0.25)]
@@ -28,6 +31,8 @@ def structure_moves(model) -> list:
         structure.append("subtree")
     if isinstance(model, Flippable):
         structure.append("reversal")
+        if isinstance(model, MovableAnchor) and model.learns_anchor:
+            structure.append("reroot")
     return [as_move(m) for m in structure]
 
 

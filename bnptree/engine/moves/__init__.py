@@ -4,6 +4,7 @@
 from .conjugate import Conjugate, NamedBlock
 from .growth import Growth
 from .indicators import GibbsIndicators
+from .reroot import ReRoot
 from .reversal import ChainReversal
 from .slice import Slice
 from .splitmerge import SplitMerge, SplitMergeBase
@@ -17,6 +18,7 @@ __all__ = [
     "Growth",
     "NamedBlock",
     "NeighbourSplitMerge",
+    "ReRoot",
     "Slice",
     "SplitMerge",
     "SplitMergeBase",
