@@ -13,9 +13,6 @@ from ..core.markers import MarkerData
 
 __all__ = ["GroupRigidity", "group_rigidity"]
 
-KINDS = ("rigid", "similarity", "affine")
-
-
 class GroupRigidity(NamedTuple):
     """One group's misfits, in the recording's units: the median over frames of the root mean
     squared residual per coordinate (comparable with a marker noise sd) of its markers about

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from ...core.checks import check_int
 from ..move import Move, MoveInfo, metropolis_accept
 from ..protocols import Flippable, MovableAnchor
 from ..registry import register
@@ -79,9 +80,7 @@ class ReRoot(Move):
     """
 
     def __init__(self, n_proposals: int = 1):
-        if not (isinstance(n_proposals, int) and n_proposals >= 1):
-            raise ValueError(f"n_proposals must be an integer >= 1, got {n_proposals!r}")
-        self.n_proposals = n_proposals
+        self.n_proposals = check_int("n_proposals", n_proposals)
 
     def __repr__(self) -> str:
         return f"ReRoot(n_proposals={self.n_proposals})"

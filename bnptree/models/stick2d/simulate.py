@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import digamma, gammaln
 
 from ...core import tree as _tree
 from ...core.markers import MarkerData
@@ -88,8 +89,6 @@ def tempered_tree_weight(hyper, indicators, counts, n_dims) -> float:
     prod_k Gamma(a - c_k) / Gamma(a), normalised by its largest value over trees (every
     observation on one node): exp(sum_k g(c_k) - g(C)), g(c) = log Gamma(a - c) -
     log Gamma(a) + c psi(a), which is convex with g(0) = 0, so the ratio is at most 1."""
-    from scipy.special import digamma, gammaln
-
     a = hyper.a_sx
     c = _tilts(hyper, indicators, counts, n_dims)
 
