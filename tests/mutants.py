@@ -130,10 +130,13 @@ class SplitMergePairsFromTheState(SplitMerge):
 
 class UntemperedNoise(Move):
     """Mutant: s_x of a tempered model (docs/model.md section 8) drawn with the untempered
-    shape a + sum_i F_i instead of a + beta sum_i F_i."""
+    shape a + D/2 sum_i F_i instead of a + beta D/2 sum_i F_i (2-D or 3-D)."""
 
     def step(self, state, model, data, rng):
-        from bnptree.models.stick2d.conditionals import s_x_conditional
+        if data.n_dims == 3:
+            from bnptree.models.stick3d.conditionals import s_x_conditional
+        else:
+            from bnptree.models.stick2d.conditionals import s_x_conditional
 
         shape, rate = s_x_conditional(model, state, data)
         h = model.hyper

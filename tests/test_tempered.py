@@ -1,4 +1,4 @@
-"""Tempered stick models (docs/model.md section 8, "Tempered models"): the target
+"""Tempered stick models, 2-D and 3-D (docs/model.md section 8, "Tempered models"): the target
 p(tree, phi) p(x | tree, phi)^beta in the coordinates s_x = beta x the noise precision. Its
 log joint against the definition, Geweke tests of the moves at beta < 1 (forward draws
 from the tempered prior), and the mutants that leave the tempering out of one move."""
@@ -8,8 +8,8 @@ import pytest
 from forward_cache import shared_geweke_test
 from mutants import UntemperedGibbs, UntemperedNoise
 
-from bnptree import StickFigureModel, default_kernel, moves, parameter_kernel
-from bnptree.models.stick2d.simulate import tempered_tree_weight
+from bnptree import StickFigure3DModel, StickFigureModel, default_kernel, moves, parameter_kernel
+from bnptree.models.stick2d.tempering import tempered_tree_weight
 
 BETA = 0.6
 TEMPERED = StickFigureModel.paper(growth_prior=(2.0, 2.0), likelihood_power=BETA)
@@ -19,6 +19,10 @@ TEMPERED = StickFigureModel.paper(growth_prior=(2.0, 2.0), likelihood_power=BETA
 TEMPERED_SCALED = StickFigureModel.paper(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0),
                                          anchor_sd=1.5, a_0T=4.0, b_0T=4.0,
                                          likelihood_power=BETA)
+TEMPERED_3D = StickFigure3DModel.paper(growth_prior=(2.0, 2.0), likelihood_power=BETA)
+TEMPERED_3D_FREE = StickFigure3DModel.paper(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0),
+                                            anchor_sd=1.5, a_0T=4.0, b_0T=4.0,
+                                            likelihood_power=BETA)
 RUN = dict(n_forward=4000, n_chains=400, n_steps=10, seed=3, n_markers=5, n_frames=2)
 
 
@@ -79,6 +83,29 @@ def test_the_log_joint_is_the_tempered_target_up_to_a_constant():
     np.testing.assert_allclose(diffs, diffs[0], atol=1e-8)
 
 
+def test_the_3d_log_joint_is_the_tempered_target_up_to_a_constant():
+    # as above, x_if ~ N(R_kf y_i + T_kf, I / s_x,k) in 3-D
+    rng = np.random.default_rng(0)
+    _, data = TEMPERED_3D.sample_prior(5, 3, rng, mask=np.arange(15).reshape(5, 3) != 4)
+    base = StickFigure3DModel.paper(growth_prior=(2.0, 2.0))
+    diffs, sizes = [], set()
+    for _ in range(12):  # (states of any tree: drawn from the untempered prior)
+        state, _ = base.sample_prior(5, 3, rng)
+        sizes.add(state.parents.size)
+        s = state.replace(s_x=state.s_x / BETA)
+        k = s.indicators
+        mean = np.einsum("ifab,ib->ifa", s.R[k], s.y) + s.T[k]
+        sq = np.where(data.mask, np.sum((data.filled - mean) ** 2, -1), 0.0).sum(axis=1)
+        n = data.mask.sum(axis=1)
+        x_part = float(np.sum(1.5 * n * np.log(s.s_x[k] / (2 * np.pi)) - 0.5 * s.s_x[k] * sq))
+        y_part = float(np.sum(base.log_lik_data(s, data))) - x_part
+        K = state.parents.size - 1
+        target = base.log_prior(s) - K * np.log(BETA) + y_part + BETA * x_part
+        diffs.append(TEMPERED_3D.log_joint(state, data) - target)
+    assert len(sizes) > 1
+    np.testing.assert_allclose(diffs, diffs[0], atol=1e-8)
+
+
 def test_the_tempered_prior_tree_weight_is_a_probability_and_one_on_a_single_node():
     h = TEMPERED.hyper
     counts = np.full(5, 2.0)
@@ -95,10 +122,8 @@ def test_tempering_is_checked():
         StickFigureModel(likelihood_power=0.0)
     with pytest.raises(ValueError, match="likelihood_power"):
         StickFigureModel(likelihood_power=1.5)
-    from bnptree import StickFigure3DModel
-
-    with pytest.raises(ValueError, match="2-D model only"):
-        StickFigure3DModel(likelihood_power=0.5)
+    with pytest.raises(ValueError, match="likelihood_power"):
+        StickFigure3DModel(likelihood_power=-0.5)
 
 
 CASES = {
@@ -108,20 +133,27 @@ CASES = {
     "reversal": (TEMPERED, moves.ChainReversal()),
     "parameter-kernel": (TEMPERED, parameter_kernel(TEMPERED)),
     "default-kernel-scales": (TEMPERED_SCALED, default_kernel(TEMPERED_SCALED)),
+    "3d-indicators": (TEMPERED_3D, moves.GibbsIndicators()),
+    "3d-parameter-kernel": (TEMPERED_3D, parameter_kernel(TEMPERED_3D)),
+    "3d-default-kernel-scales": (TEMPERED_3D_FREE, default_kernel(TEMPERED_3D_FREE)),
 }
+# (the 3-D default kernel costs several ms a step at this size: 6 steps, as in
+# tests/test_geweke_3d.py)
+STEPS = {"3d-default-kernel-scales": 6}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_tempered_move_leaves_the_tempered_joint_invariant(name):
     model, move = CASES[name]
-    res = shared_geweke_test(model, move, **RUN)
+    res = shared_geweke_test(model, move, **dict(RUN, n_steps=STEPS.get(name, 10)))
     assert res.passed(4.0), res.summary()
 
 
 @pytest.mark.slow
-def test_noise_drawn_with_the_untempered_shape_fails():
-    res = shared_geweke_test(TEMPERED, UntemperedNoise(), **RUN)
+@pytest.mark.parametrize("model", [TEMPERED, TEMPERED_3D], ids=["2d", "3d"])
+def test_noise_drawn_with_the_untempered_shape_fails(model):
+    res = shared_geweke_test(model, UntemperedNoise(), **RUN)
     assert not res.passed(4.0), res.summary()
 
 

@@ -35,7 +35,7 @@ class StickHyperparameters:
 
     ``likelihood_power`` (beta, 0 < beta <= 1; default 1) tempers the model: its target is
     p(tree, phi) p(x | tree, phi)^beta, held in the coordinates s_x = beta times the noise
-    precision (docs/model.md section 8, "Tempered models").
+    precision (docs/model.md section 8, "Tempered models"; 2-D and 3-D models).
 
     ``a_0T, b_0T`` are the root's joint precision prior (default: ``a_sT, b_sT``).
     ``growth_prior`` is None (lambda fixed at ``growth``) or a pair (shape, rate) of a Gamma

@@ -11,6 +11,7 @@ from ...core.markers import MarkerData
 from ...engine.nodes import NodeArrays
 from .kernels import log_lik_markers, woodbury_paired, woodbury_table
 from .state import rotate, rotate_t, stick_lengths
+from .tempering import log_factor
 from .update_kernels import y_conditional_markers
 
 __all__ = [
@@ -91,10 +92,9 @@ def log_lik_table(model, state, data, params: NodeArrays | None = None,
         table = woodbury_log_lik_paired(X, M, Fi, params)
     else:
         table = woodbury_log_lik(X, M, Fi, params)
-    beta = model.hyper.likelihood_power
-    if beta != 1.0:  # tempered: each observation's (s_x)^(-(1 - beta) D / 2)
+    if model.hyper.likelihood_power != 1.0:  # tempered: (s_x)^(-(1 - beta) D / 2) each
         s_x = np.asarray(params["s_x"], dtype=float)
-        table = table - (1.0 - beta) * Fi[:, None] * np.log(s_x if paired else s_x[None, :])
+        table = table + log_factor(model.hyper, Fi[:, None], s_x if paired else s_x[None, :], 2)
     return table
 
 
@@ -125,12 +125,8 @@ def log_lik_data(model, state, data: MarkerData) -> np.ndarray:
 
 
 def _tempered(model, state, Fi, per_marker):
-    """Per-marker log likelihoods with a tempered model's (s_x)^(-(1 - beta) D / 2) for each
-    observation (docs/model.md section 8); unchanged at beta = 1."""
-    beta = model.hyper.likelihood_power
-    if beta == 1.0:
-        return per_marker
-    return per_marker - (1.0 - beta) * Fi * np.log(state.s_x[state.indicators])
+    """Per-marker log likelihoods with a tempered model's factor (docs/model.md section 8)."""
+    return per_marker + log_factor(model.hyper, Fi, state.s_x[state.indicators], 2)
 
 
 def y_conditional(X, M, Fi, s_x, s_yh, s_yv, T, theta):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import digamma, gammaln
 
 from ...core import tree as _tree
 from ...core.markers import MarkerData
@@ -14,6 +13,7 @@ from .fits import fit_sticks
 from .hyper import rates
 from .likelihood import initial_imputation, require_2d, sample_latents
 from .state import StickState, rotate, stick_lengths
+from .tempering import frame_counts, tempered_noise, tempered_tree_weight
 
 __all__ = ["draw_anchor", "draw_scales", "draw_tree", "init_state", "initial_anchor",
            "initial_scales", "sample_data", "sample_prior"]
@@ -35,7 +35,7 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
     if I < 1 or F < 2:
         raise ValueError(f"need n_markers >= 1 and n_frames >= 2, got {I}, {F}")
     growth, parents, indicators = draw_tree(h, I, rng, tree)
-    counts = _counts(model, I, F, mask)
+    counts = frame_counts(model, I, F, mask)
     if h.likelihood_power != 1.0:  # the tempered prior's tree weights (by rejection)
         while tree is None and rng.random() >= tempered_tree_weight(h, indicators, counts, 2):
             growth, parents, indicators = draw_tree(h, I, rng, None)
@@ -63,54 +63,6 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
         x[~m] = np.nan
         data = MarkerData(x)
     return sample_data(model, state, rng, data=data, latents=True)
-
-
-def _counts(model, n_markers, n_frames, mask) -> np.ndarray:
-    """Each marker's number of frames in the likelihood (all of them in ``impute`` mode)."""
-    if mask is None or model.missing == "impute":
-        return np.full(n_markers, float(n_frames))
-    return np.asarray(mask, dtype=bool).sum(axis=1).astype(float)
-
-
-def _tilts(hyper, indicators, counts, n_dims) -> np.ndarray:
-    """c_k = (1 - beta) D / 2 sum_{i in k} F_i per node: a tempered model's prior carries
-    (s_x,k)^(-c_k) (docs/model.md section 8); a ValueError where that prior is improper."""
-    total = (1.0 - hyper.likelihood_power) * 0.5 * n_dims * float(np.sum(counts))
-    if total >= hyper.a_sx:
-        raise ValueError(f"a tempered model's prior is proper only for data with (1 - beta) D "
-                         f"/ 2 x (observations per coordinate) < a_sx; here {total:.3g} >= "
-                         f"{hyper.a_sx:.3g} (forward draws are for small data only)")
-    c = np.bincount(indicators, weights=counts, minlength=int(indicators.max()) + 1)
-    return (1.0 - hyper.likelihood_power) * 0.5 * n_dims * c
-
-
-def tempered_tree_weight(hyper, indicators, counts, n_dims) -> float:
-    """The acceptance probability of a prior tree under a tempered model's prior:
-    prod_k Gamma(a - c_k) / Gamma(a), normalised by its largest value over trees (every
-    observation on one node): exp(sum_k g(c_k) - g(C)), g(c) = log Gamma(a - c) -
-    log Gamma(a) + c psi(a), which is convex with g(0) = 0, so the ratio is at most 1."""
-    a = hyper.a_sx
-    c = _tilts(hyper, indicators, counts, n_dims)
-
-    def g(v):
-        return gammaln(a - v) - gammaln(a) + v * digamma(a)
-
-    return float(np.exp(np.sum(g(c)) - g(np.sum(c))))
-
-
-def tempered_noise(hyper, state, counts, n_dims, rng, draw_nu: bool):
-    """A tempered model's prior draws of nu (when learned and not given: Gamma(a_w + C, b_w),
-    C = sum_k c_k) and of s_x,k ~ Gamma(a_sx - c_k, b_sx nu / beta)."""
-    c = _tilts(hyper, state.indicators, counts, n_dims)
-    c = np.concatenate([c, np.zeros(state.parents.size - c.size)])
-    nu = state.nu
-    if draw_nu and hyper.learns_scale:
-        a, b = hyper.scale_prior
-        nu = float(rng.gamma(a + np.sum(c), 1.0 / b))
-    rate = hyper.b_sx * nu / hyper.likelihood_power
-    s_x = np.array(state.s_x)
-    s_x[1:] = rng.gamma(hyper.a_sx - c[1:], 1.0 / rate)
-    return state.replace(s_x=s_x, nu=nu)
 
 
 def draw_scales(hyper, rng, scales=None) -> tuple[float, float]:

@@ -152,7 +152,8 @@ def s_x_conditional(model, state, data):
     K1 = state.parents.size
     c = state.indicators
     res = X - _fitted(state) - state.T[c]
-    shape = h.a_sx + 1.5 * np.bincount(c, weights=Fi, minlength=K1)
+    # (tempered, docs/model.md section 8: the likelihood's count of observations times beta)
+    shape = h.a_sx + h.likelihood_power * 1.5 * np.bincount(c, weights=Fi, minlength=K1)
     rate = rates(h, state).s_x + 0.5 * np.bincount(
         c, weights=np.sum(M * np.sum(res**2, -1), 1), minlength=K1)
     return shape, rate

@@ -21,6 +21,7 @@ from ...core.distributions import LOG_2PI
 from ...core.markers import MarkerData
 from ...engine.nodes import NodeArrays
 from ..stick2d.likelihood import log_lik_own
+from ..stick2d.tempering import log_factor
 from .kernels import log_lik_markers
 from .state import stick_lengths
 
@@ -89,7 +90,11 @@ def log_lik_table(model, state, data, params: NodeArrays | None = None, markers=
         X, M, Fi = X[markers], M[markers], Fi[markers]
     if params is None:
         params = {f: getattr(state, f)[1:] for f in model.node_fields}
-    return woodbury_log_lik(X, M, Fi, params, paired)
+    table = woodbury_log_lik(X, M, Fi, params, paired)
+    if model.hyper.likelihood_power != 1.0:  # tempered (docs/model.md section 8)
+        s_x = np.asarray(params["s_x"], dtype=float)
+        table = table + log_factor(model.hyper, Fi[:, None], s_x if paired else s_x[None, :], 3)
+    return table
 
 
 def log_lik_data(model, state, data: MarkerData) -> np.ndarray:
@@ -97,9 +102,10 @@ def log_lik_data(model, state, data: MarkerData) -> np.ndarray:
     :func:`.kernels.log_lik_markers`)."""
     X, M, Fi = observations(model, state, data)
     if backend.compiled():
-        return log_lik_markers(*(backend.frozen(v) for v in (X, M, Fi)),
-                               *backend.ints(state.indicators),
-                               *backend.fields(state, ("R", "T", "s_x", "s_yh", "s_yv", "y")))
+        out = log_lik_markers(*(backend.frozen(v) for v in (X, M, Fi)),
+                              *backend.ints(state.indicators),
+                              *backend.fields(state, ("R", "T", "s_x", "s_yh", "s_yv", "y")))
+        return out + log_factor(model.hyper, Fi, state.s_x[state.indicators], 3)
     k = state.indicators
     L = stick_lengths(state.s_yh)
     y = state.y
@@ -109,7 +115,7 @@ def log_lik_data(model, state, data: MarkerData) -> np.ndarray:
     res = X - np.einsum("ifab,ib->ifa", state.R[k], y) - state.T[k]
     sq = np.sum(M * np.sum(res**2, axis=-1), axis=1)
     lx = 1.5 * Fi * (np.log(state.s_x[k]) - LOG_2PI) - 0.5 * state.s_x[k] * sq
-    return ly + lx
+    return ly + lx + log_factor(model.hyper, Fi, state.s_x[k], 3)
 
 
 def y_conditional(X, M, Fi, s_x, s_yh, s_yv, T, R):

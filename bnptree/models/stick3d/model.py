@@ -83,9 +83,6 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
             hyper = dataclasses.replace(hyper, **overrides)
         if not isinstance(hyper, StickHyperparameters):
             raise ValueError(f"hyper must be StickHyperparameters, got {type(hyper)!r}")
-        if hyper.likelihood_power != 1.0:
-            raise ValueError("likelihood_power (a tempered model) is implemented for the 2-D "
-                             f"model only, got {hyper.likelihood_power!r}")
         self.hyper = hyper
 
     @classmethod

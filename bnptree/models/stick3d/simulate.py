@@ -16,6 +16,7 @@ from ..stick2d.simulate import (
     initial_anchor,
     initial_scales,
 )
+from ..stick2d.tempering import frame_counts, tempered_noise, tempered_tree_weight
 from .fits import fit_sticks
 from .likelihood import require_3d, sample_latents
 from .state import Stick3DState, stick_lengths
@@ -35,6 +36,10 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
     if I < 1 or F < 2:
         raise ValueError(f"need n_markers >= 1 and n_frames >= 2, got {I}, {F}")
     growth, parents, indicators = draw_tree(h, I, rng, tree)
+    counts = frame_counts(model, I, F, mask)
+    if h.likelihood_power != 1.0:  # the tempered prior's tree weights (by rejection)
+        while tree is None and rng.random() >= tempered_tree_weight(h, indicators, counts, 3):
+            growth, parents, indicators = draw_tree(h, I, rng, None)
     omega, nu = draw_scales(h, rng, scales)
     K = parents.size - 1
     nan = np.full(K + 1, np.nan)
@@ -47,6 +52,8 @@ def sample_prior(model, n_markers: int, n_frames: int, rng: np.random.Generator,
                          s_yh=nan.copy(), s_yv=nan.copy(), s_T=s_T, T=T,
                          R=R, y=np.zeros((I, 3)), growth=growth, omega=omega, nu=nu)
     state = draw_nodes_in_tree_order(model, state, rng)
+    if h.likelihood_power != 1.0:
+        state = tempered_noise(h, state, counts, 3, rng, scales is None)
     x = np.zeros((I, F, 3))
     if mask is not None:
         m = np.asarray(mask, dtype=bool)
