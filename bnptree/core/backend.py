@@ -61,6 +61,9 @@ def frozen(a, dtype=float) -> np.ndarray:
     """``a`` as a C-contiguous read-only array of ``dtype`` (a view where it already is
     one): kernels get their data arrays in one memory layout and flag, so each compiles
     once, not once per variant."""
+    if (isinstance(a, np.ndarray) and a.dtype == dtype and a.flags.c_contiguous
+            and not a.flags.writeable):
+        return a  # already frozen (the data's arrays are made so once)
     v = np.ascontiguousarray(a, dtype=dtype).view()
     v.flags.writeable = False
     return v

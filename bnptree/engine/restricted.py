@@ -139,11 +139,12 @@ class GroupPrior:
         return tuple(self._log_weight(k) for k in self.nodes)
 
 
-def restricted_scan(model, state, data, rx: Restriction, rng, target=None):
+def restricted_scan(model, state, data, rx: Restriction, rng, target=None, order=None):
     """One restricted scan: the free data among ``rx.nodes`` (when there are two or more)
     with the exact tree-prior weights, then the model's parameter scan of the nodes
-    (parents first). Returns ``(state, log q)``; with ``target``, moves to the target's
-    values and returns their density."""
+    (parents first; ``order``, when given, is that order for ``state``'s tree). Returns
+    ``(state, log q)``; with ``target``, moves to the target's values and returns their
+    density."""
     logq = 0.0
     nodes = list(rx.nodes)
     S = rx.free
@@ -162,7 +163,8 @@ def restricted_scan(model, state, data, rx: Restriction, rng, target=None):
         else:
             logq = _allocate_numpy(lik, S, c, nodes, state.parents, counts, rng, target_c)
         state = state.replace(indicators=c)
-    order = parent_first(state.parents, nodes)
+    if order is None:
+        order = parent_first(state.parents, nodes)
     state, lq = model.param_scan(state, data, order, rx.touched(), rng, target=target)
     return state, logq + lq
 
@@ -236,7 +238,7 @@ def launch(model, state, data, rx: Restriction, rng, n_scans: int) -> list:
         for n in range(n_scans):
             if refine and n > 0:
                 start = model.refine_launch(start, data, order)
-            start, _ = restricted_scan(model, start, data, rx, rng)
+            start, _ = restricted_scan(model, start, data, rx, rng, order=order)
         out.append(start)
     return out
 
@@ -246,15 +248,18 @@ def propose(model, state, data, rx: Restriction, rng, n_scans: int, target=None)
     ``(proposal, log density)``, the density being the mixture over the launches; with
     ``target``, the mixture density of reaching the target instead."""
     launches = launch(model, state, data, rx, rng, n_scans)
+    # (scans change indicators and parameters, never the tree: one order for every scan)
+    order = parent_first(launches[0].parents, rx.nodes)
     logq = np.empty(len(launches))
     if target is None:
         v = int(rng.integers(len(launches)))
-        target, logq[v] = restricted_scan(model, launches[v], data, rx, rng)
+        target, logq[v] = restricted_scan(model, launches[v], data, rx, rng, order=order)
     else:
         v = -1
     for n, start in enumerate(launches):
         if n != v:
-            logq[n] = restricted_scan(model, start, data, rx, rng, target=target)[1]
+            logq[n] = restricted_scan(model, start, data, rx, rng, target=target,
+                                      order=order)[1]
     return target, _log_mean_exp(logq)
 
 
