@@ -95,7 +95,7 @@ class RerootKeepingRootChildren(ReRoot):
     end's children move): not an involution, so the joint ratio and the choice ratio are
     the wrong acceptance ratio."""
 
-    def remap(self, model, state, path, carry):
+    def reverse(self, model, state, path, carry):
         below = [int(u) for u in np.flatnonzero(state.parents == path[-1]) if u not in path]
         out = reverse_chain(model, state, path, carry)
         parents = np.array(out.parents)
@@ -159,11 +159,13 @@ class _UntemperedTable:
         table = self._model.log_lik_table(state, data, params, markers, paired)
         if params is None:
             params = {"s_x": state.s_x[1:]}
-        X, M, Fi = self._model.observations(state, data)
+        from bnptree.models.stick2d.tempering import log_factor
+
+        Fi = self._model.observations(state, data)[2]
         Fi = Fi if markers is None else Fi[markers]
         s_x = np.asarray(params["s_x"], dtype=float)
-        beta = self._model.hyper.likelihood_power
-        return table + (1.0 - beta) * Fi[:, None] * np.log(s_x if paired else s_x[None, :])
+        return table - log_factor(self._model.hyper, Fi[:, None],
+                                  s_x if paired else s_x[None, :], data.n_dims)
 
 
 class UntemperedGibbs(GibbsIndicators):

@@ -14,11 +14,9 @@ import math
 
 import numpy as np
 
-from ...core.checks import check_int
-from ..move import Move, MoveInfo, metropolis_accept
-from ..protocols import Flippable, MovableAnchor
+from ..protocols import MovableAnchor
 from ..registry import register
-from .reversal import reverse_chain
+from .reversal import PathFlipMove, reverse_chain
 
 __all__ = ["ReRoot", "reroot", "single_child_chain"]
 
@@ -61,7 +59,7 @@ def _log_choice(parents, path) -> float:
 
 
 @register("reroot")
-class ReRoot(Move):
+class ReRoot(PathFlipMove):
     """Metropolis-Hastings re-rooting of the stick figure (docs/model.md section 7).
 
     Choose a root child p_1 uniformly and a length k uniformly along its single-child
@@ -71,7 +69,8 @@ class ReRoot(Move):
     (:class:`~bnptree.engine.protocols.MovableAnchor`) carried to the new root child's
     joint. The map is an involution with unit Jacobian; the reverse move chooses the
     reversed path, so the acceptance ratio is the joint ratio times the ratio of the two
-    choices' probabilities. Models that are not Flippable are left unchanged.
+    choices' probabilities (:class:`~.reversal.PathFlipMove`). Models that are not
+    Flippable are left unchanged.
 
     Parameters
     ----------
@@ -79,39 +78,15 @@ class ReRoot(Move):
         Proposals per step.
     """
 
-    def __init__(self, n_proposals: int = 1):
-        self.n_proposals = check_int("n_proposals", n_proposals)
+    def choose(self, state, model, rng):
+        roots = np.flatnonzero(state.parents == 0)
+        chain = single_child_chain(state.parents, int(rng.choice(roots)))
+        carry = isinstance(model, MovableAnchor) and model.learns_anchor
+        return chain[: int(rng.integers(len(chain))) + 1], carry
 
-    def __repr__(self) -> str:
-        return f"ReRoot(n_proposals={self.n_proposals})"
-
-    def remap(self, model, state, path, carry: bool):
+    def reverse(self, model, state, path, carry: bool):
         """The move's deterministic map (:func:`reroot`)."""
         return reroot(model, state, path, carry)
 
     def log_choice_ratio(self, state, proposal, path) -> float:
-        """log q(reverse choice) - log q(forward choice)."""
         return _log_choice(proposal.parents, path[::-1]) - _log_choice(state.parents, path)
-
-    def step(self, state, model, data, rng):
-        if not isinstance(model, Flippable):
-            return state, MoveInfo.single(self.name, 0, 0)
-        carry = isinstance(model, MovableAnchor) and model.learns_anchor
-        n_prop = n_acc = 0
-        lp = None
-        for _ in range(self.n_proposals):
-            roots = np.flatnonzero(state.parents == 0)
-            if roots.size == 0:
-                break
-            chain = single_child_chain(state.parents, int(rng.choice(roots)))
-            path = chain[: int(rng.integers(len(chain))) + 1]
-            proposal = self.remap(model, state, path, carry)
-            if lp is None:
-                lp = model.log_joint(state, data)
-            lp_new = model.log_joint(proposal, data)
-            n_prop += 1
-            if metropolis_accept(lp_new - lp + self.log_choice_ratio(state, proposal, path),
-                                 rng):
-                state, lp = proposal, lp_new
-                n_acc += 1
-        return state, MoveInfo.single(self.name, n_prop, n_acc)

@@ -16,7 +16,7 @@ from ..move import Move, MoveInfo, metropolis_accept
 from ..protocols import Flippable, MovableAnchor
 from ..registry import register
 
-__all__ = ["ChainReversal"]
+__all__ = ["ChainReversal", "PathFlipMove"]
 
 
 def reverse_path(parents, path) -> np.ndarray:
@@ -53,8 +53,55 @@ def carry_probability(model, n_root_children: int) -> float:
     return 1.0 if n_root_children == 1 else 0.5
 
 
+class PathFlipMove(Move):
+    """Metropolis-Hastings with a deterministic map along a path of sticks (the chain
+    reversal, :class:`~bnptree.engine.moves.ReRoot`): ``choose`` picks the path and whether
+    the anchor is carried, ``reverse`` is the map (an involution with unit Jacobian), and
+    the acceptance ratio is the joint ratio times ``log_choice_ratio`` (0 where the reverse
+    move makes the same choices with the same probabilities). Models that are not
+    Flippable are left unchanged."""
+
+    def __init__(self, n_proposals: int = 1):
+        self.n_proposals = check_int("n_proposals", n_proposals)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(n_proposals={self.n_proposals})"
+
+    def choose(self, state, model, rng) -> tuple[list[int], bool]:
+        """``(path, carry)``: the path, a root child first, and whether the anchor moves."""
+        raise NotImplementedError
+
+    def reverse(self, model, state, path, carry: bool):
+        """The move's deterministic map."""
+        raise NotImplementedError
+
+    def log_choice_ratio(self, state, proposal, path) -> float:
+        """log q(reverse choice) - log q(forward choice)."""
+        return 0.0
+
+    def step(self, state, model, data, rng):
+        if not isinstance(model, Flippable):
+            return state, MoveInfo.single(self.name, 0, 0)
+        n_prop = n_acc = 0
+        lp = None
+        for _ in range(self.n_proposals):
+            if not np.any(state.parents == 0):
+                break
+            path, carry = self.choose(state, model, rng)
+            proposal = self.reverse(model, state, path, carry)
+            if lp is None:
+                lp = model.log_joint(state, data)
+            lp_new = model.log_joint(proposal, data)
+            n_prop += 1
+            if metropolis_accept(lp_new - lp + self.log_choice_ratio(state, proposal, path),
+                                 rng):
+                state, lp = proposal, lp_new
+                n_acc += 1
+        return state, MoveInfo.single(self.name, n_prop, n_acc)
+
+
 @register("reversal")
-class ChainReversal(Move):
+class ChainReversal(PathFlipMove):
     """Metropolis-Hastings reversal of a root-anchored path (docs/model.md section 7,
     extended).
 
@@ -79,38 +126,16 @@ class ChainReversal(Move):
         Proposals per step.
     """
 
-    def __init__(self, n_proposals: int = 1):
-        self.n_proposals = check_int("n_proposals", n_proposals)
-
-    def __repr__(self) -> str:
-        return f"ChainReversal(n_proposals={self.n_proposals})"
+    def choose(self, state, model, rng):
+        p = state.parents
+        roots = np.flatnonzero(p == 0)
+        r = int(rng.choice(roots))
+        v = int(rng.choice(np.flatnonzero(_tree.in_subtree(p, r))))
+        path = _tree.path_to_root(p, v)  # v, ..., r (the root excluded or not)
+        path = [int(u) for u in path if u != 0][::-1]
+        q = carry_probability(model, roots.size)
+        return path, q == 1.0 or (q > 0.0 and rng.random() < q)
 
     def reverse(self, model, state, path, carry: bool):
         """The move's deterministic map (:func:`reverse_chain`)."""
         return reverse_chain(model, state, path, carry)
-
-    def step(self, state, model, data, rng):
-        if not isinstance(model, Flippable):
-            return state, MoveInfo.single(self.name, 0, 0)
-        n_prop = n_acc = 0
-        lp = None
-        for _ in range(self.n_proposals):
-            p = state.parents
-            roots = np.flatnonzero(p == 0)
-            if roots.size == 0:
-                break
-            r = int(rng.choice(roots))
-            v = int(rng.choice(np.flatnonzero(_tree.in_subtree(p, r))))
-            path = _tree.path_to_root(p, v)  # v, ..., r (the root excluded or not)
-            path = [int(u) for u in path if u != 0][::-1]
-            q = carry_probability(model, roots.size)
-            carry = q == 1.0 or (q > 0.0 and rng.random() < q)
-            proposal = self.reverse(model, state, path, carry)
-            if lp is None:
-                lp = model.log_joint(state, data)
-            lp_new = model.log_joint(proposal, data)
-            n_prop += 1
-            if metropolis_accept(lp_new - lp, rng):
-                state, lp = proposal, lp_new
-                n_acc += 1
-        return state, MoveInfo.single(self.name, n_prop, n_acc)
