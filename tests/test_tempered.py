@@ -9,6 +9,7 @@ from forward_cache import shared_geweke_test
 from mutants import UntemperedGibbs, UntemperedNoise
 
 from bnptree import StickFigure3DModel, StickFigureModel, default_kernel, moves, parameter_kernel
+from bnptree.models.stick2d import rotate
 from bnptree.models.stick2d.tempering import tempered_tree_weight
 
 BETA = 0.6
@@ -26,30 +27,35 @@ TEMPERED_3D_FREE = StickFigure3DModel.paper(growth_prior=(2.0, 2.0), scale_prior
 RUN = dict(n_forward=4000, n_chains=400, n_steps=10, seed=3, n_markers=5, n_frames=2)
 
 
-def _log_p_x_given_y(state, data, s_x):
-    """log p(x | y, tree, phi) at noise precisions ``s_x`` (docs/model.md section 3):
-    x_if ~ N(R(theta_kf) y_i + T_kf, I / s_x,k) over the observed entries."""
+def _fitted_2d(state):
     k = state.indicators
-    th = state.theta[k]
-    c, s = np.cos(th), np.sin(th)
-    y = state.y
-    mean = np.stack([c * y[:, :1] - s * y[:, 1:], s * y[:, :1] + c * y[:, 1:]], -1) + state.T[k]
-    sq = np.where(data.mask, np.sum((data.filled - mean) ** 2, -1), 0.0).sum(axis=1)
-    n = data.mask.sum(axis=1)
-    return float(np.sum(n * (np.log(s_x[k]) - np.log(2 * np.pi)) - 0.5 * s_x[k] * sq))
+    return rotate(state.theta[k], state.y[:, None, :]) + state.T[k]
 
 
-def _untempered_log_joint(state, data):
-    """log p(tree, phi) + beta log p(x | tree, phi) at the noise precisions s_x / beta, plus
-    the log Jacobian -K log beta of s_x -> beta s_x: the definition of the target, with
-    log p(y | phi) + beta log p(x | y, phi) for the data's part."""
-    base = StickFigureModel.paper(growth_prior=(2.0, 2.0))
+def _fitted_3d(state):
+    k = state.indicators
+    return np.einsum("ifab,ib->ifa", state.R[k], state.y) + state.T[k]
+
+
+def _log_p_x_given_y(state, data, fitted):
+    """log p(x | y, tree, phi) (docs/model.md sections 3 and 10): x_if ~ N(fitted_if,
+    I / s_x,k) over the observed entries, fitted = R_kf y_i + T_kf."""
+    k = state.indicators
+    sq = np.where(data.mask, np.sum((data.filled - fitted) ** 2, -1), 0.0).sum(axis=1)
+    n = 0.5 * data.n_dims * data.mask.sum(axis=1)
+    return float(np.sum(n * np.log(state.s_x[k] / (2 * np.pi)) - 0.5 * state.s_x[k] * sq))
+
+
+def _untempered_log_joint(base, state, data, fitted):
+    """log p(tree, phi) + beta log p(x | tree, phi) under the untempered ``base`` at the
+    noise precisions s_x / beta, plus the log Jacobian -K log beta of s_x -> beta s_x: the
+    definition of the target, with log p(y | phi) + beta log p(x | y, phi) for the data's
+    part."""
     s = state.replace(s_x=state.s_x / BETA)
     K = state.parents.size - 1
-    prior = base.log_prior(s) - K * np.log(BETA)
-    x_part = _log_p_x_given_y(s, data, s.s_x)
+    x_part = _log_p_x_given_y(s, data, fitted(s))
     y_part = float(np.sum(base.log_lik_data(s, data))) - x_part
-    return prior + y_part + BETA * x_part
+    return base.log_prior(s) - K * np.log(BETA) + y_part + BETA * x_part
 
 
 def _log_y_conditional(state, data):
@@ -76,7 +82,8 @@ def test_the_log_joint_is_the_tempered_target_up_to_a_constant():
         state, _ = TEMPERED.sample_prior(5, 3, rng)
         sizes.add(state.parents.size)
         joint = TEMPERED.log_joint(state, data)
-        diffs.append(joint - _untempered_log_joint(state, data))
+        diffs.append(joint - _untempered_log_joint(StickFigureModel.paper(
+            growth_prior=(2.0, 2.0)), state, data, _fitted_2d))
         np.testing.assert_allclose(joint - TEMPERED.log_joint_marginal(state, data),
                                    _log_y_conditional(state, data), atol=1e-8)
     assert len(sizes) > 1
@@ -92,16 +99,8 @@ def test_the_3d_log_joint_is_the_tempered_target_up_to_a_constant():
     for _ in range(12):  # (states of any tree: drawn from the untempered prior)
         state, _ = base.sample_prior(5, 3, rng)
         sizes.add(state.parents.size)
-        s = state.replace(s_x=state.s_x / BETA)
-        k = s.indicators
-        mean = np.einsum("ifab,ib->ifa", s.R[k], s.y) + s.T[k]
-        sq = np.where(data.mask, np.sum((data.filled - mean) ** 2, -1), 0.0).sum(axis=1)
-        n = data.mask.sum(axis=1)
-        x_part = float(np.sum(1.5 * n * np.log(s.s_x[k] / (2 * np.pi)) - 0.5 * s.s_x[k] * sq))
-        y_part = float(np.sum(base.log_lik_data(s, data))) - x_part
-        K = state.parents.size - 1
-        target = base.log_prior(s) - K * np.log(BETA) + y_part + BETA * x_part
-        diffs.append(TEMPERED_3D.log_joint(state, data) - target)
+        diffs.append(TEMPERED_3D.log_joint(state, data)
+                     - _untempered_log_joint(base, state, data, _fitted_3d))
     assert len(sizes) > 1
     np.testing.assert_allclose(diffs, diffs[0], atol=1e-8)
 
