@@ -234,6 +234,53 @@ def test_allocation_kernel_is_its_oracle(seed):
     assert ta == pytest.approx(la, rel=1e-11) and tb == pytest.approx(la, rel=1e-11)
 
 
+def _fused_cases():
+    """(model, state, data, rx): the scan cases with their first two nodes' data free (the
+    anchors their first markers), a one-node restriction, and a tempered model with learned
+    scales."""
+    from bnptree.engine.restricted import Restriction
+
+    def pair_of(model, state, data, pair):
+        c = state.indicators
+        anchors = np.array([np.flatnonzero(c == k)[0] for k in pair])
+        free = np.setdiff1d(np.flatnonzero(np.isin(c, pair)), anchors)
+        rng = np.random.default_rng(len(free))
+        scrambled = np.array(c)
+        scrambled[free] = rng.permutation(c[free])  # the free data off their nodes
+        return model, state.replace(indicators=scrambled), data, Restriction(
+            nodes=pair, free=free, anchors=anchors)
+
+    cases = [pair_of(m, st, d, tuple(int(k) for k in nodes[:2]))
+             for m, st, d, nodes in _scan_cases()]
+    m, st, d, nodes = _scan_cases()[3]
+    cases.append((m, st, d, Restriction(nodes=(4,), free=np.array([], dtype=int),
+                                        anchors=np.flatnonzero(st.indicators == 4))))
+    state, data = bnptree.StickFigureModel().sample_prior(12, 5, np.random.default_rng(4), tree=(
+        np.array([-1, 0, 1, 0]), np.arange(12) % 3 + 1))  # (a tempered prior is for tiny data)
+    cases.append(pair_of(bnptree.StickFigureModel(likelihood_power=0.6), state, data, (1, 2)))
+    return cases
+
+
+@pytest.mark.parametrize("case", range(7))
+def test_fused_restricted_scan_is_the_generic_scan(case):
+    from bnptree.engine.restricted import generic_restricted_scan, restricted_scan
+
+    model, state, data, rx = _fused_cases()[case]
+    a, la = restricted_scan(model, state, data, rx, np.random.default_rng(case))
+    b, lb = generic_restricted_scan(model, state, data, rx, np.random.default_rng(case))
+    assert la == lb  # the same kernels in the same order: bit for bit
+    for f in ("indicators", "theta", "T", "s_x", "s_yh", "s_yv", "s_T", "y"):
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+    if rx.free.size:
+        assert np.any(a.indicators != state.indicators)
+    # with a target: its density, and nothing drawn
+    assert (restricted_scan(model, state, data, rx, None, target=a)[1]
+            == generic_restricted_scan(model, state, data, rx, None, target=a)[1] == la)
+    np.testing.assert_array_equal(  # the input state is left as it was
+        restricted_scan(model, state, data, rx, np.random.default_rng(case))[0].theta,
+        a.theta)
+
+
 def _random_parents(rng, K):
     """A random tree of K nodes in tree order (each node's parent drawn among those before)."""
     return np.array([-1] + [int(rng.integers(k)) for k in range(1, K + 1)])

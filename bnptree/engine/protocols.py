@@ -23,6 +23,7 @@ from .nodes import NodeArrays
 
 __all__ = [
     "Compiled",
+    "FusedRestrictedScan",
     "Flippable",
     "Observations",
     "LaunchRefinable",
@@ -132,6 +133,17 @@ class SplitMergeable(Protocol):
     def fit_nodes(self, state, data, nodes) -> Any: ...
 
     def param_scan(self, state, data, nodes, markers, rng, *, target=None) -> tuple: ...
+
+
+@runtime_checkable
+class FusedRestrictedScan(Protocol):
+    """A model whose restricted scan (the free data among a group's nodes, then
+    ``param_scan`` of the nodes in ``order``) runs in one compiled call, with the same draws
+    as :func:`~bnptree.engine.restricted.restricted_scan`'s generic steps; used on the
+    compiled backend. Returns ``(state, log q)``, or with ``target`` its density."""
+
+    def fused_restricted_scan(self, state, data, nodes, free, order, rng, *,
+                              target=None) -> tuple: ...
 
 
 @runtime_checkable

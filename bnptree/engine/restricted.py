@@ -26,7 +26,7 @@ from ..core import backend
 from ..core import tree as _tree
 from .allocation import allocate
 from .nodes import add_nodes, keep_nodes, node_params
-from .protocols import LaunchRefinable, LaunchVariants, SplitMergeable
+from .protocols import FusedRestrictedScan, LaunchRefinable, LaunchVariants, SplitMergeable
 
 __all__ = [
     "A_ABOVE_B",
@@ -36,6 +36,7 @@ __all__ = [
     "GroupPrior",
     "Restriction",
     "free_data",
+    "generic_restricted_scan",
     "group_children",
     "launch",
     "log_child_assignment",
@@ -144,7 +145,20 @@ def restricted_scan(model, state, data, rx: Restriction, rng, target=None, order
     with the exact tree-prior weights, then the model's parameter scan of the nodes
     (parents first; ``order``, when given, is that order for ``state``'s tree). Returns
     ``(state, log q)``; with ``target``, moves to the target's values and returns their
-    density."""
+    density. A :class:`FusedRestrictedScan` model runs it in one compiled call on the
+    compiled backend (:func:`generic_restricted_scan` is its oracle)."""
+    if backend.compiled() and isinstance(model, FusedRestrictedScan):
+        if order is None:
+            order = parent_first(state.parents, rx.nodes)
+        return model.fused_restricted_scan(state, data, rx.nodes, rx.free, order, rng,
+                                           target=target)
+    return generic_restricted_scan(model, state, data, rx, rng, target, order)
+
+
+def generic_restricted_scan(model, state, data, rx: Restriction, rng, target=None,
+                            order=None):
+    """:func:`restricted_scan` from the model's ``log_lik_table`` and ``param_scan``, for any
+    :class:`SplitMergeable` model."""
     logq = 0.0
     nodes = list(rx.nodes)
     S = rx.free

@@ -27,7 +27,18 @@ from ...engine.kernel import Sequence
 from ...engine.moves import Growth
 from ...engine.nodes import NodeArrays
 from ...engine.schedule import structure_moves
-from . import attachment, base, fits, likelihood, scan, simulate, skeleton, summaries, warmup
+from . import (
+    attachment,
+    base,
+    fits,
+    likelihood,
+    restricted_scan,
+    scan,
+    simulate,
+    skeleton,
+    summaries,
+    warmup,
+)
 from . import updates as U
 from .conditionals import s_yh_log_conditional
 from .hyper import StickHyperparameters
@@ -223,6 +234,12 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor):
     def param_scan(self, state, data, nodes, markers, rng, *, target=None):
         """A scan over ``nodes``' parameters (y integrated out) with its log density."""
         return scan.param_scan(self, state, data, nodes, markers, rng, target=target)
+
+    def fused_restricted_scan(self, state, data, nodes, free, order, rng, *, target=None):
+        """The restricted scan in one compiled call (the engine's generic steps are its
+        oracle)."""
+        return restricted_scan.restricted_scan(self, state, data, nodes, free, order, rng,
+                                               target=target)
 
     def fit_nodes(self, state, data, nodes):
         """Data-driven parameters for ``nodes`` (rigid fits)."""

@@ -24,6 +24,7 @@ __all__ = [
     "mvn_draw_logpdf",
     "mvn_draw_logpdf_lowrank",
     "param_scan",
+    "scanned_copy",
     "theta_T_marginal_terms",
     "theta_prior_terms_node",
     "y_conditional_node",
@@ -205,8 +206,7 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
     moves to the target's values and returns their density. ``markers`` is unused (y is
     integrated out); the split-merge move redraws the latents after an accepted proposal.
     """
-    # one working copy of the fields the scan changes, updated in place
-    state = state.replace(**{f: np.array(getattr(state, f), dtype=float) for f in _SCANNED})
+    state = scanned_copy(state)
     X, M, Fi = observations(model, state, data)
     if backend.compiled():
         h, r = model.hyper, rates(model.hyper, state)
@@ -290,6 +290,11 @@ def _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target):
 
 
 _SCANNED = ("theta", "T", "s_x", "s_yv", "s_T", "s_yh", "y")
+
+
+def scanned_copy(state):
+    """``state`` with its own copy of every field a parameter scan changes in place."""
+    return state.replace(**{f: np.array(getattr(state, f), dtype=float) for f in _SCANNED})
 
 
 def y_conditional_node(X, M, Fi, state, node, members):
