@@ -8,8 +8,8 @@ first axis of length I; a field may be None in a state that does not use it), so
 can add, remove and relabel nodes (:mod:`bnptree.engine.nodes`) and record draws without
 knowing what they hold; ``scalar_fields`` names its scalars (``growth`` and any others).
 
-Every protocol is ``runtime_checkable``: a move asks ``isinstance(model, Flippable)`` rather
-than probing the model for attribute names.
+Every protocol is ``runtime_checkable``: a move asks ``implements(model, Flippable)`` (the
+``isinstance`` check, remembered per class) rather than probing the model for attribute names.
 """
 
 from __future__ import annotations
@@ -34,7 +34,24 @@ __all__ = [
     "SplitMergeable",
     "TreeModel",
     "VectorParameters",
+    "implements",
 ]
+
+_IMPLEMENTS: dict = {}
+
+
+def implements(obj, protocol) -> bool:
+    """``isinstance(obj, protocol)``, remembered for ``obj``'s class (a runtime protocol check
+    costs microseconds, and moves ask once per step); classes with ``__getattr__`` are
+    checked every time."""
+    cls = type(obj)
+    key = (cls, protocol)
+    known = _IMPLEMENTS.get(key)
+    if known is None:
+        known = isinstance(obj, protocol)
+        if not hasattr(cls, "__getattr__"):
+            _IMPLEMENTS[key] = known
+    return known
 
 
 @runtime_checkable

@@ -26,7 +26,13 @@ from ..core import backend
 from ..core import tree as _tree
 from .allocation import allocate
 from .nodes import add_nodes, keep_nodes, node_params
-from .protocols import FusedRestrictedScan, LaunchRefinable, LaunchVariants, SplitMergeable
+from .protocols import (
+    FusedRestrictedScan,
+    LaunchRefinable,
+    LaunchVariants,
+    SplitMergeable,
+    implements,
+)
 
 __all__ = [
     "A_ABOVE_B",
@@ -61,7 +67,7 @@ def log_child_assignment(n_children: int) -> float:
 
 def require_split_merge(model, move: str) -> None:
     """A ValueError unless the model implements :class:`SplitMergeable`."""
-    if not isinstance(model, SplitMergeable):
+    if not implements(model, SplitMergeable):
         raise ValueError(f"{move} needs a model with log_joint_marginal, fit_nodes and "
                          f"param_scan (SplitMergeable, docs/models.md); "
                          f"{type(model).__name__} has not")
@@ -147,7 +153,7 @@ def restricted_scan(model, state, data, rx: Restriction, rng, target=None, order
     ``(state, log q)``; with ``target``, moves to the target's values and returns their
     density. A :class:`FusedRestrictedScan` model runs it in one compiled call on the
     compiled backend (:func:`generic_restricted_scan` is its oracle)."""
-    if backend.compiled() and isinstance(model, FusedRestrictedScan):
+    if backend.compiled() and implements(model, FusedRestrictedScan):
         if order is None:
             order = parent_first(state.parents, rx.nodes)
         return model.fused_restricted_scan(state, data, rx.nodes, rx.free, order, rng,
@@ -245,8 +251,8 @@ def launch(model, state, data, rx: Restriction, rng, n_scans: int) -> list:
     order = parent_first(state.parents, rx.nodes)
     state = model.fit_nodes(state, data, order)
     launches = (model.launch_variants(state, data, order)
-                if isinstance(model, LaunchVariants) else [state])
-    refine = isinstance(model, LaunchRefinable)
+                if implements(model, LaunchVariants) else [state])
+    refine = implements(model, LaunchRefinable)
     out = []
     for start in launches:
         for n in range(n_scans):

@@ -5,7 +5,7 @@ parameter moves and full schedule; :class:`~bnptree.engine.protocols.TreeModel`)
 from __future__ import annotations
 
 from .kernel import Sequence, Sometimes, as_move
-from .protocols import Flippable, MovableAnchor, Reattachable, SplitMergeable
+from .protocols import Flippable, MovableAnchor, Reattachable, SplitMergeable, implements
 from .registry import make
 
 __all__ = ["default_kernel", "parameter_kernel", "structure_moves"]
@@ -25,13 +25,13 @@ def structure_moves(model) -> list:
     (:class:`~bnptree.engine.moves.ReRoot`): with the root free to move, the same figure
     hung from another joint is a local mode that no other move leaves."""
     structure = ["indicators"]
-    if isinstance(model, SplitMergeable):
+    if implements(model, SplitMergeable):
         structure += ["split-merge", Sometimes(make("split-merge-neighbour", n_scans=5), 0.25)]
-    if isinstance(model, Reattachable):
+    if implements(model, Reattachable):
         structure.append("subtree")
-    if isinstance(model, Flippable):
+    if implements(model, Flippable):
         structure.append("reversal")
-        if isinstance(model, MovableAnchor) and model.learns_anchor:
+        if implements(model, MovableAnchor) and model.learns_anchor:
             structure.append("reroot")
     return [as_move(m) for m in structure]
 

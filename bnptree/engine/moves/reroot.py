@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ..protocols import MovableAnchor
+from ..protocols import MovableAnchor, implements
 from ..registry import register
 from .reversal import PathFlipMove, reverse_chain
 
@@ -81,7 +81,7 @@ class ReRoot(PathFlipMove):
     def choose(self, state, model, rng):
         roots = np.flatnonzero(state.parents == 0)
         chain = single_child_chain(state.parents, int(rng.choice(roots)))
-        carry = isinstance(model, MovableAnchor) and model.learns_anchor
+        carry = implements(model, MovableAnchor) and model.learns_anchor
         return chain[: int(rng.integers(len(chain))) + 1], carry
 
     def reverse(self, model, state, path, carry: bool):

@@ -13,7 +13,7 @@ import numpy as np
 from ...core import tree as _tree
 from ...core.checks import check_int
 from ..move import Move, MoveInfo, metropolis_accept
-from ..protocols import Flippable, MovableAnchor
+from ..protocols import Flippable, MovableAnchor, implements
 from ..registry import register
 
 __all__ = ["ChainReversal", "PathFlipMove"]
@@ -48,7 +48,7 @@ def carry_probability(model, n_root_children: int) -> float:
     is the root's only child, else half the time (the root's number of children is the
     same after the move, so the reverse move uses the same probability); never when the
     anchor is fixed."""
-    if not (isinstance(model, MovableAnchor) and model.learns_anchor):
+    if not (implements(model, MovableAnchor) and model.learns_anchor):
         return 0.0
     return 1.0 if n_root_children == 1 else 0.5
 
@@ -80,7 +80,7 @@ class PathFlipMove(Move):
         return 0.0
 
     def step(self, state, model, data, rng):
-        if not isinstance(model, Flippable):
+        if not implements(model, Flippable):
             return state, MoveInfo.single(self.name, 0, 0)
         n_prop = n_acc = 0
         lp = None

@@ -7,7 +7,7 @@ import numpy as np
 from ...core import tree as _tree
 from ...core.checks import check_int
 from ..move import Move, MoveInfo, metropolis_accept
-from ..protocols import Flippable, Reattachable, SplitMergeable
+from ..protocols import Flippable, Reattachable, SplitMergeable, implements
 from ..registry import register
 from ..restricted import Restriction, propose
 
@@ -79,11 +79,11 @@ class SubtreeMove(Move):
     def step(self, state, model, data, rng):
         n_prop = n_acc = 0
         refit = [0, 0]
-        if not isinstance(model, Reattachable):
+        if not implements(model, Reattachable):
             raise ValueError(f"subtree needs a model with propose_attachment (Reattachable, "
                              f"docs/models.md); {type(model).__name__} has not")
-        can_refit = isinstance(model, SplitMergeable)
-        can_flip = isinstance(model, Flippable)
+        can_refit = implements(model, SplitMergeable)
+        can_flip = implements(model, Flippable)
         lp = None
         for _ in range(self.n_proposals):
             K = state.parents.size - 1
