@@ -7,7 +7,7 @@ Its modules are imported on first use (``bnptree.core.tree`` and the others), so
 import importlib
 
 _MODULES = ("backend", "checks", "distributions", "markers", "matrix_fisher", "prior",
-            "rotations", "skeleton", "special", "tree", "vonmises")
+            "rotations", "skeleton", "special", "state", "tree", "vonmises")
 _NAMES = {"MarkerData": "markers", "Skeleton": "skeleton", "TreePrior": "prior"}
 
 __all__ = sorted([*_MODULES, *_NAMES])

@@ -6,6 +6,8 @@ import dataclasses
 
 import numpy as np
 
+from ...core.state import TreeState
+
 __all__ = ["GaussianHyperparameters", "GaussianTreeState"]
 
 
@@ -36,7 +38,7 @@ class GaussianHyperparameters:
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class GaussianTreeState:
+class GaussianTreeState(TreeState):
     """State arrays: ``mean`` (K+1, D), ``s`` and ``t`` (K+1,), as in the stick model."""
 
     parents: np.ndarray
@@ -46,9 +48,3 @@ class GaussianTreeState:
     t: np.ndarray
     growth: float
 
-    @property
-    def n_nodes(self) -> int:
-        return self.parents.size - 1
-
-    def replace(self, **changes) -> GaussianTreeState:
-        return dataclasses.replace(self, **changes)

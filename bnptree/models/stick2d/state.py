@@ -7,42 +7,18 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ...core.state import TreeState
+
 __all__ = ["ArrayState", "StickState", "rotate", "rotate_t", "stick_lengths"]
 
 
-class ArrayState:
-    """What the stick models' states share (frozen dataclasses of arrays with ``parents``
-    and ``s_yh``): K, the stick lengths, copies and replacements."""
-
-    @property
-    def n_nodes(self) -> int:
-        """K, the number of sticks (non-root nodes)."""
-        return self.parents.size - 1
+class ArrayState(TreeState):
+    """What the stick models' states share (with ``s_yh``): the stick lengths."""
 
     @property
     def lengths(self) -> np.ndarray:
         """Stick lengths ``6 / sqrt(s_yh)`` (root: 0)."""
         return stick_lengths(self.s_yh)
-
-    def copy(self) -> ArrayState:
-        """A deep copy (every array copied)."""
-        return dataclasses.replace(
-            self, **{f.name: (np.array(getattr(self, f.name))
-                              if isinstance(getattr(self, f.name), np.ndarray)
-                              else getattr(self, f.name))
-                     for f in dataclasses.fields(self)})
-
-    def replace(self, **changes) -> ArrayState:
-        """A new state with some fields replaced (the others shared): what
-        ``dataclasses.replace`` does for these frozen dataclasses without ``__post_init__``,
-        at a fraction of its cost (the samplers replace fields dozens of times a sweep)."""
-        unknown = changes.keys() - self.__dict__.keys()
-        if unknown:
-            raise TypeError(f"{type(self).__name__} has no field(s) {sorted(unknown)}")
-        new = object.__new__(type(self))
-        new.__dict__.update(self.__dict__)
-        new.__dict__.update(changes)
-        return new
 
     @staticmethod
     def scales(omega: float = 1.0, nu: float = 1.0):
