@@ -268,17 +268,42 @@ def test_fused_restricted_scan_is_the_generic_scan(case):
     model, state, data, rx = _fused_cases()[case]
     a, la = restricted_scan(model, state, data, rx, np.random.default_rng(case))
     b, lb = generic_restricted_scan(model, state, data, rx, np.random.default_rng(case))
-    assert la == lb  # the same kernels in the same order: bit for bit
+    # the same kernels in the same order: bit for bit (a tempered factor to rounding: math.log,
+    # not numpy's)
+    exact = model.hyper.likelihood_power == 1.0
+    assert la == lb if exact else la == pytest.approx(lb, rel=1e-13)
     for f in ("indicators", "theta", "T", "s_x", "s_yh", "s_yv", "s_T", "y"):
-        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+        if exact:
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+        else:
+            np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=1e-12, err_msg=f)
     if rx.free.size:
         assert np.any(a.indicators != state.indicators)
     # with a target: its density, and nothing drawn
-    assert (restricted_scan(model, state, data, rx, None, target=a)[1]
-            == generic_restricted_scan(model, state, data, rx, None, target=a)[1] == la)
+    ta = restricted_scan(model, state, data, rx, None, target=a)[1]
+    assert ta == pytest.approx(la, rel=1e-13) and ta == pytest.approx(
+        generic_restricted_scan(model, state, data, rx, None, target=a)[1], rel=1e-13)
     np.testing.assert_array_equal(  # the input state is left as it was
         restricted_scan(model, state, data, rx, np.random.default_rng(case))[0].theta,
         a.theta)
+
+
+@pytest.mark.parametrize("case", range(7))
+def test_fused_launch_scans_are_the_generic_scans(case):
+    from bnptree.engine.restricted import generic_launch_scans, parent_first
+
+    model, state, data, rx = _fused_cases()[case]
+    order = parent_first(state.parents, rx.nodes)
+    a = model.fused_launch_scans(state, data, rx.nodes, rx.free, order,
+                                 np.random.default_rng(case), 3)
+    b = generic_launch_scans(model, state, data, rx, np.random.default_rng(case), 3, order)
+    exact = model.hyper.likelihood_power == 1.0  # (a tempered factor: math.log, not numpy's)
+    for f in ("indicators", "theta", "T", "s_x", "s_yh", "s_yv", "s_T", "y"):
+        if exact:
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+        else:
+            np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=1e-12, err_msg=f)
+    assert np.abs(a.theta - state.theta)[1:].max() > 1e-6
 
 
 def _random_parents(rng, K):
@@ -348,11 +373,13 @@ def _dispatchers():
     import bnptree.engine.moves.indicator_loop
     import bnptree.models.stick2d.fit_kernels
     import bnptree.models.stick2d.kernels
+    import bnptree.models.stick2d.restricted_scan
     import bnptree.models.stick2d.update_kernels
 
     mods = (bnptree.core.prior, bnptree.core.vonmises, bnptree.engine.allocation,
             bnptree.engine.moves.indicator_loop, bnptree.models.stick2d.fit_kernels,
-            bnptree.models.stick2d.kernels, bnptree.models.stick2d.update_kernels)
+            bnptree.models.stick2d.kernels, bnptree.models.stick2d.restricted_scan,
+            bnptree.models.stick2d.update_kernels)
     return {f"{m.__name__}.{k}": f for m in mods for k, f in vars(m).items()
             if isinstance(f, CPUDispatcher)}
 
@@ -368,6 +395,7 @@ def test_warm_up_compiles_what_a_run_uses(options):
     assert before["bnptree.models.stick2d.kernels.scan_nodes"] >= 1
     assert before["bnptree.models.stick2d.fit_kernels.fit_nodes_kernel"] >= 1
     assert before["bnptree.models.stick2d.update_kernels.length_slice"] >= 1
+    assert before["bnptree.models.stick2d.restricted_scan.launch_scans_kernel"] >= 1
     data, _ = articulated_arm(seed=0)
     bnptree.sample(model, occlude(data, 0.2), draws=4, tune=2, chains=1, seed=3,
                    progress=False)

@@ -155,12 +155,17 @@ class SplitMergeable(Protocol):
 @runtime_checkable
 class FusedRestrictedScan(Protocol):
     """A model whose restricted scan (the free data among a group's nodes, then
-    ``param_scan`` of the nodes in ``order``) runs in one compiled call, with the same draws
-    as :func:`~bnptree.engine.restricted.restricted_scan`'s generic steps; used on the
-    compiled backend. Returns ``(state, log q)``, or with ``target`` its density."""
+    ``param_scan`` of the nodes in ``order``) runs in one compiled call, with the draws of
+    :func:`~bnptree.engine.restricted.generic_restricted_scan`, returning ``(state, log q)``
+    (with ``target``, its density); and a launch's ``n_scans`` scans, each after the first
+    preceded by the model's ``refine_launch``, as
+    :func:`~bnptree.engine.restricted.generic_launch_scans` runs them. Used on the compiled
+    backend."""
 
     def fused_restricted_scan(self, state, data, nodes, free, order, rng, *,
                               target=None) -> tuple: ...
+
+    def fused_launch_scans(self, state, data, nodes, free, order, rng, n_scans: int) -> Any: ...
 
 
 @runtime_checkable

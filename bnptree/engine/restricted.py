@@ -42,9 +42,11 @@ __all__ = [
     "GroupPrior",
     "Restriction",
     "free_data",
+    "generic_launch_scans",
     "generic_restricted_scan",
     "group_children",
     "launch",
+    "launch_scans",
     "log_child_assignment",
     "merge_structure",
     "nearest_anchor",
@@ -252,15 +254,30 @@ def launch(model, state, data, rx: Restriction, rng, n_scans: int) -> list:
     state = model.fit_nodes(state, data, order)
     launches = (model.launch_variants(state, data, order)
                 if implements(model, LaunchVariants) else [state])
+    return [launch_scans(model, start, data, rx, rng, n_scans, order) for start in launches]
+
+
+def launch_scans(model, state, data, rx: Restriction, rng, n_scans: int, order=None):
+    """A launch's ``n_scans`` restricted scans from ``state``, each after the first preceded
+    by the model's refinement (:class:`LaunchRefinable`); one compiled call for a
+    :class:`FusedRestrictedScan` model on the compiled backend."""
+    if order is None:
+        order = parent_first(state.parents, rx.nodes)
+    if backend.compiled() and implements(model, FusedRestrictedScan):
+        return model.fused_launch_scans(state, data, rx.nodes, rx.free, order, rng, n_scans)
+    return generic_launch_scans(model, state, data, rx, rng, n_scans, order)
+
+
+def generic_launch_scans(model, state, data, rx: Restriction, rng, n_scans: int, order):
+    """A launch's ``n_scans`` restricted scans from ``state``, each after the first preceded
+    by the model's refinement (:class:`LaunchRefinable`), for any :class:`SplitMergeable`
+    model (a :class:`FusedRestrictedScan` model's oracle)."""
     refine = implements(model, LaunchRefinable)
-    out = []
-    for start in launches:
-        for n in range(n_scans):
-            if refine and n > 0:
-                start = model.refine_launch(start, data, order)
-            start, _ = restricted_scan(model, start, data, rx, rng, order=order)
-        out.append(start)
-    return out
+    for n in range(n_scans):
+        if refine and n > 0:
+            state = model.refine_launch(state, data, order)
+        state, _ = generic_restricted_scan(model, state, data, rx, rng, order=order)
+    return state
 
 
 def propose(model, state, data, rx: Restriction, rng, n_scans: int, target=None):

@@ -161,8 +161,13 @@ def fit_nodes(model, state, data, nodes) -> StickState:
     return state.replace(**changes)
 
 
-def align_rotations(model, state, data, nodes, half_width: float = 0.5,
-                    n_grid: int = 41) -> StickState:
+ALIGN_HALF_WIDTH, ALIGN_POINTS = 0.5, 41
+ALIGN_GRID = np.linspace(-ALIGN_HALF_WIDTH, ALIGN_HALF_WIDTH, ALIGN_POINTS)  # the turns d
+ALIGN_GRID.flags.writeable = False
+
+
+def align_rotations(model, state, data, nodes, half_width: float = ALIGN_HALF_WIDTH,
+                    n_grid: int = ALIGN_POINTS) -> StickState:
     """Turn each of ``nodes`` (parents first) to its best common rotation: a launch
     refinement for split-merge (docs/model.md section 6).
 
@@ -184,7 +189,8 @@ def align_rotations(model, state, data, nodes, half_width: float = 0.5,
     state = state.replace(theta=np.array(state.theta, dtype=float),
                           y=np.array(state.y, dtype=float))
     X, M, Fi = observations(model, state, data)
-    d = np.linspace(-half_width, half_width, n_grid)
+    d = (ALIGN_GRID if (half_width, n_grid) == (ALIGN_HALF_WIDTH, ALIGN_POINTS)
+         else np.linspace(-half_width, half_width, n_grid))
     if backend.compiled():
         h = model.hyper
         align_nodes(*(backend.frozen(v) for v in (X, M, Fi)),

@@ -241,6 +241,11 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor):
         return restricted_scan.restricted_scan(self, state, data, nodes, free, order, rng,
                                                target=target)
 
+    def fused_launch_scans(self, state, data, nodes, free, order, rng, n_scans: int):
+        """A launch's restricted scans and refinements in one compiled call."""
+        return restricted_scan.launch_scans(self, state, data, nodes, free, order, rng,
+                                            n_scans)
+
     def fit_nodes(self, state, data, nodes):
         """Data-driven parameters for ``nodes`` (rigid fits)."""
         return fits.fit_nodes(self, state, data, nodes)

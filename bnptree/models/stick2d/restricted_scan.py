@@ -1,65 +1,98 @@
-"""The restricted scan of split-merge and refit launches in one compiled call
+"""The restricted scans of split-merge and refit launches in one compiled call
 (docs/model.md section 6): the free data among the group's nodes with the exact tree-prior
-weights, then the parameter scan of the nodes. The generic
-:func:`~bnptree.engine.restricted.restricted_scan` (the likelihood table, the allocation
-kernel and :func:`.scan.param_scan`, called one after another) is its oracle: the same draws
-in the same order, so the same values."""
+weights, then the parameter scan of the nodes; and a launch's scans, each after the first
+preceded by the launch refinement (:func:`.fits.align_rotations`). The generic
+:func:`~bnptree.engine.restricted.generic_restricted_scan` and
+:func:`~bnptree.engine.restricted.generic_launch_scans` (the likelihood table, the
+allocation kernel, :func:`.scan.param_scan` and the refinement, called one after another)
+are their oracles: the same draws in the same order."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
 
 from ...core import backend
 from ...engine.allocation import allocate
+from .fits import ALIGN_GRID
 from .hyper import rates
-from .kernels import scan_nodes, woodbury_table
+from .kernels import align_nodes, scan_nodes, woodbury_table
 from .likelihood import observations
 from .scan import scanned_copy
-from .tempering import log_factor
 
-__all__ = ["restricted_scan", "restricted_scan_kernel"]
+__all__ = ["launch_scans", "launch_scans_kernel", "restricted_scan", "restricted_scan_kernel"]
+
+
+def _arguments(model, state, data, nodes, free, order):
+    """The kernels' leading arguments, on a working copy of the scanned fields and the
+    indicators: ``(state, c, arguments)``."""
+    X, M, Fi = observations(model, state, data)
+    c = np.array(state.indicators, dtype=np.int64)
+    state = scanned_copy(state)
+    h, r = model.hyper, rates(model.hyper, state)
+    # a tempered model's likelihood factor (docs/model.md section 8): (c0 F_i) log s_x
+    c0 = -(1.0 - h.likelihood_power) * 0.5 * 2
+    args = (backend.frozen(X), backend.frozen(M), backend.frozen(Fi),
+            *backend.ints(state.parents), c, state.theta, state.T, state.s_x, state.s_yh,
+            state.s_yv, state.s_T, state.y, *backend.ints(nodes, free, order), c0,
+            h.kappa_rho, h.kappa_nd, h.a_sx, h.a_syh, h.a_syv, h.a_sT, h.a_0T, r.s_x, r.s_yh,
+            r.s_yv, r.s_T, r.root_T)
+    return state, c, args
 
 
 def restricted_scan(model, state, data, nodes, free, order, rng, target=None):
     """:func:`~bnptree.engine.restricted.restricted_scan` for the 2-D stick model: returns
     ``(state, log q)``; with ``target``, the density of moving to the target's values."""
-    X, M, Fi = observations(model, state, data)
-    nodes = np.asarray(nodes, dtype=np.int64)
-    free = np.asarray(free, dtype=np.int64)
-    allocating = nodes.size > 1 and free.size > 0
-    c = np.array(state.indicators, dtype=np.int64)
-    # a tempered model's likelihood factor (docs/model.md section 8), as the table adds it
-    shift = (log_factor(model.hyper, Fi[free][:, None], state.s_x[nodes][None, :], 2)
-             if allocating and model.hyper.likelihood_power != 1.0 else np.zeros((0, 0)))
-    state = scanned_copy(state)
-    h, r = model.hyper, rates(model.hyper, state)
+    state, c, args = _arguments(model, state, data, nodes, free, order)
     t = state if target is None else target
     logq = restricted_scan_kernel(
-        backend.frozen(X), backend.frozen(M), backend.frozen(Fi),
-        *backend.ints(state.parents), c, state.theta, state.T, state.s_x, state.s_yh,
-        state.s_yv, state.s_T, state.y, nodes, free, *backend.ints(order),
-        np.ascontiguousarray(shift, dtype=float), h.kappa_rho, h.kappa_nd, h.a_sx, h.a_syh, h.a_syv,
-        h.a_sT, h.a_0T, r.s_x, r.s_yh, r.s_yv, r.s_T, r.root_T, backend.generator(rng),
-        target is not None,
-        *backend.ints(t.indicators),
+        *args, backend.generator(rng), target is not None, *backend.ints(t.indicators),
         *backend.fields(t, ("theta", "T", "s_x", "s_yh", "s_yv", "s_T")))
     return state.replace(indicators=c), float(logq)
 
 
+def launch_scans(model, state, data, nodes, free, order, rng, n_scans: int):
+    """``n_scans`` restricted scans from a launch, each after the first preceded by
+    :func:`.fits.align_rotations` (:func:`~bnptree.engine.restricted.generic_launch_scans`)."""
+    state, c, args = _arguments(model, state, data, nodes, free, order)
+    launch_scans_kernel(*args, backend.generator(rng), int(n_scans), ALIGN_GRID)
+    return state.replace(indicators=c)
+
+
+@njit(cache=True)
+def launch_scans_kernel(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y, nodes,
+                        free, order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T,
+                        b_sx, b_syh, b_syv, b_sT, b_0T, rng, n_scans, grid):
+    """``n_scans`` scans of :func:`restricted_scan_kernel`, each after the first preceded
+    by :func:`.kernels.align_nodes` over ``grid``; changes the arrays in place."""
+    for n in range(n_scans):
+        if n > 0:
+            align_nodes(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y, order,
+                        kappa_rho, kappa_nd, grid)
+        restricted_scan_kernel(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y, nodes,
+                               free, order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv,
+                               a_sT, a_0T, b_sx, b_syh, b_syv, b_sT, b_0T, rng, False, c,
+                               theta, T, s_x, s_yh, s_yv, s_T)
+
+
 @njit(cache=True)
 def restricted_scan_kernel(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y, nodes,
-                           free, order, shift, kappa_rho, kappa_nd, a_sx, a_syh, a_syv,
+                           free, order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv,
                            a_sT, a_0T, b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target,
                            t_c, t_theta, t_T, t_s_x, t_s_yh, t_s_yv, t_s_T):
     """The free data among ``nodes`` (two or more of them), then the parameter scan of
-    ``order``; changes ``c`` and the state arrays in place and returns log q."""
+    ``order``; changes ``c`` and the state arrays in place and returns log q. ``c0``:
+    a tempered model's likelihood factor per observation and log s_x (0 untempered)."""
     logq = 0.0
     if nodes.size > 1 and free.size > 0:
         lik = woodbury_table(X[free], M[free], Fi[free], s_x[nodes], s_yh[nodes],
                              s_yv[nodes], T[nodes], theta[nodes])
-        if shift.size:
-            lik = lik + shift
+        if c0 != 0.0:
+            for n in range(free.size):
+                for m in range(nodes.size):
+                    lik[n, m] += (c0 * Fi[free[n]]) * math.log(s_x[nodes[m]])
         counts = np.zeros(parents.size, dtype=np.int64)
         for i in range(c.size):
             counts[c[i]] += 1

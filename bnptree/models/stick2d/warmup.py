@@ -10,7 +10,7 @@ import numpy as np
 from ...core import backend
 from ...core.prior import TreePrior
 from ...engine.moves import indicator_loop
-from ...engine.restricted import Restriction, restricted_scan
+from ...engine.restricted import Restriction, launch_scans, restricted_scan
 from . import fits, scan, updates
 from .moves import LengthPrecisions
 
@@ -48,6 +48,7 @@ def warm_up(model, part: int = 0, parts: int = 1) -> None:
         drawn, _ = scan.param_scan(model, state, data, nodes, None, rng)
         scan.param_scan(model, state, data, nodes, None, rng, target=drawn)
         restricted_scan(model, state, data, rx, rng)  # and the allocation kernel
+        launch_scans(model, state, data, rx, rng, 2)  # with the launch refinement
 
     backend.run_share([
         (0.5, lambda: model.log_lik_table(state, data)),  # Woodbury, all pairs
