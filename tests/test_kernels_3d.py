@@ -119,3 +119,25 @@ def test_log_joint_kernels_match_numpy(case):
         # residuals are small differences of positions, summed in another order: rounding
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-8)
     assert np.isfinite(out["numba"][3])
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_woodbury_kernels_match_numpy(case):
+    """The y-integrated likelihood table, every marker against every node and paired with
+    prior draws of node parameters, with and without gaps."""
+    from bnptree.models.stick3d import likelihood
+
+    state, data, _ = _scan_cases()[case]
+    X, M, Fi = likelihood.observations(MODEL, state, data)
+    params = {f: getattr(state, f)[1:] for f in MODEL.node_fields}
+    drawn = MODEL.sample_base(state, np.random.default_rng(case).integers(
+        0, state.parents.size, 4 * data.n_markers), np.random.default_rng(case))
+    paired = {f: v.reshape((data.n_markers, 4) + v.shape[1:]) for f, v in drawn.items()}
+    out = {}
+    for name in ("numba", "numpy"):
+        with backend.use(name):
+            out[name] = (likelihood.woodbury_log_lik(X, M, Fi, params),
+                         likelihood.woodbury_log_lik(X, M, Fi, paired, paired=True))
+    for a, b in zip(out["numba"], out["numpy"], strict=True):
+        assert np.all(np.isfinite(a))
+        np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-9)

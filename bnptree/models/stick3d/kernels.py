@@ -3,7 +3,8 @@ base distribution, the rotation update and the log joint's data and base terms. 
 arrays, scalars and the chain's Generator and makes the same draws in the same order as the
 numpy code it replaces (:func:`.base.sample_rotation_chain`, :func:`.updates.update_R`, the
 rotations of :func:`.scan.param_scan`, :func:`.likelihood.log_lik_data`,
-:func:`.base.log_base`), which stays as its test oracle."""
+:func:`.base.log_base`, :func:`.likelihood.woodbury_log_lik`), which stays as its test
+oracle."""
 
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ from ...core.special import LOG_2PI, gamma_logpdf1
 from ..stick2d.kernels import stick_length
 
 __all__ = ["log_base_nodes", "log_lik_markers", "rotation_chain", "rotation_update",
-           "scan_rotations"]
+           "scan_rotations", "woodbury_paired", "woodbury_table"]
 
 
 @njit(cache=True)
@@ -231,4 +232,61 @@ def log_base_nodes(parents, R, T, s_x, s_yh, s_yv, s_T, nodes, a_sx, a_syh, a_sy
                    - _log_c_pair(kappa_nd, kappa_rho, 0.5 * (cross - 1.0), series, lo, hi,
                                  coef))
         out[n] = lp
+    return out
+
+
+@njit(cache=True)
+def _woodbury_marker(X, M, Fi, i, sx, syh, syv, T, R):
+    """docs/model.md section 10's marginal log likelihood of marker i under one parameter
+    set (joints T (F, 3), rotations R (F, 3, 3)): the frame sums ``sum_f m |x - c|^2``
+    (c = R m + T the stick's centre) and ``u = sum_f R^T (x - m T) - F_i m``, combined."""
+    half = 3.0 / math.sqrt(syh)
+    sumsq = 0.0
+    u0 = 0.0
+    u1 = 0.0
+    u2 = 0.0
+    for f in range(M.shape[1]):
+        m = M[i, f]
+        if m == 0.0:
+            continue
+        t0 = X[i, f, 0] - m * T[f, 0]
+        t1 = X[i, f, 1] - m * T[f, 1]
+        t2 = X[i, f, 2] - m * T[f, 2]
+        d0 = X[i, f, 0] - half * R[f, 0, 0] - T[f, 0]
+        d1 = X[i, f, 1] - half * R[f, 1, 0] - T[f, 1]
+        d2 = X[i, f, 2] - half * R[f, 2, 0] - T[f, 2]
+        sumsq += m * (d0 * d0 + d1 * d1 + d2 * d2)
+        u0 += R[f, 0, 0] * t0 + R[f, 1, 0] * t1 + R[f, 2, 0] * t2
+        u1 += R[f, 0, 1] * t0 + R[f, 1, 1] * t1 + R[f, 2, 1] * t2
+        u2 += R[f, 0, 2] * t0 + R[f, 1, 2] * t1 + R[f, 2, 2] * t2
+    u0 -= Fi[i] * half
+    sxF = sx * Fi[i]
+    return (1.5 * Fi[i] * (math.log(sx) - LOG_2PI)
+            - 0.5 * (math.log1p(sxF / syh) + 2.0 * math.log1p(sxF / syv))
+            - 0.5 * sx * sumsq
+            + 0.5 * sx * sx * (u0 * u0 / (syh + sxF) + (u1 * u1 + u2 * u2) / (syv + sxF)))
+
+
+@njit(cache=True)
+def woodbury_table(X, M, Fi, s_x, s_yh, s_yv, T, R):
+    """The marginal log likelihood of every marker (rows of X) under every node-parameter
+    set (B of them): (I, B) (:func:`.likelihood.woodbury_log_lik`)."""
+    I = M.shape[0]
+    B = s_x.size
+    out = np.empty((I, B))
+    for b in range(B):
+        for i in range(I):
+            out[i, b] = _woodbury_marker(X, M, Fi, i, s_x[b], s_yh[b], s_yv[b], T[b], R[b])
+    return out
+
+
+@njit(cache=True)
+def woodbury_paired(X, M, Fi, s_x, s_yh, s_yv, T, R):
+    """As :func:`woodbury_table` with parameters (I, B, ...): marker i against its own B."""
+    I, B = s_x.shape
+    out = np.empty((I, B))
+    for i in range(I):
+        for b in range(B):
+            out[i, b] = _woodbury_marker(X, M, Fi, i, s_x[i, b], s_yh[i, b], s_yv[i, b],
+                                         T[i, b], R[i, b])
     return out

@@ -22,7 +22,7 @@ from ...core.markers import MarkerData
 from ...engine.nodes import NodeArrays
 from ..stick2d.likelihood import log_lik_own
 from ..stick2d.tempering import log_factor
-from .kernels import log_lik_markers
+from .kernels import log_lik_markers, woodbury_paired, woodbury_table
 from .state import stick_lengths
 
 __all__ = ["log_lik_data", "log_lik_own", "log_lik_table", "observations", "require_3d",
@@ -59,9 +59,14 @@ def _combine(Fi, s_x, s_yh, s_yv, sumsq, u):
 def woodbury_log_lik(X, M, Fi, params: NodeArrays, paired: bool = False) -> np.ndarray:
     """The marginal log likelihood (module docstring) of markers X (n, F, 3) under B node
     parameter sets: (n, B); with ``paired`` the params have leading shape (n, B) and
-    marker n is scored against its own."""
+    marker n is scored against its own. The compiled backend runs
+    :func:`.kernels.woodbury_table` and :func:`.kernels.woodbury_paired`."""
     s_x, s_yh, s_yv, T, R = (np.asarray(params[f], dtype=float)
                              for f in ("s_x", "s_yh", "s_yv", "T", "R"))
+    if backend.compiled():
+        kernel = woodbury_paired if paired else woodbury_table
+        return kernel(*(backend.frozen(v) for v in (X, M, Fi)),
+                      *(np.ascontiguousarray(v) for v in (s_x, s_yh, s_yv, T, R)))
     half = 3.0 / np.sqrt(s_yh)  # l / 2
     centre = half[..., None, None] * R[..., :, 0] + T  # R m + T, (B, F, 3) or (n, B, F, 3)
     RtT = np.einsum("...fad,...fa->...fd", R, T)

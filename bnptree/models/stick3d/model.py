@@ -230,6 +230,8 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
             (14.7, scans),
             (2.9, lambda: U.update_R(self, state, data, rng)),
             (1.6, indicator_loop.warm_up),  # the indicator sweep's datum loop
+            (0.6, lambda: self.log_lik_table(state, data)),  # Woodbury, all pairs
+            (0.6, lambda: self.log_lik_own(state, data)),  # Woodbury, paired
         ], part, parts)
 
     # -- simulation and starting states -----------------------------------------------------
