@@ -141,3 +141,40 @@ def test_woodbury_kernels_match_numpy(case):
     for a, b in zip(out["numba"], out["numpy"], strict=True):
         assert np.all(np.isfinite(a))
         np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-9)
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_fused_restricted_scans_match_the_generic_steps(case):
+    """A restricted scan and a launch's scans in one compiled call against the engine's
+    generic steps (the same draws; the likelihood table's sums to rounding)."""
+    from bnptree.engine.restricted import (
+        Restriction,
+        generic_launch_scans,
+        generic_restricted_scan,
+        parent_first,
+        restricted_scan,
+    )
+
+    state, data, nodes = _scan_cases()[case]
+    pair = tuple(int(k) for k in nodes[:2])
+    c = state.indicators
+    anchors = np.array([np.flatnonzero(c == k)[0] for k in pair])
+    free = np.setdiff1d(np.flatnonzero(np.isin(c, pair)), anchors)
+    rx = Restriction(nodes=pair, free=free, anchors=anchors)
+    state = state.replace(indicators=np.where(np.isin(np.arange(c.size), free), pair[0], c))
+    order = parent_first(state.parents, rx.nodes)
+    a, la = restricted_scan(MODEL, state, data, rx, np.random.default_rng(case))
+    b, lb = generic_restricted_scan(MODEL, state, data, rx, np.random.default_rng(case))
+    assert la == pytest.approx(lb, rel=1e-12)
+    for f in ("indicators", "R", "T", "s_x", "s_yh", "s_yv", "s_T", "y"):
+        np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=1e-10, err_msg=f)
+    # (the target mode draws the auxiliary rolls: docs/model.md section 10)
+    target = restricted_scan(MODEL, state, data, rx, np.random.default_rng(9), target=a)[1]
+    assert np.isfinite(target) and target == pytest.approx(generic_restricted_scan(
+        MODEL, state, data, rx, np.random.default_rng(9), target=a)[1], rel=1e-12)
+    a = MODEL.fused_launch_scans(state, data, rx.nodes, rx.free, order,
+                                 np.random.default_rng(case), 3)
+    b = generic_launch_scans(MODEL, state, data, rx, np.random.default_rng(case), 3, order)
+    for f in ("indicators", "R", "T", "s_x", "s_yh", "s_yv", "s_T", "y"):
+        np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=1e-10, err_msg=f)
+    assert not np.allclose(a.T[list(pair)], state.T[list(pair)])  # the scans moved

@@ -20,23 +20,26 @@ from .fits import ALIGN_GRID
 from .hyper import rates
 from .kernels import align_nodes, scan_nodes, woodbury_table
 from .likelihood import observations
-from .scan import scanned_copy
+from .scan import SCANNED, scanned_copy
 
-__all__ = ["launch_scans", "launch_scans_kernel", "restricted_scan", "restricted_scan_kernel"]
+__all__ = ["kernel_arguments", "launch_scans", "launch_scans_kernel", "restricted_scan",
+           "restricted_scan_kernel"]
 
 
-def _arguments(model, state, data, nodes, free, order):
-    """The kernels' leading arguments, on a working copy of the scanned fields and the
-    indicators: ``(state, c, arguments)``."""
-    X, M, Fi = observations(model, state, data)
+def kernel_arguments(model, state, data, nodes, free, order, *, observe=observations,
+                     fields=SCANNED, rotation: str = "theta", n_dims: int = 2):
+    """The restricted-scan kernels' leading arguments, on a working copy of the scanned
+    ``fields`` and of the indicators: ``(state, c, arguments)`` (the 3-D model passes its
+    own ``observe``, fields, rotation field and D)."""
+    X, M, Fi = observe(model, state, data)
     c = np.array(state.indicators, dtype=np.int64)
-    state = scanned_copy(state)
+    state = scanned_copy(state, fields)
     h, r = model.hyper, rates(model.hyper, state)
     # a tempered model's likelihood factor (docs/model.md section 8): (c0 F_i) log s_x
-    c0 = -(1.0 - h.likelihood_power) * 0.5 * 2
+    c0 = -(1.0 - h.likelihood_power) * 0.5 * n_dims
     args = (backend.frozen(X), backend.frozen(M), backend.frozen(Fi),
-            *backend.ints(state.parents), c, state.theta, state.T, state.s_x, state.s_yh,
-            state.s_yv, state.s_T, state.y, *backend.ints(nodes, free, order), c0,
+            *backend.ints(state.parents), c, getattr(state, rotation), state.T, state.s_x,
+            state.s_yh, state.s_yv, state.s_T, state.y, *backend.ints(nodes, free, order), c0,
             h.kappa_rho, h.kappa_nd, h.a_sx, h.a_syh, h.a_syv, h.a_sT, h.a_0T, r.s_x, r.s_yh,
             r.s_yv, r.s_T, r.root_T)
     return state, c, args
@@ -45,7 +48,7 @@ def _arguments(model, state, data, nodes, free, order):
 def restricted_scan(model, state, data, nodes, free, order, rng, target=None):
     """:func:`~bnptree.engine.restricted.restricted_scan` for the 2-D stick model: returns
     ``(state, log q)``; with ``target``, the density of moving to the target's values."""
-    state, c, args = _arguments(model, state, data, nodes, free, order)
+    state, c, args = kernel_arguments(model, state, data, nodes, free, order)
     t = state if target is None else target
     logq = restricted_scan_kernel(
         *args, backend.generator(rng), target is not None, *backend.ints(t.indicators),
@@ -56,7 +59,7 @@ def restricted_scan(model, state, data, nodes, free, order, rng, target=None):
 def launch_scans(model, state, data, nodes, free, order, rng, n_scans: int):
     """``n_scans`` restricted scans from a launch, each after the first preceded by
     :func:`.fits.align_rotations` (:func:`~bnptree.engine.restricted.generic_launch_scans`)."""
-    state, c, args = _arguments(model, state, data, nodes, free, order)
+    state, c, args = kernel_arguments(model, state, data, nodes, free, order)
     launch_scans_kernel(*args, backend.generator(rng), int(n_scans), ALIGN_GRID)
     return state.replace(indicators=c)
 

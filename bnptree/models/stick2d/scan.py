@@ -23,6 +23,7 @@ __all__ = [
     "T_marginal_factors_rotated",
     "mvn_draw_logpdf",
     "mvn_draw_logpdf_lowrank",
+    "SCANNED",
     "param_scan",
     "scanned_copy",
     "theta_T_marginal_terms",
@@ -289,12 +290,12 @@ def _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target):
     return state, logq
 
 
-_SCANNED = ("theta", "T", "s_x", "s_yv", "s_T", "s_yh", "y")
+SCANNED = ("theta", "T", "s_x", "s_yv", "s_T", "s_yh", "y")  # what a scan changes
 
 
-def scanned_copy(state):
+def scanned_copy(state, fields=SCANNED):
     """``state`` with its own copy of every field a parameter scan changes in place."""
-    return state.replace(**{f: np.array(getattr(state, f), dtype=float) for f in _SCANNED})
+    return state.replace(**{f: np.array(getattr(state, f), dtype=float) for f in fields})
 
 
 def y_conditional_node(X, M, Fi, state, node, members):

@@ -22,6 +22,8 @@ from ...engine.blocks import Block, DeclaredBlocks
 from ...engine.kernel import Sequence
 from ...engine.moves import GibbsIndicators, Growth, indicator_loop
 from ...engine.nodes import NodeArrays
+from ...engine.restricted import Restriction, launch_scans
+from ...engine.restricted import restricted_scan as engine_scan
 from ...engine.schedule import structure_moves
 from ..stick2d.hyper import StickHyperparameters
 from ..stick2d.learned import LearnedScaleAnchor
@@ -33,7 +35,17 @@ from ..stick2d.moves import (
     Translations,
     VerticalPrecisions,
 )
-from . import attachment, base, fits, likelihood, scan, simulate, skeleton, summaries
+from . import (
+    attachment,
+    base,
+    fits,
+    likelihood,
+    restricted_scan,
+    scan,
+    simulate,
+    skeleton,
+    summaries,
+)
 from . import updates as U
 from .conditionals import s_yh_log_conditional
 from .moves import Rotations3D
@@ -204,6 +216,17 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
         """A scan over ``nodes``' parameters (y integrated out) with its log density."""
         return scan.param_scan(self, state, data, nodes, markers, rng, target=target)
 
+    def fused_restricted_scan(self, state, data, nodes, free, order, rng, *, target=None):
+        """The restricted scan in one compiled call (the engine's generic steps are its
+        oracle)."""
+        return restricted_scan.restricted_scan(self, state, data, nodes, free, order, rng,
+                                               target=target)
+
+    def fused_launch_scans(self, state, data, nodes, free, order, rng, n_scans: int):
+        """A launch's restricted scans in one compiled call."""
+        return restricted_scan.launch_scans(self, state, data, nodes, free, order, rng,
+                                            n_scans)
+
     def fit_nodes(self, state, data, nodes):
         """Data-driven parameters for ``nodes`` (rigid fits)."""
         return fits.fit_nodes(self, state, data, nodes)
@@ -220,9 +243,14 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
                                         anchor=np.zeros(3))
         nodes = np.array([1, 2, 3])
 
-        def scans():
+        rx = Restriction(nodes=(2, 3), free=np.array([3, 5]), anchors=np.array([2, 4]))
+
+        def scans():  # the restricted scans run the parameter scan and the allocation too
             drawn, _ = self.param_scan(state, data, nodes, None, rng)
             self.param_scan(state, data, nodes, None, rng, target=drawn)
+            drawn, _ = engine_scan(self, state, data, rx, rng)
+            engine_scan(self, state, data, rx, None, target=drawn)
+            launch_scans(self, state, data, rx, rng, 2)
 
         backend.run_share([
             (2.5, lambda: self.sample_base(state, np.array([0, 1]), rng)),  # rotation chains

@@ -18,7 +18,7 @@ from ...core.special import vonmises_logpdf1
 from ...core.vonmises import vonmises_one
 from ..stick2d.conditionals import s_yh_laplace
 from ..stick2d.hyper import rates
-from ..stick2d.scan import mvn_draw_logpdf, mvn_draw_logpdf_lowrank
+from ..stick2d.scan import mvn_draw_logpdf, mvn_draw_logpdf_lowrank, scanned_copy
 from .conditionals import (
     T_marginal_factors,
     rotation_prior_terms,
@@ -30,9 +30,9 @@ from .likelihood import observations, y_conditional
 from .scan_kernels import scan_nodes
 from .state import directions
 
-__all__ = ["param_scan"]
+__all__ = ["SCANNED", "param_scan"]
 
-_SCANNED = ("R", "T", "s_x", "s_yv", "s_T", "s_yh", "y")
+SCANNED = ("R", "T", "s_x", "s_yv", "s_T", "s_yh", "y")  # what a scan changes
 
 
 def _y_node(X, M, Fi, state, node, members):
@@ -117,7 +117,7 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
     the auxiliary roll, and returns their density. ``markers`` is unused (y is integrated
     out in the split-merge acceptance ratio). The compiled backend runs
     :func:`.scan_kernels.scan_nodes` (the same draws)."""
-    state = state.replace(**{f: np.array(getattr(state, f), dtype=float) for f in _SCANNED})
+    state = scanned_copy(state, SCANNED)
     X, M, Fi = observations(model, state, data)
     if backend.compiled():
         h, r = model.hyper, rates(model.hyper, state)

@@ -1,0 +1,82 @@
+"""The 3-D model's restricted scans in one compiled call (as
+:mod:`bnptree.models.stick2d.restricted_scan`, without a launch refinement): the free data
+among the group's nodes, then the parameter scan; the engine's generic steps are the oracle,
+with the same draws."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ...core import backend
+from ...engine.allocation import allocate
+from ..stick2d.restricted_scan import kernel_arguments
+from .kernels import woodbury_table
+from .likelihood import observations
+from .scan import SCANNED
+from .scan_kernels import scan_nodes
+
+__all__ = ["launch_scans", "launch_scans_kernel", "restricted_scan", "restricted_scan_kernel"]
+
+
+def _arguments(model, state, data, nodes, free, order):
+    return kernel_arguments(model, state, data, nodes, free, order, observe=observations,
+                            fields=SCANNED, rotation="R", n_dims=3)
+
+
+def restricted_scan(model, state, data, nodes, free, order, rng, target=None):
+    """:func:`~bnptree.engine.restricted.restricted_scan` for the 3-D stick model: returns
+    ``(state, log q)``; with ``target``, the density of moving to the target's values."""
+    state, c, args = _arguments(model, state, data, nodes, free, order)
+    t = state if target is None else target
+    logq = restricted_scan_kernel(
+        *args, backend.generator(rng), target is not None, *backend.ints(t.indicators),
+        *backend.fields(t, ("R", "T", "s_x", "s_yh", "s_yv", "s_T")))
+    return state.replace(indicators=c), float(logq)
+
+
+def launch_scans(model, state, data, nodes, free, order, rng, n_scans: int):
+    """``n_scans`` restricted scans from a launch
+    (:func:`~bnptree.engine.restricted.generic_launch_scans`)."""
+    state, c, args = _arguments(model, state, data, nodes, free, order)
+    launch_scans_kernel(*args, backend.generator(rng), int(n_scans))
+    return state.replace(indicators=c)
+
+
+@njit(cache=True)
+def launch_scans_kernel(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y, nodes, free,
+                        order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T, b_sx,
+                        b_syh, b_syv, b_sT, b_0T, rng, n_scans):
+    """``n_scans`` scans of :func:`restricted_scan_kernel`; changes the arrays in place."""
+    for _ in range(n_scans):
+        restricted_scan_kernel(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y, nodes,
+                               free, order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv,
+                               a_sT, a_0T, b_sx, b_syh, b_syv, b_sT, b_0T, rng, False, c, R,
+                               T, s_x, s_yh, s_yv, s_T)
+
+
+@njit(cache=True)
+def restricted_scan_kernel(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y, nodes, free,
+                           order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T,
+                           b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target, t_c, t_R, t_T,
+                           t_s_x, t_s_yh, t_s_yv, t_s_T):
+    """The free data among ``nodes`` (two or more of them), then the parameter scan of
+    ``order``; changes ``c`` and the state arrays in place and returns log q."""
+    logq = 0.0
+    if nodes.size > 1 and free.size > 0:
+        lik = woodbury_table(X[free], M[free], Fi[free], s_x[nodes], s_yh[nodes],
+                             s_yv[nodes], T[nodes], R[nodes])
+        if c0 != 0.0:
+            for n in range(free.size):
+                for m in range(nodes.size):
+                    lik[n, m] += (c0 * Fi[free[n]]) * math.log(s_x[nodes[m]])
+        counts = np.zeros(parents.size, dtype=np.int64)
+        for i in range(c.size):
+            counts[c[i]] += 1
+        logq = allocate(lik, free, c, nodes, parents, counts, rng, has_target, t_c)
+    return logq + scan_nodes(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y, order,
+                             kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T, b_sx,
+                             b_syh, b_syv, b_sT, b_0T, rng, has_target, t_R, t_T, t_s_x,
+                             t_s_yh, t_s_yv, t_s_T)
