@@ -129,12 +129,15 @@ def _compiled_scan_without_the_roll_density():
 def test_3d_split_merge_without_the_auxiliary_rolls_density_fails(monkeypatch):
     """Mutant: the split-merge scan without the auxiliary roll's h term in its log density
     (:func:`_compiled_scan_without_the_roll_density`, in place of the compiled scan that
-    tests/test_kernels_3d.py checks draw for draw against the numpy oracle)."""
+    tests/test_kernels_3d.py checks draw for draw against the numpy oracle), run through
+    the engine's generic restricted scans (the fused ones, which call the compiled scan
+    inside one kernel, are checked against those in tests/test_kernels_3d.py)."""
     from bnptree.core import backend
-    from bnptree.models.stick3d import scan
+    from bnptree.models.stick3d import StickFigure3DModel, scan
 
     assert backend.compiled()
     monkeypatch.setattr(scan, "scan_nodes", _compiled_scan_without_the_roll_density())
+    monkeypatch.setattr(StickFigure3DModel, "fuses_restricted_scans", False)
     res = shared_geweke_test(STICK, moves.SplitMerge(), n_markers=5, n_frames=2, seed=3,
                              **dict(RUN, n_steps=10))
     assert not res.passed(4.0), res.summary()

@@ -306,6 +306,24 @@ def test_fused_launch_scans_are_the_generic_scans(case):
     assert np.abs(a.theta - state.theta)[1:].max() > 1e-6
 
 
+def test_a_subclass_that_replaces_a_fused_step_runs_its_own():
+    from bnptree.engine.restricted import restricted_scan
+
+    calls = []
+
+    class Counted(bnptree.StickFigureModel):
+        def param_scan(self, state, data, nodes, markers, rng, *, target=None):
+            calls.append(tuple(nodes))
+            return super().param_scan(state, data, nodes, markers, rng, target=target)
+
+    model, state, data, rx = _fused_cases()[0]
+    assert model.fuses_restricted_scans
+    counted = Counted(model.hyper, missing=model.missing)
+    assert not counted.fuses_restricted_scans
+    restricted_scan(counted, state, data, rx, np.random.default_rng(0))
+    assert calls == [rx.nodes]
+
+
 def _random_parents(rng, K):
     """A random tree of K nodes in tree order (each node's parent drawn among those before)."""
     return np.array([-1] + [int(rng.integers(k)) for k in range(1, K + 1)])

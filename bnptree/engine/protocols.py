@@ -35,9 +35,16 @@ __all__ = [
     "TreeModel",
     "VectorParameters",
     "implements",
+    "keeps_methods",
 ]
 
 _IMPLEMENTS: dict = {}
+
+
+def keeps_methods(obj, cls, names) -> bool:
+    """Whether ``obj``'s class inherits the methods ``names`` from ``cls`` unchanged."""
+    own = type(obj)
+    return all(getattr(own, n) is getattr(cls, n) for n in names)
 
 
 def implements(obj, protocol) -> bool:
@@ -160,7 +167,11 @@ class FusedRestrictedScan(Protocol):
     (with ``target``, its density); and a launch's ``n_scans`` scans, each after the first
     preceded by the model's ``refine_launch``, as
     :func:`~bnptree.engine.restricted.generic_launch_scans` runs them. Used on the compiled
-    backend."""
+    backend while ``fuses_restricted_scans`` (False, say, for a subclass that replaces a step
+    the fused kernels stand for: see :func:`keeps_methods`)."""
+
+    @property
+    def fuses_restricted_scans(self) -> bool: ...
 
     def fused_restricted_scan(self, state, data, nodes, free, order, rng, *,
                               target=None) -> tuple: ...

@@ -155,12 +155,16 @@ def restricted_scan(model, state, data, rx: Restriction, rng, target=None, order
     ``(state, log q)``; with ``target``, moves to the target's values and returns their
     density. A :class:`FusedRestrictedScan` model runs it in one compiled call on the
     compiled backend (:func:`generic_restricted_scan` is its oracle)."""
-    if backend.compiled() and implements(model, FusedRestrictedScan):
+    if backend.compiled() and _fused(model):
         if order is None:
             order = parent_first(state.parents, rx.nodes)
         return model.fused_restricted_scan(state, data, rx.nodes, rx.free, order, rng,
                                            target=target)
     return generic_restricted_scan(model, state, data, rx, rng, target, order)
+
+
+def _fused(model) -> bool:
+    return implements(model, FusedRestrictedScan) and model.fuses_restricted_scans
 
 
 def generic_restricted_scan(model, state, data, rx: Restriction, rng, target=None,
@@ -263,7 +267,7 @@ def launch_scans(model, state, data, rx: Restriction, rng, n_scans: int, order=N
     :class:`FusedRestrictedScan` model on the compiled backend."""
     if order is None:
         order = parent_first(state.parents, rx.nodes)
-    if backend.compiled() and implements(model, FusedRestrictedScan):
+    if backend.compiled() and _fused(model):
         return model.fused_launch_scans(state, data, rx.nodes, rx.free, order, rng, n_scans)
     return generic_launch_scans(model, state, data, rx, rng, n_scans, order)
 

@@ -26,6 +26,7 @@ from ...engine.blocks import Block, DeclaredBlocks
 from ...engine.kernel import Sequence
 from ...engine.moves import Growth
 from ...engine.nodes import NodeArrays
+from ...engine.protocols import keeps_methods
 from ...engine.schedule import structure_moves
 from . import (
     attachment,
@@ -234,6 +235,13 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor):
     def param_scan(self, state, data, nodes, markers, rng, *, target=None):
         """A scan over ``nodes``' parameters (y integrated out) with its log density."""
         return scan.param_scan(self, state, data, nodes, markers, rng, target=target)
+
+    @property
+    def fuses_restricted_scans(self) -> bool:
+        """Whether restricted scans run fused: not for a subclass that replaces a step
+        the fused kernels stand for."""
+        return keeps_methods(self, StickFigureModel,
+                             ("param_scan", "log_lik_table", "refine_launch"))
 
     def fused_restricted_scan(self, state, data, nodes, free, order, rng, *, target=None):
         """The restricted scan in one compiled call (the engine's generic steps are its

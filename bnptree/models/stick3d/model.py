@@ -22,6 +22,7 @@ from ...engine.blocks import Block, DeclaredBlocks
 from ...engine.kernel import Sequence
 from ...engine.moves import GibbsIndicators, Growth, indicator_loop
 from ...engine.nodes import NodeArrays
+from ...engine.protocols import keeps_methods
 from ...engine.restricted import Restriction, launch_scans
 from ...engine.restricted import restricted_scan as engine_scan
 from ...engine.schedule import structure_moves
@@ -215,6 +216,12 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
     def param_scan(self, state, data, nodes, markers, rng, *, target=None):
         """A scan over ``nodes``' parameters (y integrated out) with its log density."""
         return scan.param_scan(self, state, data, nodes, markers, rng, target=target)
+
+    @property
+    def fuses_restricted_scans(self) -> bool:
+        """Whether restricted scans run fused: not for a subclass that replaces a step
+        the fused kernels stand for."""
+        return keeps_methods(self, StickFigure3DModel, ("param_scan", "log_lik_table"))
 
     def fused_restricted_scan(self, state, data, nodes, free, order, rng, *, target=None):
         """The restricted scan in one compiled call (the engine's generic steps are its
