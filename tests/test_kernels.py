@@ -410,7 +410,6 @@ def test_warm_up_compiles_what_a_run_uses(options):
     model = bnptree.StickFigureModel.paper(**options)
     model.warm_up()
     before = {k: len(f.signatures) for k, f in _dispatchers().items()}
-    assert before["bnptree.models.stick2d.kernels.scan_nodes"] >= 1
     assert before["bnptree.models.stick2d.fit_kernels.fit_nodes_kernel"] >= 1
     assert before["bnptree.models.stick2d.update_kernels.length_slice"] >= 1
     assert before["bnptree.models.stick2d.restricted_scan.launch_scans_kernel"] >= 1

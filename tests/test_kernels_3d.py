@@ -77,18 +77,18 @@ def test_warm_up_compiles_what_a_run_uses():
     """After the 3-D model's warm-up a short run compiles no new kernel variant."""
     import bnptree
     from bnptree.engine.protocols import Compiled
-    from bnptree.models.stick3d import kernels, scan_kernels
+    from bnptree.models.stick3d import kernels, restricted_scan
 
     assert isinstance(MODEL, Compiled)
     MODEL.warm_up()
 
     def signatures():
         out = {name: len(getattr(kernels, name).signatures) for name in kernels.__all__}
-        out["scan"] = len(scan_kernels.scan_nodes.signatures)
+        out["scan"] = len(restricted_scan.launch_scans_kernel.signatures)
         return out
 
     before = signatures()
-    # the log joint's kernels (its pairs of rotations among them) and the split-merge scan
+    # the log joint's kernels (its pairs of rotations among them) and the restricted scans
     assert before["log_base_nodes"] >= 1 and before["log_lik_markers"] >= 1
     assert before["scan"] >= 1
     state, data = MODEL.sample_prior(8, 4, np.random.default_rng(8))

@@ -617,6 +617,27 @@ def woodbury_table(X, M, Fi, s_x, s_yh, s_yv, T, theta):
 
 
 @njit(cache=True)
+def woodbury_rows(X, M, Fi, rows, s_x, s_yh, s_yv, T, theta, nodes):
+    """:func:`woodbury_table` of the markers ``rows`` against the state's ``nodes`` (the
+    same arithmetic, no copies): (rows, nodes)."""
+    F = M.shape[1]
+    out = np.empty((rows.size, nodes.size))
+    cos = np.empty(F)
+    sin = np.empty(F)
+    for m in range(nodes.size):
+        b = nodes[m]
+        half = 3.0 / math.sqrt(s_yh[b])
+        for f in range(F):
+            cos[f], sin[f] = math.cos(theta[b, f]), math.sin(theta[b, f])
+        for n in range(rows.size):
+            i = rows[n]
+            sumsq, u1, u2 = _pair_sums(X, M, i, half, cos, sin, T[b])
+            out[n, m] = _woodbury_combine1(Fi[i], s_x[b], s_yh[b], s_yv[b], sumsq,
+                                           u1 - Fi[i] * half, u2)
+    return out
+
+
+@njit(cache=True)
 def woodbury_paired(X, M, Fi, s_x, s_yh, s_yv, T, theta):
     """As :func:`woodbury_table`, marker n against its own B parameter sets (the leading
     (n, B) axes of the parameters): (n, B) (:func:`.likelihood.woodbury_log_lik_paired`)."""

@@ -18,12 +18,11 @@ from ...core import backend
 from ...engine.allocation import allocate
 from .fits import ALIGN_GRID
 from .hyper import rates
-from .kernels import align_nodes, scan_nodes, woodbury_table
+from .kernels import align_nodes, scan_nodes, woodbury_rows
 from .likelihood import observations
 from .scan import SCANNED, scanned_copy
 
-__all__ = ["kernel_arguments", "launch_scans", "launch_scans_kernel", "restricted_scan",
-           "restricted_scan_kernel"]
+__all__ = ["kernel_arguments", "launch_scans", "launch_scans_kernel", "restricted_scan"]
 
 
 def kernel_arguments(model, state, data, nodes, free, order, *, observe=observations,
@@ -50,8 +49,9 @@ def restricted_scan(model, state, data, nodes, free, order, rng, target=None):
     ``(state, log q)``; with ``target``, the density of moving to the target's values."""
     state, c, args = kernel_arguments(model, state, data, nodes, free, order)
     t = state if target is None else target
-    logq = restricted_scan_kernel(
-        *args, backend.generator(rng), target is not None, *backend.ints(t.indicators),
+    logq = launch_scans_kernel(
+        *args, backend.generator(rng), 1, ALIGN_GRID, target is not None,
+        *backend.ints(t.indicators),
         *backend.fields(t, ("theta", "T", "s_x", "s_yh", "s_yv", "s_T")))
     return state.replace(indicators=c), float(logq)
 
@@ -60,47 +60,40 @@ def launch_scans(model, state, data, nodes, free, order, rng, n_scans: int):
     """``n_scans`` restricted scans from a launch, each after the first preceded by
     :func:`.fits.align_rotations` (:func:`~bnptree.engine.restricted.generic_launch_scans`)."""
     state, c, args = kernel_arguments(model, state, data, nodes, free, order)
-    launch_scans_kernel(*args, backend.generator(rng), int(n_scans), ALIGN_GRID)
+    launch_scans_kernel(*args, backend.generator(rng), int(n_scans), ALIGN_GRID, False, c,
+                        state.theta, state.T, state.s_x, state.s_yh, state.s_yv, state.s_T)
     return state.replace(indicators=c)
 
 
 @njit(cache=True)
 def launch_scans_kernel(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y, nodes,
                         free, order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T,
-                        b_sx, b_syh, b_syv, b_sT, b_0T, rng, n_scans, grid):
-    """``n_scans`` scans of :func:`restricted_scan_kernel`, each after the first preceded
-    by :func:`.kernels.align_nodes` over ``grid``; changes the arrays in place."""
+                        b_sx, b_syh, b_syv, b_sT, b_0T, rng, n_scans, grid, has_target, t_c,
+                        t_theta, t_T, t_s_x, t_s_yh, t_s_yv, t_s_T):
+    """``n_scans`` restricted scans (the free data among ``nodes``, two or more of them,
+    then the parameter scan of ``order``), each after the first preceded by
+    :func:`.kernels.align_nodes` over ``grid``; changes ``c`` and the state arrays in place
+    and returns the last scan's log q. ``c0``: a tempered model's likelihood factor per
+    observation and log s_x (0 untempered). One kernel for the final scan and the launch
+    scans, so that they compile once."""
+    logq = 0.0
     for n in range(n_scans):
         if n > 0:
             align_nodes(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y, order,
                         kappa_rho, kappa_nd, grid)
-        restricted_scan_kernel(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y, nodes,
-                               free, order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv,
-                               a_sT, a_0T, b_sx, b_syh, b_syv, b_sT, b_0T, rng, False, c,
-                               theta, T, s_x, s_yh, s_yv, s_T)
-
-
-@njit(cache=True)
-def restricted_scan_kernel(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y, nodes,
-                           free, order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv,
-                           a_sT, a_0T, b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target,
-                           t_c, t_theta, t_T, t_s_x, t_s_yh, t_s_yv, t_s_T):
-    """The free data among ``nodes`` (two or more of them), then the parameter scan of
-    ``order``; changes ``c`` and the state arrays in place and returns log q. ``c0``:
-    a tempered model's likelihood factor per observation and log s_x (0 untempered)."""
-    logq = 0.0
-    if nodes.size > 1 and free.size > 0:
-        lik = woodbury_table(X[free], M[free], Fi[free], s_x[nodes], s_yh[nodes],
-                             s_yv[nodes], T[nodes], theta[nodes])
-        if c0 != 0.0:
-            for n in range(free.size):
-                for m in range(nodes.size):
-                    lik[n, m] += (c0 * Fi[free[n]]) * math.log(s_x[nodes[m]])
-        counts = np.zeros(parents.size, dtype=np.int64)
-        for i in range(c.size):
-            counts[c[i]] += 1
-        logq = allocate(lik, free, c, nodes, parents, counts, rng, has_target, t_c)
-    return logq + scan_nodes(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y, order,
-                             kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T, b_sx,
-                             b_syh, b_syv, b_sT, b_0T, rng, has_target, t_theta, t_T, t_s_x,
-                             t_s_yh, t_s_yv, t_s_T)
+        logq = 0.0  # the free data among the nodes, then the parameter scan of order
+        if nodes.size > 1 and free.size > 0:
+            lik = woodbury_rows(X, M, Fi, free, s_x, s_yh, s_yv, T, theta, nodes)
+            if c0 != 0.0:  # a tempered model's likelihood factor
+                for j in range(free.size):
+                    for m in range(nodes.size):
+                        lik[j, m] += (c0 * Fi[free[j]]) * math.log(s_x[nodes[m]])
+            counts = np.zeros(parents.size, dtype=np.int64)
+            for i in range(c.size):
+                counts[c[i]] += 1
+            logq = allocate(lik, free, c, nodes, parents, counts, rng, has_target, t_c)
+        logq = logq + scan_nodes(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y,
+                                 order, kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T,
+                                 b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target, t_theta, t_T,
+                                 t_s_x, t_s_yh, t_s_yv, t_s_T)
+    return logq

@@ -10,8 +10,8 @@ import numpy as np
 from ...core import backend
 from ...core.prior import TreePrior
 from ...engine.moves import indicator_loop
-from ...engine.restricted import Restriction, launch_scans, restricted_scan
-from . import fits, scan, updates
+from ...engine.restricted import Restriction, restricted_scan
+from . import fits, updates
 from .moves import LengthPrecisions
 
 __all__ = ["warm_up"]
@@ -44,19 +44,15 @@ def warm_up(model, part: int = 0, parts: int = 1) -> None:
     nodes = np.array([1, 2, 3])
     rx = Restriction(nodes=(2, 3), free=np.array([3, 5]), anchors=np.array([2, 4]))
 
-    def scans():  # the restricted scan runs the parameter scan too
-        drawn, _ = scan.param_scan(model, state, data, nodes, None, rng)
-        scan.param_scan(model, state, data, nodes, None, rng, target=drawn)
-        restricted_scan(model, state, data, rx, rng)  # and the allocation kernel
-        launch_scans(model, state, data, rx, rng, 2)  # with the launch refinement
+    def scans():  # the restricted scans in one kernel: allocation, parameter scan, alignment
+        restricted_scan(model, state, data, rx, rng)
 
     backend.run_share([
         (0.5, lambda: model.log_lik_table(state, data)),  # Woodbury, all pairs
         (0.2, lambda: model.log_lik_own(state, data)),  # Woodbury, paired
         (1.3, lambda: model.log_joint(state, data)),  # base and data terms, tree prior
         (0.9, lambda: model.sample_base(state, np.array([0, 1]), rng)),  # theta chains
-        (8.6, scans),
-        (2.4, lambda: fits.align_rotations(model, state, data, nodes)),
+        (14.6, scans),
         (1.1, lambda: fits.fit_nodes(model, state, data, nodes)),  # the rigid fit
         (1.7, lambda: updates.update_theta(model, state, data, rng)),  # rotations kernel
         (1.9, lambda: fixed_tree(model, state, data, rng)),

@@ -25,7 +25,7 @@ from ...core.special import LOG_2PI, gamma_logpdf1
 from ..stick2d.kernels import stick_length
 
 __all__ = ["log_base_nodes", "log_lik_markers", "rotation_chain", "rotation_update",
-           "scan_rotations", "woodbury_paired", "woodbury_table"]
+           "scan_rotations", "woodbury_paired", "woodbury_rows", "woodbury_table"]
 
 
 @njit(cache=True)
@@ -277,6 +277,19 @@ def woodbury_table(X, M, Fi, s_x, s_yh, s_yv, T, R):
     for b in range(B):
         for i in range(I):
             out[i, b] = _woodbury_marker(X, M, Fi, i, s_x[b], s_yh[b], s_yv[b], T[b], R[b])
+    return out
+
+
+@njit(cache=True)
+def woodbury_rows(X, M, Fi, rows, s_x, s_yh, s_yv, T, R, nodes):
+    """:func:`woodbury_table` of the markers ``rows`` against the state's ``nodes`` (no
+    copies): (rows, nodes)."""
+    out = np.empty((rows.size, nodes.size))
+    for m in range(nodes.size):
+        b = nodes[m]
+        for n in range(rows.size):
+            out[n, m] = _woodbury_marker(X, M, Fi, rows[n], s_x[b], s_yh[b], s_yv[b], T[b],
+                                         R[b])
     return out
 
 

@@ -23,7 +23,7 @@ from ...engine.kernel import Sequence
 from ...engine.moves import GibbsIndicators, Growth, indicator_loop
 from ...engine.nodes import NodeArrays
 from ...engine.protocols import keeps_methods
-from ...engine.restricted import Restriction, launch_scans
+from ...engine.restricted import Restriction
 from ...engine.restricted import restricted_scan as engine_scan
 from ...engine.schedule import structure_moves
 from ..stick2d.hyper import StickHyperparameters
@@ -248,21 +248,15 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
         # (the matrix Fisher kernels that every step calls compile here, in every share)
         state, data = self.sample_prior(6, 4, rng, tree=tree, scales=(1.0, 1.0),
                                         anchor=np.zeros(3))
-        nodes = np.array([1, 2, 3])
-
         rx = Restriction(nodes=(2, 3), free=np.array([3, 5]), anchors=np.array([2, 4]))
 
-        def scans():  # the restricted scans run the parameter scan and the allocation too
-            drawn, _ = self.param_scan(state, data, nodes, None, rng)
-            self.param_scan(state, data, nodes, None, rng, target=drawn)
-            drawn, _ = engine_scan(self, state, data, rx, rng)
-            engine_scan(self, state, data, rx, None, target=drawn)
-            launch_scans(self, state, data, rx, rng, 2)
+        def scans():  # one kernel: the allocation and the parameter scan (launches too)
+            engine_scan(self, state, data, rx, rng)
 
         backend.run_share([
             (2.5, lambda: self.sample_base(state, np.array([0, 1]), rng)),  # rotation chains
             (1.9, lambda: self.log_joint(state, data)),  # data and base terms (pairs' log c)
-            (14.7, scans),
+            (21.4, scans),
             (2.9, lambda: U.update_R(self, state, data, rng)),
             (1.6, indicator_loop.warm_up),  # the indicator sweep's datum loop
             (0.6, lambda: self.log_lik_table(state, data)),  # Woodbury, all pairs

@@ -13,12 +13,12 @@ from numba import njit
 from ...core import backend
 from ...engine.allocation import allocate
 from ..stick2d.restricted_scan import kernel_arguments
-from .kernels import woodbury_table
+from .kernels import woodbury_rows
 from .likelihood import observations
 from .scan import SCANNED
 from .scan_kernels import scan_nodes
 
-__all__ = ["launch_scans", "launch_scans_kernel", "restricted_scan", "restricted_scan_kernel"]
+__all__ = ["launch_scans", "launch_scans_kernel", "restricted_scan"]
 
 
 def _arguments(model, state, data, nodes, free, order):
@@ -31,8 +31,8 @@ def restricted_scan(model, state, data, nodes, free, order, rng, target=None):
     ``(state, log q)``; with ``target``, the density of moving to the target's values."""
     state, c, args = _arguments(model, state, data, nodes, free, order)
     t = state if target is None else target
-    logq = restricted_scan_kernel(
-        *args, backend.generator(rng), target is not None, *backend.ints(t.indicators),
+    logq = launch_scans_kernel(
+        *args, backend.generator(rng), 1, target is not None, *backend.ints(t.indicators),
         *backend.fields(t, ("R", "T", "s_x", "s_yh", "s_yv", "s_T")))
     return state.replace(indicators=c), float(logq)
 
@@ -41,42 +41,34 @@ def launch_scans(model, state, data, nodes, free, order, rng, n_scans: int):
     """``n_scans`` restricted scans from a launch
     (:func:`~bnptree.engine.restricted.generic_launch_scans`)."""
     state, c, args = _arguments(model, state, data, nodes, free, order)
-    launch_scans_kernel(*args, backend.generator(rng), int(n_scans))
+    launch_scans_kernel(*args, backend.generator(rng), int(n_scans), False, c, state.R,
+                        state.T, state.s_x, state.s_yh, state.s_yv, state.s_T)
     return state.replace(indicators=c)
 
 
 @njit(cache=True)
 def launch_scans_kernel(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y, nodes, free,
                         order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T, b_sx,
-                        b_syh, b_syv, b_sT, b_0T, rng, n_scans):
-    """``n_scans`` scans of :func:`restricted_scan_kernel`; changes the arrays in place."""
-    for _ in range(n_scans):
-        restricted_scan_kernel(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y, nodes,
-                               free, order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv,
-                               a_sT, a_0T, b_sx, b_syh, b_syv, b_sT, b_0T, rng, False, c, R,
-                               T, s_x, s_yh, s_yv, s_T)
-
-
-@njit(cache=True)
-def restricted_scan_kernel(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y, nodes, free,
-                           order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T,
-                           b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target, t_c, t_R, t_T,
-                           t_s_x, t_s_yh, t_s_yv, t_s_T):
-    """The free data among ``nodes`` (two or more of them), then the parameter scan of
-    ``order``; changes ``c`` and the state arrays in place and returns log q."""
+                        b_syh, b_syv, b_sT, b_0T, rng, n_scans, has_target, t_c, t_R, t_T,
+                        t_s_x, t_s_yh, t_s_yv, t_s_T):
+    """``n_scans`` restricted scans (the free data among ``nodes``, then the parameter scan
+    of ``order``); changes ``c`` and the state arrays in place and returns the last scan's
+    log q (one kernel for the final and the launch scans, so that they compile once)."""
     logq = 0.0
-    if nodes.size > 1 and free.size > 0:
-        lik = woodbury_table(X[free], M[free], Fi[free], s_x[nodes], s_yh[nodes],
-                             s_yv[nodes], T[nodes], R[nodes])
-        if c0 != 0.0:
-            for n in range(free.size):
-                for m in range(nodes.size):
-                    lik[n, m] += (c0 * Fi[free[n]]) * math.log(s_x[nodes[m]])
-        counts = np.zeros(parents.size, dtype=np.int64)
-        for i in range(c.size):
-            counts[c[i]] += 1
-        logq = allocate(lik, free, c, nodes, parents, counts, rng, has_target, t_c)
-    return logq + scan_nodes(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y, order,
-                             kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T, b_sx,
-                             b_syh, b_syv, b_sT, b_0T, rng, has_target, t_R, t_T, t_s_x,
-                             t_s_yh, t_s_yv, t_s_T)
+    for _ in range(n_scans):
+        logq = 0.0  # the free data among the nodes, then the parameter scan of order
+        if nodes.size > 1 and free.size > 0:
+            lik = woodbury_rows(X, M, Fi, free, s_x, s_yh, s_yv, T, R, nodes)
+            if c0 != 0.0:  # a tempered model's likelihood factor
+                for j in range(free.size):
+                    for m in range(nodes.size):
+                        lik[j, m] += (c0 * Fi[free[j]]) * math.log(s_x[nodes[m]])
+            counts = np.zeros(parents.size, dtype=np.int64)
+            for i in range(c.size):
+                counts[c[i]] += 1
+            logq = allocate(lik, free, c, nodes, parents, counts, rng, has_target, t_c)
+        logq = logq + scan_nodes(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y,
+                                 order, kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T,
+                                 b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target, t_R, t_T,
+                                 t_s_x, t_s_yh, t_s_yv, t_s_T)
+    return logq
