@@ -7,6 +7,7 @@ from bnptree.engine.move import Move, MoveInfo
 from bnptree.engine.moves import (
     ChainReversal,
     GibbsIndicators,
+    HalfTurn,
     NeighbourSplitMerge,
     ReRoot,
     SplitMerge,
@@ -88,6 +89,15 @@ class ReversalAnchorAtNewChild(ChainReversal):
             T[0] = out.T[int(path[-1])].mean(axis=0)
             out = out.replace(T=T)
         return out
+
+
+class HalfTurnAlwaysAccepted(HalfTurn):
+    """A half-turn accepted whenever it is proposed, as if the data term being unchanged
+    made it free: the priors of the local positions and of the joints below are left out."""
+
+    def step(self, state, model, data, rng):
+        k = 1 + int(rng.integers(state.parents.size - 1)) if state.parents.size > 1 else 0
+        return (model.half_turn(state, k) if k else state), MoveInfo.single(self.name, 1, 1)
 
 
 class RerootKeepingRootChildren(ReRoot):

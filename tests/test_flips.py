@@ -130,3 +130,46 @@ def test_rerooting_hangs_the_same_figure_from_another_joint_and_back():
         for f in ("parents", "indicators", "T", "y", "s_T"):
             np.testing.assert_allclose(getattr(b, f), getattr(s, f), atol=1e-12)
         np.testing.assert_allclose(np.exp(1j * b.theta), np.exp(1j * s.theta), atol=1e-12)
+
+
+def test_half_turn_keeps_every_marker_and_the_move_turns_a_backward_stick_back():
+    data, truth = articulated_arm(seed=0)
+    backward = MODEL.half_turn(truth, 2)  # stick 2 points back from its joint
+    np.testing.assert_allclose(fitted_positions(backward), fitted_positions(truth), atol=1e-12)
+    np.testing.assert_array_equal(backward.T, truth.T)  # the joint stays
+    members = truth.indicators == 2
+    np.testing.assert_array_equal(backward.y[members], -truth.y[members])
+    back = MODEL.half_turn(backward, 2)  # an involution
+    np.testing.assert_allclose(back.y, truth.y, atol=1e-12)
+    np.testing.assert_allclose(np.exp(1j * back.theta), np.exp(1j * truth.theta), atol=1e-12)
+    # the data term is unchanged; the local positions' prior and stick 3's joint, now far
+    # from stick 2's end, are not
+    x_term = MODEL.log_lik_data(backward, data) - MODEL.log_lik_data(truth, data)
+    assert np.all(x_term[~members] == 0)
+    assert MODEL.log_joint(backward, data) < MODEL.log_joint(truth, data) - 1000
+    # the move proposes the way back (one node in four per proposal) and accepts it
+    state, info = moves.HalfTurn(n_proposals=40).step(backward, MODEL, data,
+                                                       np.random.default_rng(0))
+    assert info.counts["half-turn"][1] >= 1
+    np.testing.assert_allclose(fitted_positions(state), fitted_positions(truth), atol=1e-12)
+    np.testing.assert_allclose(state.y, truth.y, atol=1e-12)
+
+
+def test_3d_half_turn_keeps_every_marker_and_is_an_involution():
+    from bnptree import StickFigure3DModel
+    from bnptree.data import articulated_arm_3d
+
+    model = StickFigure3DModel.paper()
+    data, truth = articulated_arm_3d(seed=0)
+    turned = model.half_turn(truth, 3)
+    fitted = np.einsum("ifab,ib->ifa", turned.R[turned.indicators], turned.y) + turned.T[
+        turned.indicators]
+    want = np.einsum("ifab,ib->ifa", truth.R[truth.indicators], truth.y) + truth.T[
+        truth.indicators]
+    np.testing.assert_allclose(fitted, want, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.det(turned.R[3]), 1.0)
+    np.testing.assert_allclose(turned.R[3][..., :, 0], -truth.R[3][..., :, 0])  # points back
+    back = model.half_turn(turned, 3)
+    for f in ("R", "y", "T"):
+        np.testing.assert_allclose(getattr(back, f), getattr(truth, f), atol=1e-12)
+    assert model.log_joint(turned, data) < model.log_joint(truth, data) - 100

@@ -73,6 +73,7 @@ STRUCTURE = {
     "reroot": (StickFigure3DModel.paper(growth=3.0, kappa_rho=0.0, a_sT=4.0, b_sT=4.0,
                                         a_0T=4.0, b_0T=4.0, anchor_sd=1.5),
                moves.ReRoot(n_proposals=3)),
+    "half-turn": (STICK, moves.HalfTurn(n_proposals=3)),
     "default-kernel": (WIDE_ROOT, WIDE_ROOT.default_kernel()),
     "default-kernel-scales-anchor": (FREE, FREE.default_kernel()),
 }

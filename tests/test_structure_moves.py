@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from forward_cache import shared_geweke_test
 from mutants import (
+    HalfTurnAlwaysAccepted,
     NeighbourNoChildAssignment,
     PaperWeights,
     RerootKeepingRootChildren,
@@ -57,6 +58,8 @@ CASES = {
     "stick-default-kernel-scales": (SCALED, default_kernel(SCALED), 5),
     "stick-reversal-anchor": (ANCHORED, moves.ChainReversal(), 5),
     "stick-reroot": (STICK, moves.ReRoot(), 5),
+    "stick-half-turn": (STICK, moves.HalfTurn(n_proposals=3), 5),
+    "stick-half-turn-scales": (SCALED, moves.HalfTurn(n_proposals=3), 5),
     "stick-reroot-loose": (LOOSE, moves.ReRoot(n_proposals=3), 6),
     "gauss-indicators": (GAUSS, moves.GibbsIndicators(), 6),
     "gauss-indicators-reuse": (GAUSS, moves.GibbsIndicators(refresh=1), 6),
@@ -93,6 +96,12 @@ def test_reroot_that_leaves_the_root_children_in_place_fails():
                              n_frames=2, **RUN)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].split("^")[0] in STRUCTURE
+
+
+@pytest.mark.slow
+def test_half_turn_accepted_without_its_ratio_fails():
+    res = shared_geweke_test(STICK, HalfTurnAlwaysAccepted(), n_markers=5, n_frames=2, **RUN)
+    assert not res.passed(4.0), res.summary()
 
 
 @pytest.mark.slow

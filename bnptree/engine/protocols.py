@@ -25,6 +25,7 @@ __all__ = [
     "Compiled",
     "FusedRestrictedScan",
     "Flippable",
+    "HalfTurnable",
     "Observations",
     "LaunchRefinable",
     "LaunchVariants",
@@ -209,6 +210,15 @@ class Flippable(Protocol):
     sticks); chain reversal and flipped re-attachments use it."""
 
     def flip_node(self, state, r: int) -> Any: ...
+
+
+@runtime_checkable
+class HalfTurnable(Protocol):
+    """An involution with unit Jacobian that turns a node half a turn about its own joint,
+    its data's local positions with it, so that the data term is unchanged (the stick
+    model's sticks); the half-turn move proposes it."""
+
+    def half_turn(self, state, k: int) -> Any: ...
 
 
 @runtime_checkable

@@ -3,6 +3,7 @@
 
 from .conjugate import Conjugate, NamedBlock
 from .growth import Growth
+from .halfturn import HalfTurn
 from .indicators import GibbsIndicators
 from .reroot import ReRoot
 from .reversal import ChainReversal
@@ -16,6 +17,7 @@ __all__ = [
     "Conjugate",
     "GibbsIndicators",
     "Growth",
+    "HalfTurn",
     "NamedBlock",
     "NeighbourSplitMerge",
     "ReRoot",

@@ -10,7 +10,8 @@ from ...core.distributions import LOG_2PI
 from .conditionals import T_conditional
 from .state import rotate, stick_lengths
 
-__all__ = ["carry_anchor", "flip_node", "gauss_iso", "launch_variants", "propose_attachment"]
+__all__ = ["carry_anchor", "flip_node", "gauss_iso", "half_turn", "launch_variants",
+           "propose_attachment"]
 
 
 def propose_attachment(model, state, data, r: int, new_parent: int, rng, *,
@@ -48,6 +49,18 @@ def flip_node(model, state, r: int):
     y[members, 0] = L[r] - y[members, 0]
     y[members, 1] = -y[members, 1]
     return state.replace(theta=theta, T=T, y=y)
+
+
+def half_turn(model, state, k: int):
+    """Turn stick k half a turn about its joint: theta + pi and y -> -y for its markers,
+    so every fitted position R(theta) y + T is unchanged; an involution with unit Jacobian
+    (up to the 2 pi wrap of theta). The half-turn move proposes it (docs/model.md
+    section 7)."""
+    theta, y = np.array(state.theta), np.array(state.y)
+    theta[k] = np.angle(np.exp(1j * (theta[k] + np.pi)))
+    members = state.indicators == k
+    y[members] = -y[members]
+    return state.replace(theta=theta, y=y)
 
 
 def carry_anchor(model, before, after, old_child: int, new_child: int):

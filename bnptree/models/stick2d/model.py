@@ -218,6 +218,10 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor):
         """Re-attach stick r under ``new_parent`` with T_r redrawn from its conditional."""
         return attachment.propose_attachment(self, state, data, r, new_parent, rng, flip=flip)
 
+    def half_turn(self, state, k: int):
+        """Stick k turned half a turn about its joint (an involution, unit Jacobian)."""
+        return attachment.half_turn(self, state, k)
+
     def flip_node(self, state, r: int):
         """Turn stick r end for end (an involution with unit Jacobian)."""
         return attachment.flip_node(self, state, r)

@@ -9,7 +9,7 @@ from ..stick2d import attachment as _attachment
 from .conditionals import T_conditional
 from .state import stick_lengths
 
-__all__ = ["flip_node", "propose_attachment"]
+__all__ = ["flip_node", "half_turn", "propose_attachment"]
 
 # a half turn about the stick's local z axis: x -> -x, y -> -y
 HALF_TURN = np.diag([-1.0, -1.0, 1.0])
@@ -27,6 +27,18 @@ def flip_node(model, state, r: int):
     y[members, 0] = L[r] - y[members, 0]
     y[members, 1] = -y[members, 1]
     return state.replace(R=R, T=T, y=y)
+
+
+def half_turn(model, state, k: int):
+    """Turn stick k half a turn about its joint (about its local third axis): R -> R
+    diag(-1, -1, 1) and y -> (-y_1, -y_2, y_3) for its markers, so every fitted position
+    R y + T is unchanged; an involution with unit Jacobian (the Haar measure is invariant
+    under the turn)."""
+    R, y = np.array(state.R), np.array(state.y)
+    R[k] = R[k] @ HALF_TURN
+    members = state.indicators == k
+    y[members, :2] = -y[members, :2]
+    return state.replace(R=R, y=y)
 
 
 def propose_attachment(model, state, data, r: int, new_parent: int, rng, *,
