@@ -22,7 +22,8 @@ from .kernels import align_nodes, scan_nodes, woodbury_rows
 from .likelihood import observations
 from .scan import SCANNED, scanned_copy
 
-__all__ = ["kernel_arguments", "launch_scans", "launch_scans_kernel", "restricted_scan"]
+__all__ = ["allocate_free", "kernel_arguments", "launch_scans", "launch_scans_kernel",
+           "restricted_scan"]
 
 
 def kernel_arguments(model, state, data, nodes, free, order, *, observe=observations,
@@ -66,6 +67,21 @@ def launch_scans(model, state, data, nodes, free, order, rng, n_scans: int):
 
 
 @njit(cache=True)
+def allocate_free(lik, Fi, s_x, c0, free, c, nodes, parents, rng, has_target, t_c):
+    """The free data's allocation among ``nodes`` (:func:`~bnptree.engine.allocation.allocate`)
+    from their likelihood rows ``lik``, with a tempered model's factor ``(c0 F_i) log s_x``
+    added (``c0`` = 0 untempered); changes ``lik`` and ``c`` in place, returns log q."""
+    if c0 != 0.0:
+        for j in range(free.size):
+            for m in range(nodes.size):
+                lik[j, m] += (c0 * Fi[free[j]]) * math.log(s_x[nodes[m]])
+    counts = np.zeros(parents.size, dtype=np.int64)
+    for i in range(c.size):
+        counts[c[i]] += 1
+    return allocate(lik, free, c, nodes, parents, counts, rng, has_target, t_c)
+
+
+@njit(cache=True)
 def launch_scans_kernel(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y, nodes,
                         free, order, c0, kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T,
                         b_sx, b_syh, b_syv, b_sT, b_0T, rng, n_scans, grid, has_target, t_c,
@@ -84,14 +100,8 @@ def launch_scans_kernel(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y,
         logq = 0.0  # the free data among the nodes, then the parameter scan of order
         if nodes.size > 1 and free.size > 0:
             lik = woodbury_rows(X, M, Fi, free, s_x, s_yh, s_yv, T, theta, nodes)
-            if c0 != 0.0:  # a tempered model's likelihood factor
-                for j in range(free.size):
-                    for m in range(nodes.size):
-                        lik[j, m] += (c0 * Fi[free[j]]) * math.log(s_x[nodes[m]])
-            counts = np.zeros(parents.size, dtype=np.int64)
-            for i in range(c.size):
-                counts[c[i]] += 1
-            logq = allocate(lik, free, c, nodes, parents, counts, rng, has_target, t_c)
+            logq = allocate_free(lik, Fi, s_x, c0, free, c, nodes, parents, rng, has_target,
+                                 t_c)
         logq = logq + scan_nodes(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y,
                                  order, kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T,
                                  b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target, t_theta, t_T,

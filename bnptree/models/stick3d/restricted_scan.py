@@ -5,14 +5,10 @@ with the same draws."""
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
 from numba import njit
 
 from ...core import backend
-from ...engine.allocation import allocate
-from ..stick2d.restricted_scan import kernel_arguments
+from ..stick2d.restricted_scan import allocate_free, kernel_arguments
 from .kernels import woodbury_rows
 from .likelihood import observations
 from .scan import SCANNED
@@ -59,14 +55,8 @@ def launch_scans_kernel(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y, nod
         logq = 0.0  # the free data among the nodes, then the parameter scan of order
         if nodes.size > 1 and free.size > 0:
             lik = woodbury_rows(X, M, Fi, free, s_x, s_yh, s_yv, T, R, nodes)
-            if c0 != 0.0:  # a tempered model's likelihood factor
-                for j in range(free.size):
-                    for m in range(nodes.size):
-                        lik[j, m] += (c0 * Fi[free[j]]) * math.log(s_x[nodes[m]])
-            counts = np.zeros(parents.size, dtype=np.int64)
-            for i in range(c.size):
-                counts[c[i]] += 1
-            logq = allocate(lik, free, c, nodes, parents, counts, rng, has_target, t_c)
+            logq = allocate_free(lik, Fi, s_x, c0, free, c, nodes, parents, rng, has_target,
+                                 t_c)
         logq = logq + scan_nodes(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y,
                                  order, kappa_rho, kappa_nd, a_sx, a_syh, a_syv, a_sT, a_0T,
                                  b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target, t_R, t_T,
