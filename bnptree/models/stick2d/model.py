@@ -26,7 +26,6 @@ from ...engine.blocks import Block, DeclaredBlocks
 from ...engine.kernel import Sequence
 from ...engine.moves import Growth
 from ...engine.nodes import NodeArrays
-from ...engine.protocols import keeps_methods
 from ...engine.schedule import structure_moves
 from . import (
     attachment,
@@ -42,6 +41,7 @@ from . import (
 )
 from . import updates as U
 from .conditionals import s_yh_log_conditional
+from .fused import FusedScans
 from .hyper import StickHyperparameters
 from .learned import LearnedScaleAnchor
 from .moves import (
@@ -61,7 +61,7 @@ __all__ = ["MISSING_MODES", "StickFigureModel"]
 MISSING_MODES = ("marginalize", "impute")
 
 
-class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor):
+class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
     """The stick-figure model on the tree prior (paper section 2; docs/model.md sections 2-4).
 
     Parameters
@@ -84,6 +84,8 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor):
     """
 
     node_fields = ("s_x", "s_yh", "s_yv", "s_T", "T", "theta")
+    fused_kernels = restricted_scan  # FusedScans: the fused kernels and what they stand for
+    fused_steps = ("param_scan", "log_lik_table", "refine_launch")
     datum_fields = ("y", "x_missing")
     state_class = StickState
     n_dims = 2
@@ -239,24 +241,6 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor):
     def param_scan(self, state, data, nodes, markers, rng, *, target=None):
         """A scan over ``nodes``' parameters (y integrated out) with its log density."""
         return scan.param_scan(self, state, data, nodes, markers, rng, target=target)
-
-    @property
-    def fuses_restricted_scans(self) -> bool:
-        """Whether restricted scans run fused: not for a subclass that replaces a step
-        the fused kernels stand for."""
-        return keeps_methods(self, StickFigureModel,
-                             ("param_scan", "log_lik_table", "refine_launch"))
-
-    def fused_restricted_scan(self, state, data, nodes, free, order, rng, *, target=None):
-        """The restricted scan in one compiled call (the engine's generic steps are its
-        oracle)."""
-        return restricted_scan.restricted_scan(self, state, data, nodes, free, order, rng,
-                                               target=target)
-
-    def fused_launch_scans(self, state, data, nodes, free, order, rng, n_scans: int):
-        """A launch's restricted scans and refinements in one compiled call."""
-        return restricted_scan.launch_scans(self, state, data, nodes, free, order, rng,
-                                            n_scans)
 
     def fit_nodes(self, state, data, nodes):
         """Data-driven parameters for ``nodes`` (rigid fits)."""

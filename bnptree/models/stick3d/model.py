@@ -22,10 +22,10 @@ from ...engine.blocks import Block, DeclaredBlocks
 from ...engine.kernel import Sequence
 from ...engine.moves import GibbsIndicators, Growth, indicator_loop
 from ...engine.nodes import NodeArrays
-from ...engine.protocols import keeps_methods
 from ...engine.restricted import Restriction
 from ...engine.restricted import restricted_scan as engine_scan
 from ...engine.schedule import structure_moves
+from ..stick2d.fused import FusedScans
 from ..stick2d.hyper import StickHyperparameters
 from ..stick2d.learned import LearnedScaleAnchor
 from ..stick2d.moves import (
@@ -57,7 +57,7 @@ __all__ = ["GIBBS_REFRESH", "StickFigure3DModel"]
 GIBBS_REFRESH = 4
 
 
-class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
+class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
     """The stick-figure model in three dimensions (docs/model.md section 10).
 
     Parameters
@@ -80,6 +80,8 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
     """
 
     node_fields = ("s_x", "s_yh", "s_yv", "s_T", "T", "R")
+    fused_kernels = restricted_scan  # FusedScans: the fused kernels and what they stand for
+    fused_steps = ("param_scan", "log_lik_table")
     datum_fields = ("y",)
     state_class = Stick3DState
     n_dims = 3
@@ -220,23 +222,6 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor):
     def param_scan(self, state, data, nodes, markers, rng, *, target=None):
         """A scan over ``nodes``' parameters (y integrated out) with its log density."""
         return scan.param_scan(self, state, data, nodes, markers, rng, target=target)
-
-    @property
-    def fuses_restricted_scans(self) -> bool:
-        """Whether restricted scans run fused: not for a subclass that replaces a step
-        the fused kernels stand for."""
-        return keeps_methods(self, StickFigure3DModel, ("param_scan", "log_lik_table"))
-
-    def fused_restricted_scan(self, state, data, nodes, free, order, rng, *, target=None):
-        """The restricted scan in one compiled call (the engine's generic steps are its
-        oracle)."""
-        return restricted_scan.restricted_scan(self, state, data, nodes, free, order, rng,
-                                               target=target)
-
-    def fused_launch_scans(self, state, data, nodes, free, order, rng, n_scans: int):
-        """A launch's restricted scans in one compiled call."""
-        return restricted_scan.launch_scans(self, state, data, nodes, free, order, rng,
-                                            n_scans)
 
     def fit_nodes(self, state, data, nodes):
         """Data-driven parameters for ``nodes`` (rigid fits)."""
