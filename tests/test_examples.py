@@ -127,10 +127,12 @@ def test_benchmark_quick_mode_runs():
     assert len(rows) >= 20
     for row in rows:
         fast, slow, ratio = map(float, row)
-        # times print to 0.001 ms and the ratio to 0.1: the ratio of the printed times may
-        # differ from the printed ratio by the rounding of all three, no more
-        tol = 0.05 + (slow / fast) * (0.0005 / fast + 0.0005 / slow) + 1e-9
-        assert fast > 0 and slow > 0 and abs(ratio - slow / fast) <= tol, row
+        # times print to 0.001 ms and the ratio to 0.1: the printed ratio lies within what
+        # the printed times allow, each off by up to half its last digit
+        h = 0.0005
+        assert fast > h and slow > h, row
+        low, high = (slow - h) / (fast + h), (slow + h) / (fast - h)
+        assert low - 0.05 - 1e-9 <= ratio <= high + 0.05 + 1e-9, row
 
 
 def test_bench_subcommand_is_the_same_benchmark():
