@@ -42,10 +42,9 @@ __all__ = [
 _IMPLEMENTS: dict = {}
 
 
-def keeps_methods(obj, cls, names) -> bool:
-    """Whether ``obj``'s class inherits the methods ``names`` from ``cls`` unchanged."""
-    own = type(obj)
-    return all(getattr(own, n) is getattr(cls, n) for n in names)
+def keeps_methods(cls, base, names) -> bool:
+    """Whether the class ``cls`` inherits the methods ``names`` from ``base`` unchanged."""
+    return all(getattr(cls, n) is getattr(base, n) for n in names)
 
 
 def implements(obj, protocol) -> bool:

@@ -1,36 +1,45 @@
 """The :class:`~bnptree.engine.protocols.FusedRestrictedScan` methods of the stick models,
-for a model class that names its module of fused kernels (``fused_kernels``, with
-``restricted_scan`` and ``launch_scans``) and the methods those kernels stand for
+for a model class that names how its fused kernel is called (``fused_layout``,
+:class:`.restricted_scan.FusedLayout`) and the methods that kernel stands for
 (``fused_steps``)."""
 
 from __future__ import annotations
 
+from functools import cache
+
 from ...engine.protocols import keeps_methods
+from .restricted_scan import run_scans
 
 __all__ = ["FusedScans"]
+
+
+@cache
+def _fuses(cls) -> bool:
+    """Whether ``cls`` inherits every fused step from the class that names the layout."""
+    owner = next(c for c in cls.__mro__ if "fused_layout" in vars(c))
+    return keeps_methods(cls, owner, cls.fused_steps)
 
 
 class FusedScans:
     """Restricted scans in one compiled call (docs/performance.md), unless a subclass
     replaces one of ``fused_steps``."""
 
-    fused_kernels = None
+    fused_layout = None
     fused_steps: tuple = ()
 
     @property
     def fuses_restricted_scans(self) -> bool:
         """Whether restricted scans run fused: not for a subclass that replaces a step the
-        fused kernels stand for."""
-        owner = next(c for c in type(self).__mro__ if "fused_kernels" in vars(c))
-        return keeps_methods(self, owner, self.fused_steps)
+        fused kernel stands for (answered once per class)."""
+        return _fuses(type(self))
 
     def fused_restricted_scan(self, state, data, nodes, free, order, rng, *, target=None):
         """The restricted scan in one compiled call (the engine's generic steps are its
         oracle)."""
-        return self.fused_kernels.restricted_scan(self, state, data, nodes, free, order, rng,
-                                                  target=target)
+        return run_scans(self.fused_layout, self, state, data, nodes, free, order, rng, 1,
+                         target)
 
     def fused_launch_scans(self, state, data, nodes, free, order, rng, n_scans: int):
         """A launch's restricted scans (and refinements) in one compiled call."""
-        return self.fused_kernels.launch_scans(self, state, data, nodes, free, order, rng,
-                                               n_scans)
+        return run_scans(self.fused_layout, self, state, data, nodes, free, order, rng,
+                         n_scans)[0]

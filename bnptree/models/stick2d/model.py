@@ -84,7 +84,7 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
     """
 
     node_fields = ("s_x", "s_yh", "s_yv", "s_T", "T", "theta")
-    fused_kernels = restricted_scan  # FusedScans: the fused kernels and what they stand for
+    fused_layout = restricted_scan.LAYOUT  # FusedScans: the fused kernel, what it stands for
     fused_steps = ("param_scan", "log_lik_table", "refine_launch")
     datum_fields = ("y", "x_missing")
     state_class = StickState

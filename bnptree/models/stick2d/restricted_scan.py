@@ -10,6 +10,7 @@ are their oracles: the same draws in the same order."""
 from __future__ import annotations
 
 import math
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -22,48 +23,51 @@ from .kernels import align_nodes, scan_nodes, woodbury_rows
 from .likelihood import observations
 from .scan import SCANNED, scanned_copy
 
-__all__ = ["allocate_free", "kernel_arguments", "launch_scans", "launch_scans_kernel",
-           "restricted_scan"]
+__all__ = ["LAYOUT", "FusedLayout", "allocate_free", "kernel_arguments", "launch_scans_kernel",
+           "run_scans"]
 
 
-def kernel_arguments(model, state, data, nodes, free, order, *, observe=observations,
-                     fields=SCANNED, rotation: str = "theta", n_dims: int = 2):
-    """The restricted-scan kernels' leading arguments, on a working copy of the scanned
-    ``fields`` and of the indicators: ``(state, c, arguments)`` (the 3-D model passes its
-    own ``observe``, fields, rotation field and D)."""
-    X, M, Fi = observe(model, state, data)
+class FusedLayout(NamedTuple):
+    """How a stick model's fused kernel is called: the kernel, its arguments after the
+    scan count (the 2-D alignment grid), the model's ``observations``, the fields a scan
+    changes, the rotation field and D."""
+
+    kernel: Any
+    extra: tuple
+    observe: Any
+    fields: tuple
+    rotation: str
+    n_dims: int
+
+
+def kernel_arguments(layout: FusedLayout, model, state, data, nodes, free, order):
+    """The fused kernel's leading arguments, on a working copy of the scanned fields and of
+    the indicators: ``(state, c, arguments)``."""
+    X, M, Fi = layout.observe(model, state, data)
     c = np.array(state.indicators, dtype=np.int64)
-    state = scanned_copy(state, fields)
+    state = scanned_copy(state, layout.fields)
     h, r = model.hyper, rates(model.hyper, state)
     # a tempered model's likelihood factor (docs/model.md section 8): (c0 F_i) log s_x
-    c0 = -(1.0 - h.likelihood_power) * 0.5 * n_dims
+    c0 = -(1.0 - h.likelihood_power) * 0.5 * layout.n_dims
     args = (backend.frozen(X), backend.frozen(M), backend.frozen(Fi),
-            *backend.ints(state.parents), c, getattr(state, rotation), state.T, state.s_x,
-            state.s_yh, state.s_yv, state.s_T, state.y, *backend.ints(nodes, free, order), c0,
-            h.kappa_rho, h.kappa_nd, h.a_sx, h.a_syh, h.a_syv, h.a_sT, h.a_0T, r.s_x, r.s_yh,
-            r.s_yv, r.s_T, r.root_T)
+            *backend.ints(state.parents), c, getattr(state, layout.rotation), state.T,
+            state.s_x, state.s_yh, state.s_yv, state.s_T, state.y,
+            *backend.ints(nodes, free, order), c0, h.kappa_rho, h.kappa_nd, h.a_sx, h.a_syh,
+            h.a_syv, h.a_sT, h.a_0T, r.s_x, r.s_yh, r.s_yv, r.s_T, r.root_T)
     return state, c, args
 
 
-def restricted_scan(model, state, data, nodes, free, order, rng, target=None):
-    """:func:`~bnptree.engine.restricted.restricted_scan` for the 2-D stick model: returns
-    ``(state, log q)``; with ``target``, the density of moving to the target's values."""
-    state, c, args = kernel_arguments(model, state, data, nodes, free, order)
-    t = state if target is None else target
-    logq = launch_scans_kernel(
-        *args, backend.generator(rng), 1, ALIGN_GRID, target is not None,
+def run_scans(layout: FusedLayout, model, state, data, nodes, free, order, rng,
+              n_scans: int, target=None):
+    """``n_scans`` restricted scans in one call of ``layout.kernel`` (one for a final scan,
+    or with ``target`` its density): ``(state, log q of the last scan)``."""
+    state, c, args = kernel_arguments(layout, model, state, data, nodes, free, order)
+    t = state if target is None else target  # (without a target, passed but not read)
+    logq = layout.kernel(
+        *args, backend.generator(rng), int(n_scans), *layout.extra, target is not None,
         *backend.ints(t.indicators),
-        *backend.fields(t, ("theta", "T", "s_x", "s_yh", "s_yv", "s_T")))
+        *backend.fields(t, (layout.rotation, "T", "s_x", "s_yh", "s_yv", "s_T")))
     return state.replace(indicators=c), float(logq)
-
-
-def launch_scans(model, state, data, nodes, free, order, rng, n_scans: int):
-    """``n_scans`` restricted scans from a launch, each after the first preceded by
-    :func:`.fits.align_rotations` (:func:`~bnptree.engine.restricted.generic_launch_scans`)."""
-    state, c, args = kernel_arguments(model, state, data, nodes, free, order)
-    launch_scans_kernel(*args, backend.generator(rng), int(n_scans), ALIGN_GRID, False, c,
-                        state.theta, state.T, state.s_x, state.s_yh, state.s_yv, state.s_T)
-    return state.replace(indicators=c)
 
 
 @njit(cache=True)
@@ -107,3 +111,6 @@ def launch_scans_kernel(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y,
                                  b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target, t_theta, t_T,
                                  t_s_x, t_s_yh, t_s_yv, t_s_T)
     return logq
+
+
+LAYOUT = FusedLayout(launch_scans_kernel, (ALIGN_GRID,), observations, SCANNED, "theta", 2)

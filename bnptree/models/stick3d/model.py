@@ -80,7 +80,7 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
     """
 
     node_fields = ("s_x", "s_yh", "s_yv", "s_T", "T", "R")
-    fused_kernels = restricted_scan  # FusedScans: the fused kernels and what they stand for
+    fused_layout = restricted_scan.LAYOUT  # FusedScans: the fused kernel, what it stands for
     fused_steps = ("param_scan", "log_lik_table")
     datum_fields = ("y",)
     state_class = Stick3DState

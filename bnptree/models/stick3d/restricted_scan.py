@@ -7,39 +7,13 @@ from __future__ import annotations
 
 from numba import njit
 
-from ...core import backend
-from ..stick2d.restricted_scan import allocate_free, kernel_arguments
+from ..stick2d.restricted_scan import FusedLayout, allocate_free
 from .kernels import woodbury_rows
 from .likelihood import observations
 from .scan import SCANNED
 from .scan_kernels import scan_nodes
 
-__all__ = ["launch_scans", "launch_scans_kernel", "restricted_scan"]
-
-
-def _arguments(model, state, data, nodes, free, order):
-    return kernel_arguments(model, state, data, nodes, free, order, observe=observations,
-                            fields=SCANNED, rotation="R", n_dims=3)
-
-
-def restricted_scan(model, state, data, nodes, free, order, rng, target=None):
-    """:func:`~bnptree.engine.restricted.restricted_scan` for the 3-D stick model: returns
-    ``(state, log q)``; with ``target``, the density of moving to the target's values."""
-    state, c, args = _arguments(model, state, data, nodes, free, order)
-    t = state if target is None else target
-    logq = launch_scans_kernel(
-        *args, backend.generator(rng), 1, target is not None, *backend.ints(t.indicators),
-        *backend.fields(t, ("R", "T", "s_x", "s_yh", "s_yv", "s_T")))
-    return state.replace(indicators=c), float(logq)
-
-
-def launch_scans(model, state, data, nodes, free, order, rng, n_scans: int):
-    """``n_scans`` restricted scans from a launch
-    (:func:`~bnptree.engine.restricted.generic_launch_scans`)."""
-    state, c, args = _arguments(model, state, data, nodes, free, order)
-    launch_scans_kernel(*args, backend.generator(rng), int(n_scans), False, c, state.R,
-                        state.T, state.s_x, state.s_yh, state.s_yv, state.s_T)
-    return state.replace(indicators=c)
+__all__ = ["LAYOUT", "launch_scans_kernel"]
 
 
 @njit(cache=True)
@@ -62,3 +36,6 @@ def launch_scans_kernel(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y, nod
                                  b_sx, b_syh, b_syv, b_sT, b_0T, rng, has_target, t_R, t_T,
                                  t_s_x, t_s_yh, t_s_yv, t_s_T)
     return logq
+
+
+LAYOUT = FusedLayout(launch_scans_kernel, (), observations, SCANNED, "R", 3)
