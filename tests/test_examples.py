@@ -83,7 +83,15 @@ def _units(out, cwd):
     assert len(re.findall(r"group \d \(8 markers\) misfit: rigid [\d.]+, similarity", out)) == 4
 
 
-CHECKS = {"arm3d.py": _arm3d, "walker3d.py": _walker3d, "custom_move.py": _custom_move,
+def _hyperparameters(out, cwd):
+    # the arm scored against its true tree under the default hyperparameters
+    assert "arm, the default hyperparameters, seed 0: R-hat(lp)" in out, out
+    assert re.search(r"draws on the true tree, per chain: [\d. ]+", out), out
+    assert re.search(r"MAP adjusted Rand index [\d.]+, lengths [\d.]+", out), out
+
+
+CHECKS = {"arm3d.py": _arm3d, "hyperparameters.py": _hyperparameters,
+          "walker3d.py": _walker3d, "custom_move.py": _custom_move,
           "toy_model.py": _toy_model, "custom_schedule.py": _custom_schedule,
           "tree_clustering.py": _tree_clustering, "walker.py": _walker, "units.py": _units}
 
