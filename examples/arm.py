@@ -4,9 +4,10 @@ tree (highest log joint among the draws with the most frequent number of sticks)
 
     python examples/arm.py [--fast] [--learn scales|anchor|both] [--seed S]
 
-``--learn`` learns the scales, the anchor or both (``StickFigureModel.unit_free()``, under
-vague priors; docs/model.md section 8) instead of the paper's fixed ones; ``--seed`` seeds
-the chains.
+``--learn`` learns the scales, the anchor or both under the default's vague priors
+(docs/model.md section 8) instead of the paper's fixed ones, with the paper's other
+hyperparameters (the default model also widens the length prior: examples/hyperparameters.py);
+``--seed`` seeds the chains.
 """
 
 import argparse

@@ -22,8 +22,9 @@ WIDE_ROOT = StickFigure3DModel.paper(growth_prior=(2.0, 2.0), a_0T=1.0, b_0T=1.0
 ANCHORED = StickFigure3DModel.paper(kappa_rho=3.0, kappa_nd=3.0, scale_prior=(20.0, 20.0),
                               anchor_sd=1.5)
 # (a_0T = b_0T = 4 for the anchor's cases: the root children's joints about the anchor
-# keep finite fourth moments, which the test's squared statistics need)
-FREE = StickFigure3DModel.paper(growth_prior=(2.0, 2.0), a_0T=4.0, b_0T=4.0,
+# keep finite fourth moments, which the test's squared statistics need); otherwise the
+# default model's priors
+FREE = StickFigure3DModel(growth_prior=(2.0, 2.0), a_0T=4.0, b_0T=4.0,
                           scale_prior=(20.0, 20.0), anchor_sd=1.5)
 
 

@@ -10,7 +10,7 @@ from bnptree import MarkerData, StickFigureModel, StickHyperparameters, StickSta
 from bnptree.engine.nodes import add_nodes, node_params, remove_node
 from bnptree.engine.protocols import TreeModel as Model
 from bnptree.models.stick2d import rotate, stick_lengths
-from bnptree.models.stick2d.hyper import VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR
+from bnptree.models.stick2d.hyper import PAPER_HYPERPARAMETERS, VAGUE_ANCHOR_SD, VAGUE_SCALE_PRIOR
 
 
 def dense_log_lik(x, mask, s_x, s_yh, s_yv, T, theta):
@@ -172,10 +172,11 @@ def test_bad_hyperparameters_raise(field, value, message):
         StickHyperparameters(**{field: value})
 
 
-def test_hyperparameter_defaults_are_the_papers_with_learned_scales_and_anchor():
+def test_hyperparameter_defaults_are_the_papers_but_the_length_with_learned_scales():
     h = StickHyperparameters()
     assert (h.a_sx, h.b_sx, h.a_syh, h.b_syh, h.a_syv, h.b_syv, h.a_sT, h.b_sT) == (
-        10, 1, 100, 1, 400, 1, 100, 1)
+        10, 1, 20, 0.2, 400, 1, 100, 1)
+    assert h.a_syh / h.b_syh == PAPER_HYPERPARAMETERS["a_syh"] / PAPER_HYPERPARAMETERS["b_syh"]
     assert (h.a_0T, h.b_0T, h.kappa_rho, h.kappa_nd, h.growth) == (100, 1, 1, 1, 1)
     assert h.growth_prior is None
     assert h.learns_scale and h.learns_anchor
@@ -183,7 +184,9 @@ def test_hyperparameter_defaults_are_the_papers_with_learned_scales_and_anchor()
     assert StickFigureModel().hyper == h == StickFigureModel.unit_free().hyper
     paper = StickHyperparameters.paper()
     assert not paper.learns_scale and not paper.learns_anchor
-    assert dataclasses.replace(h, scale_prior=None, anchor_sd=None) == paper
+    assert dataclasses.replace(h, scale_prior=None, anchor_sd=None, a_syh=100.0,
+                               b_syh=1.0) == paper
+    assert all(getattr(paper, k) == v for k, v in PAPER_HYPERPARAMETERS.items())
     assert StickFigureModel.paper().hyper == paper
     assert StickFigureModel.paper(a_sx=3.0).hyper.a_sx == 3.0
     with pytest.raises(ValueError, match="missing"):

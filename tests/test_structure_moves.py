@@ -19,7 +19,8 @@ from bnptree.core import tree as T
 from bnptree.models import GaussianTreeModel
 
 STICK = StickFigureModel.paper(growth_prior=(2.0, 2.0))
-SCALED = StickFigureModel.paper(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0), anchor_sd=1.5)
+# the default model's priors, with proper priors of the scales and the anchor
+SCALED = StickFigureModel(growth_prior=(2.0, 2.0), scale_prior=(20.0, 20.0), anchor_sd=1.5)
 # a learned anchor under a wide root prior: the chain reversal carries the anchor along and
 # its proposals are accepted often enough to test (a_0T = b_0T = 4: the root children's
 # joints keep finite fourth moments, which the test's squared statistics need)

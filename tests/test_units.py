@@ -184,4 +184,8 @@ def test_the_hopkins_arm_in_pixels_and_normalised_coordinates(coordinates):
     trace = bnptree.sample(bnptree.StickFigureModel(), data, draws=400, seed=0,
                            progress=False)
     best = trace.map_state()
-    assert purity(best.indicators, data.labels) >= 0.9 and best.n_nodes <= 6, coordinates
+    assert purity(best.indicators, data.labels) >= 0.9, coordinates
+    # in pixels at most six sticks; the normalised coordinates divide x and y by different
+    # numbers, so a turning group is not rigid in them and takes more sticks (4 to 8 over
+    # seeds 0-5, docs/model.md section 8)
+    assert best.n_nodes <= (6 if coordinates == "pixel" else 8), (coordinates, best.n_nodes)

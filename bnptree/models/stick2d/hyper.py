@@ -3,30 +3,39 @@
 from __future__ import annotations
 
 import dataclasses
+from types import MappingProxyType
 from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["VAGUE_ANCHOR_SD", "VAGUE_SCALE_PRIOR", "Rates", "StickHyperparameters", "rates"]
+__all__ = ["PAPER_HYPERPARAMETERS", "VAGUE_ANCHOR_SD", "VAGUE_SCALE_PRIOR", "Rates",
+           "StickHyperparameters", "rates"]
 
 # a Gamma(shape, rate) prior of omega and nu that is about log-uniform from 1e-12 to 1e12
 VAGUE_SCALE_PRIOR = (0.01, 1e-12)
 # the sd of a N(0, sd^2 I) anchor prior that is flat over any recording's extent
 VAGUE_ANCHOR_SD = 1e6
+# the paper's Gamma priors (its section 4); the default differs only in the length's prior
+# (docs/model.md section 8, "Shapes under learned scales")
+PAPER_HYPERPARAMETERS = MappingProxyType({
+    "a_sx": 10.0, "b_sx": 1.0, "a_syh": 100.0, "b_syh": 1.0, "a_syv": 400.0, "b_syv": 1.0,
+    "a_sT": 100.0, "b_sT": 1.0})
 
 
 @dataclasses.dataclass(frozen=True)
 class StickHyperparameters:
     """Hyperparameters Theta and lambda (docs/model.md sections 2 and 8).
 
-    Gamma priors are given by shape ``a_*`` and rate ``b_*`` (the paper's values). The model
-    learns two scales (docs/model.md section 8): the length-type precisions s_yh, s_yv, s_T
-    and the root's s_0T have rates ``b * omega``, the noise precision s_x has rate
-    ``b_sx * nu``, and omega and nu each have the Gamma prior ``scale_prior`` (shape, rate;
-    the default ``VAGUE_SCALE_PRIOR`` is about log-uniform over 24 orders of magnitude), so
-    that the data's units do not matter. ``scale_prior=None`` fixes omega = nu = 1: the
-    paper's model, whose priors assume data in units where sticks are about 0.6 long
-    (:meth:`paper`).
+    Gamma priors are given by shape ``a_*`` and rate ``b_*``: the paper's values
+    (``PAPER_HYPERPARAMETERS``) except the length's, s_yh ~ Gamma(20, 0.2 omega): the same
+    mean, with the sticks' lengths spread about 11% around their common scale rather than
+    5% (docs/model.md section 8, "Shapes under learned scales"). The model learns two
+    scales: the length-type precisions s_yh, s_yv, s_T and the root's s_0T have rates
+    ``b * omega``, the noise precision s_x has rate ``b_sx * nu``, and omega and nu each
+    have the Gamma prior ``scale_prior`` (shape, rate; the default ``VAGUE_SCALE_PRIOR`` is
+    about log-uniform over 24 orders of magnitude), so that the data's units do not
+    matter. ``scale_prior=None`` fixes omega = nu = 1; :meth:`paper` is the paper's model,
+    whose priors assume data in units where sticks are about 0.6 long.
 
     The root's position (the anchor, where the root's children attach; constant over
     frames) is learned under a N(0, anchor_sd^2 I) prior (docs/model.md section 8; the
@@ -44,8 +53,8 @@ class StickHyperparameters:
 
     a_sx: float = 10.0
     b_sx: float = 1.0
-    a_syh: float = 100.0
-    b_syh: float = 1.0
+    a_syh: float = 20.0
+    b_syh: float = 0.2
     a_syv: float = 400.0
     b_syv: float = 1.0
     a_sT: float = 100.0
@@ -62,10 +71,11 @@ class StickHyperparameters:
 
     @classmethod
     def paper(cls, **overrides) -> StickHyperparameters:
-        """The paper's model: its hyperparameters with the scales fixed (omega = nu = 1) and
-        the root at the origin, for data brought to its units
+        """The paper's model: its hyperparameters (``PAPER_HYPERPARAMETERS``) with the scales
+        fixed (omega = nu = 1) and the root at the origin, for data brought to its units
         (``MarkerData.from_raw(raw, scale="auto")``)."""
-        return cls(**{"scale_prior": None, "anchor_sd": None, **overrides})
+        return cls(**{**PAPER_HYPERPARAMETERS, "scale_prior": None, "anchor_sd": None,
+                      **overrides})
 
     @property
     def learns_anchor(self) -> bool:

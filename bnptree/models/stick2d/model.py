@@ -67,8 +67,9 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
     Parameters
     ----------
     hyper : StickHyperparameters, optional
-        Hyperparameters (default: the paper's, with the scales and the anchor learned under
-        vague priors, docs/model.md section 8; :meth:`paper` fixes them as the paper does).
+        Hyperparameters (default: the paper's but for a wider length prior, with the scales
+        and the anchor learned under vague priors, docs/model.md section 8; :meth:`paper` is
+        the paper's model).
         Keyword arguments override single fields.
     missing : {"marginalize", "impute"}
         How unobserved entries are handled (docs/model.md section 3): integrated out

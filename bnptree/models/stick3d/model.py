@@ -63,10 +63,10 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
     Parameters
     ----------
     hyper : StickHyperparameters, optional
-        The paper's hyperparameters (kappa_rho and kappa_nd are the matrix Fisher
-        concentrations) with learned scales omega, nu and anchor T_0 as in 2-D (docs/model.md
-        section 8); keyword arguments override single fields; :meth:`paper` fixes the scales
-        and the anchor.
+        The 2-D model's defaults (kappa_rho and kappa_nd are the matrix Fisher
+        concentrations) with learned scales omega, nu and anchor T_0 (docs/model.md section
+        8); keyword arguments override single fields; :meth:`paper` is the paper's
+        hyperparameters with the scales and the anchor fixed.
     missing : {"marginalize"}
         Unobserved entries are integrated out exactly (imputation is 2-D only).
 
