@@ -33,6 +33,7 @@ __all__ = [
     "Reattachable",
     "Skeletal",
     "SplitMergeable",
+    "Temperable",
     "TreeModel",
     "VectorParameters",
     "implements",
@@ -244,6 +245,19 @@ class StagedWarmUp(Protocol):
     starts, not what it samples."""
 
     def warmup_kernel(self) -> Any: ...
+
+
+@runtime_checkable
+class Temperable(Protocol):
+    """A model with tempered copies (replica exchange, :mod:`bnptree.engine.exchange`):
+    ``tempered(beta)`` is the same model with its likelihood raised to the power beta, and
+    ``retemper(state, factor)`` maps a state of the model at power beta to the coordinates
+    of the model at power ``factor * beta``, with the log Jacobian of that map (the stick
+    models hold the noise precisions as beta times the untempered ones)."""
+
+    def tempered(self, beta: float) -> Any: ...
+
+    def retemper(self, state, factor: float) -> tuple: ...
 
 
 @runtime_checkable

@@ -5,7 +5,10 @@ anchor's part in chain reversal. A mixin over a model with ``hyper`` and
 
 from __future__ import annotations
 
+import dataclasses
 from functools import partial
+
+import numpy as np
 
 from ...engine.blocks import Block
 from ...engine.kernel import Sequence
@@ -43,6 +46,21 @@ class LearnedScaleAnchor:
         """The moves of the learned scales and anchor (none when both are fixed)."""
         return ([Scales()] if self.hyper.learns_scale else []) + (
             [Anchor()] if self.hyper.learns_anchor else [])
+
+    def tempered(self, beta: float):
+        """This model with its likelihood power multiplied by ``beta`` (docs/model.md
+        section 8, "Tempered models")."""
+        power = self.hyper.likelihood_power * float(beta)
+        return type(self)(dataclasses.replace(self.hyper, likelihood_power=power),
+                          missing=self.missing)
+
+    def retemper(self, state, factor: float):
+        """``state`` in the coordinates of the model whose power is ``factor`` times this
+        one's (s_x = beta s: every noise precision times ``factor``), and the log Jacobian
+        K log(factor) of that map."""
+        s_x = np.array(state.s_x)
+        s_x[1:] *= factor
+        return state.replace(s_x=s_x), (state.parents.size - 1) * float(np.log(factor))
 
     def warmup_kernel(self) -> Sequence | None:
         """With learned scales, the default kernel without the scales move: ``sample``
