@@ -3,12 +3,15 @@ print the figures docs/model.md section 8 ("Shapes under learned scales") compar
 
     python examples/hyperparameters.py --data arm|centred-arm|occluded-arm|cmu-walk|
         opensim-walk|arm-3d|cmu-walk-3d [--set KEY=VALUE ...] [--seed S] [--fast]
+        [--rungs R [--beta-min B]]
 
 ``--set a_syh=100 --set b_syh=1`` gives the paper's length prior with everything else the
-default. Four chains; (300 + 200) sweeps, (400 + 200) for the occluded arm, (200 + 400) for
-the centred arm, (150 + 150) in 3-D. Prints the chains' share of draws on the true tree
-(the arms), the imputation error (the occluded arm) or how often each limb has a stick of
-its own and shares one with another limb (the walks), and R-hat of the log joint.
+default; ``--rungs R`` runs each chain with replica exchange over R tempered rungs down to
+likelihood power B (default 0.5; docs/sampling.md). Four chains; (300 + 200) sweeps,
+(400 + 200) for the occluded arm, (200 + 400) for the centred arm, (150 + 150) in 3-D.
+Prints the chains' share of draws on the true tree (the arms), the imputation error (the
+occluded arm) or how often each limb has a stick of its own and shares one with another
+limb (the walks), and R-hat of the log joint.
 """
 
 import argparse
@@ -21,6 +24,7 @@ import bnptree
 from bnptree.core.tree import canonical_form, joint_form
 from bnptree.data import articulated_arm, articulated_arm_3d, load, occlude
 from bnptree.diagnostics import BODY_PARTS, LIMBS, adjusted_rand_index, body_parts, label_scores
+from bnptree.engine.exchange import geometric_ladder
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SHARED = os.environ.get("BNPTREE_SHARED", os.path.join(HERE, "..", "..", "shared"))
@@ -58,18 +62,24 @@ def _value(text):
     return key, float(value)
 
 
-def main(name: str, overrides: dict, seed: int = 0, fast: bool = False) -> None:
+def main(name: str, overrides: dict, seed: int = 0, fast: bool = False, rungs: int = 1,
+         beta_min: float = 0.5) -> None:
     data, truth, full = _data(name)
     cls = bnptree.StickFigure3DModel if name.endswith("3d") else bnptree.StickFigureModel
     missing = {"missing": "impute"} if name == "occluded-arm" else {}
     model = cls(**overrides, **missing)
     tune, draws = (2, 4) if fast else SWEEPS.get(name, (300, 200))
+    ladder = geometric_ladder(model, rungs, beta_min) if rungs > 1 else None
     trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=2 if fast else 4,
-                           seed=seed, progress=not fast)
+                           seed=seed, progress=not fast, ladder=ladder)
     lp = np.asarray(trace.sample_stats["lp"])
     best = trace.map_state()
     print(f"{name}, {overrides or 'the default hyperparameters'}, seed {seed}: R-hat(lp) "
           f"{float(az.rhat(lp)):.2f}, MAP {best.n_nodes} sticks")
+    if ladder is not None:
+        rates = trace.acceptance_rates()
+        print("swap acceptance: " + ", ".join(f"{rates[f'exchange.{r}-{r + 1}']:.2f}"
+                                              for r in range(rungs - 1)))
     if truth is not None:
         form = joint_form if name == "centred-arm" else canonical_form
         true = form(truth.parents, truth.indicators)
@@ -99,5 +109,7 @@ if __name__ == "__main__":
                    help="a hyperparameter of StickHyperparameters (repeatable)")
     p.add_argument("--seed", type=int, default=0, help="the chains' seed")
     p.add_argument("--fast", action="store_true", help="a few draws only")
+    p.add_argument("--rungs", type=int, default=1, help="replica exchange over R rungs")
+    p.add_argument("--beta-min", type=float, default=0.5, help="the hottest rung's power")
     a = p.parse_args()
-    main(a.data, dict(a.set), a.seed, a.fast)
+    main(a.data, dict(a.set), a.seed, a.fast, a.rungs, a.beta_min)

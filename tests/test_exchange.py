@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from scipy.stats import norm
 
+import bnptree
 from bnptree import StickFigureModel
 from bnptree.engine.exchange import geometric_ladder, swap_log_ratio, swap_step
 from bnptree.models.stick2d import stick_lengths
@@ -78,3 +79,70 @@ def test_the_identity_catches_a_swap_without_the_jacobian():
         off.append((a.n_nodes != b.n_nodes, abs(log_r - want) > 1e-6))
     # wrong exactly when the two states have different numbers of sticks
     assert any(k for k, _ in off) and all(k == w for k, w in off), off
+
+
+def _trace_run(ladder, **kw):
+    args = dict(draws=12, tune=4, chains=2, seed=3, progress=False, ladder=ladder)
+    args.update(kw)
+    return bnptree.sample(MODEL, DATA, **args)
+
+
+def _same(t1, t2):
+    for r1, r2 in zip(t1.records, t2.records, strict=True):
+        np.testing.assert_array_equal(r1.n_nodes, r2.n_nodes)
+        for group in ("node", "datum", "scalar"):
+            a, b = getattr(r1, group), getattr(r2, group)
+            assert a.keys() == b.keys()
+            for k in a:
+                np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+def test_sampling_with_a_ladder_records_the_cold_rung_and_resumes_exactly(tmp_path):
+    ladder = geometric_ladder(MODEL, 3, 0.4)
+    full = _trace_run(ladder)
+    rates = full.acceptance_rates()
+    assert {"exchange.0-1", "exchange.1-2"} <= set(rates), rates
+    # the cold rung is the model's own: its states have untempered noise precisions
+    plain = _trace_run(None)
+    assert full.n_draws == plain.n_draws == 12
+    store = str(tmp_path / "run")
+    part = _trace_run(ladder, draws=5, checkpoint=store, checkpoint_every=2)
+    assert part.n_draws == 5
+    resumed = bnptree.resume(store, draws=12, progress=False)
+    _same(full, resumed)
+    with pytest.raises(ValueError, match="Ladder built for this model"):
+        _trace_run(geometric_ladder(StickFigureModel.paper(), 3, 0.4))
+
+
+def _batch_mean(x, n_batches=20):
+    """Mean of (chains, draws) values and its standard error by batch means."""
+    c, d = x.shape
+    b = x[:, : d // n_batches * n_batches].reshape(c, n_batches, -1).mean(-1).ravel()
+    return b.mean(), b.std(ddof=1) / np.sqrt(b.size)
+
+
+def _cold_marginals(model, ladder, kernel, seed):
+    tr = bnptree.sample(model, DATA, kernel=kernel, draws=3000, tune=200, chains=4,
+                        seed=seed, progress=False, ladder=ladder)
+    K = np.asarray(tr.posterior["n_sticks"]).astype(float)
+    return {f"P(K = {k})": (K == k).astype(float) for k in (1, 2, 3)} | {"E K": K}
+
+
+@pytest.mark.slow
+def test_the_cold_rung_samples_the_posterior_and_a_swap_without_jacobian_does_not():
+    # the number of sticks under plain chains against the cold rung of a three-rung ladder
+    # (batch-means z-scores); the mutant's swaps are biased toward moving states with more
+    # sticks to the hot rungs, and its cold rung keeps too few
+    kernel = bnptree.Sequence(bnptree.moves.GibbsIndicators(), *MODEL.parameter_moves())
+    plain = _cold_marginals(MODEL, None, kernel, 0)
+
+    def worst(model):
+        cold = _cold_marginals(model, geometric_ladder(model, 3, 0.3), kernel, 1)
+        z = []
+        for k in plain:
+            (m1, e1), (m2, e2) = _batch_mean(plain[k]), _batch_mean(cold[k])
+            z.append(abs(m2 - m1) / np.hypot(e1, e2))
+        return max(z)
+
+    assert worst(MODEL) < 3.0
+    assert worst(WithoutJacobian(MODEL.hyper)) > 4.0

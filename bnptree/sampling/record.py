@@ -28,6 +28,9 @@ class ChainRecord:
     counts: np.ndarray  # (D, n_moves, 2) proposed, accepted
     warmup: np.ndarray  # (D,) bool
     rng_state: dict | None = None  # the chain's generator state after the last draw
+    # replica exchange: the hot rungs' states after the last draw, as
+    # {"<rung>__<field>": array} (rung 1, 2, ...; empty without a ladder)
+    replicas: dict = dataclasses.field(default_factory=dict)
 
     @property
     def n_draws(self) -> int:
@@ -40,6 +43,14 @@ class ChainRecord:
         out.update({k: np.array(v[d]) for k, v in self.datum.items()})
         out.update({k: float(v[d]) for k, v in self.scalar.items() if k not in ("lp", "loglik")})
         return out
+
+    def replica_states(self, state_class) -> list:
+        """The hot rungs' states after the last draw (replica exchange; [] without)."""
+        rungs: dict = {}
+        for key, v in self.replicas.items():
+            r, field = key.split("__", 1)
+            rungs.setdefault(int(r), {})[field] = float(v) if np.ndim(v) == 0 else np.array(v)
+        return [state_class(**rungs[r]) for r in sorted(rungs)]
 
     @classmethod
     def concat(cls, parts: list[ChainRecord]) -> ChainRecord:
@@ -62,6 +73,7 @@ class ChainRecord:
             counts=np.concatenate(counts),
             warmup=np.concatenate([p.warmup for p in parts]),
             rng_state=parts[-1].rng_state,
+            replicas=parts[-1].replicas,
         )
 
     # -- disk -----------------------------------------------------------------------------
@@ -71,6 +83,7 @@ class ChainRecord:
         arrays.update({f"node__{k}": v for k, v in self.node.items()})
         arrays.update({f"datum__{k}": v for k, v in self.datum.items()})
         arrays.update({f"scalar__{k}": v for k, v in self.scalar.items()})
+        arrays.update({f"replica__{k}": v for k, v in self.replicas.items()})
         meta = {"chain": self.chain, "move_names": self.move_names,
                 "rng_state": _jsonable(self.rng_state)}
         arrays["meta"] = np.array(json.dumps(meta))
@@ -93,7 +106,8 @@ class ChainRecord:
         return cls(chain=int(meta["chain"]), n_nodes=get["n_nodes"], node=pick("node__"),
                    datum=pick("datum__"), scalar=pick("scalar__"),
                    move_names=list(meta["move_names"]), counts=get["counts"],
-                   warmup=get["warmup"], rng_state=meta["rng_state"])
+                   warmup=get["warmup"], rng_state=meta["rng_state"],
+                   replicas=pick("replica__"))
 
 
 def _jsonable(obj):
@@ -134,7 +148,9 @@ class RecordBuilder:
     def __len__(self) -> int:
         return len(self.rows)
 
-    def build(self, rng_state) -> ChainRecord:
+    def build(self, rng_state, replicas=()) -> ChainRecord:
+        """The draws so far as a record (and the builder emptied); ``replicas``: the hot
+        rungs' current states under replica exchange, kept for a resume."""
         states = [r[0] for r in self.rows]
         node = {f: np.concatenate([getattr(s, f) for s in states]) for f in self.node_fields}
         # a datum field may be None in states that do not use it (e.g. no imputation)
@@ -151,6 +167,16 @@ class RecordBuilder:
                 counts[d, names.index(n)] = pa
         rec = ChainRecord(self.chain, np.array([s.parents.size for s in states], dtype=np.int64),
                           node, datum, scalar, names, counts,
-                          np.array([r[4] for r in self.rows], dtype=bool), rng_state)
+                          np.array([r[4] for r in self.rows], dtype=bool), rng_state,
+                          self._replica_arrays(replicas))
         self.rows = []
         return rec
+
+    def _replica_arrays(self, replicas) -> dict:
+        out = {}
+        for r, st in enumerate(replicas, start=1):
+            for f in self.node_fields + self.datum_fields + self.scalar_fields:
+                v = getattr(st, f)
+                if v is not None:
+                    out[f"{r}__{f}"] = np.asarray(v)
+        return out

@@ -19,7 +19,9 @@ import numpy as np
 
 from ..core import backend
 from ..core.checks import check_int
+from ..engine.exchange import Ladder, swap_step
 from ..engine.kernel import as_move
+from ..engine.move import MoveInfo
 from ..engine.protocols import Compiled, Observations, StagedWarmUp, TreeModel
 from ..engine.schedule import default_kernel
 from .progress import progress_bar
@@ -51,6 +53,8 @@ class _ChainJob:
     progress: bool
     blas_threads: int | None = 1
     warmup: object = None  # the kernel of the first tune // 2 sweeps (None: ``kernel``)
+    ladder: object = None  # replica exchange: the rungs (None: one state per chain)
+    replicas: list | None = None  # the hot rungs' states to continue from
 
 
 def _initial_state(model, data, init, rng):
@@ -71,6 +75,11 @@ def _run_chain(job: _ChainJob):
     state = job.state
     if state is None:
         state = _initial_state(model, data, job.init, rng)
+    ladder = job.ladder
+    hot = []
+    if ladder is not None:  # every hot rung starts where the cold one does
+        hot = job.replicas if job.replicas is not None else [
+            model.retemper(state, float(b))[0] for b in ladder.betas[1:]]
     builder = RecordBuilder(job.chain, model)
     parts = []
     with _blas_limit(job.blas_threads), progress_bar(
@@ -79,6 +88,8 @@ def _run_chain(job: _ChainJob):
         for t in range(job.start, job.total):
             move = job.warmup if job.warmup is not None and t < job.tune // 2 else kernel
             state, info = move.step(state, model, data, rng)
+            if ladder is not None:
+                state, hot, info = _exchange(ladder, move, state, hot, data, rng, t, info)
             lp = model.log_joint(state, data)
             loglik = float(np.sum(model.log_lik_data(state, data)))
             builder.add(state, lp, loglik, info, warmup=t < job.tune)
@@ -86,12 +97,23 @@ def _run_chain(job: _ChainJob):
             if job.progress and (t % 10 == 0 or t + 1 == job.total):
                 bar.set_postfix_str(f"K={state.parents.size - 1} lp={lp:.1f}")
             if job.checkpoint and ((t + 1) % job.every == 0 or t + 1 == job.total):
-                rec = builder.build(rng.bit_generator.state)
+                rec = builder.build(rng.bit_generator.state, hot)
                 rec.save(segment_path(job.checkpoint, job.chain, t + 1))
                 parts.append(rec)
     if len(builder):
-        parts.append(builder.build(rng.bit_generator.state))
+        parts.append(builder.build(rng.bit_generator.state, hot))
     return ChainRecord.concat(parts) if parts else None
+
+
+def _exchange(ladder, move, state, hot, data, rng, t, info):
+    """One replica-exchange step after the cold rung's: every hot rung stepped by ``move``
+    under its tempered model, then swaps of adjacent rungs (even pairs at even t); the
+    cold rung's info with the swaps' counts (``exchange.i-j``)."""
+    hot = [move.step(s, m, data, rng)[0] for s, m in zip(hot, ladder.models[1:], strict=True)]
+    states, x = swap_step(ladder, [state, *hot], data, rng, parity=t)
+    counts = {f"{r}-{r + 1}": (int(x.proposed[r]), int(x.accepted[r]))
+              for r in range(x.proposed.size) if x.proposed[r]}
+    return states[0], states[1:], info.merge(MoveInfo.of("exchange", counts))
 
 
 def _blas_limit(threads):
@@ -158,7 +180,7 @@ def _run(jobs, executor, cores):
 def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chains: int = 4,
            seed=None, init="single", progress: bool = True, checkpoint: str | None = None,
            executor=None, cores: int | None = None, checkpoint_every: int = 50,
-           blas_threads: int | None = 1) -> Trace:
+           blas_threads: int | None = 1, ladder: Ladder | None = None) -> Trace:
     """Run MCMC chains and return a :class:`~bnptree.trace.Trace`.
 
     Parameters
@@ -193,6 +215,12 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
     blas_threads : int or None
         BLAS threads per chain while it runs (threadpoolctl; docs/performance.md); None
         leaves them as the BLAS library set them.
+    ladder : Ladder, optional
+        Replica exchange (:func:`bnptree.engine.exchange.geometric_ladder`, built for this
+        ``model``): each chain also runs one tempered state per hot rung, stepped by the same
+        kernel under that rung's model, and adjacent rungs swap states after every sweep
+        (docs/sampling.md). The trace holds the cold rung's draws, which target the model's
+        posterior; swap counts appear as ``exchange.i-j`` moves. Costs a sweep per rung.
 
     Examples
     --------
@@ -222,6 +250,10 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
     if kernel is None and isinstance(model, StagedWarmUp):
         warmup = model.warmup_kernel()
     kernel = default_kernel(model) if kernel is None else as_move(kernel)
+    if ladder is not None and not (isinstance(ladder, Ladder) and ladder.models
+                                   and ladder.models[0] is model):
+        raise ValueError("ladder must be a Ladder built for this model "
+                         "(bnptree.engine.exchange.geometric_ladder(model, n_rungs, beta_min))")
     if not isinstance(init, str):
         _initial_state(model, data, init, None)
     elif init not in INITS:
@@ -235,7 +267,7 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
             raise ValueError(f"{checkpoint} already holds a run; use bnptree.resume() or "
                              "choose another directory")
         write_run(checkpoint, {"model": model, "data": data, "kernel": kernel,
-                               "warmup": warmup, "init": init,
+                               "warmup": warmup, "init": init, "ladder": ladder,
                                "settings": settings, "children": children,
                                "state_class": (model.state_class.__module__,
                                                model.state_class.__qualname__)})
@@ -243,7 +275,7 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
                       tune=tune, start=0, state=None, init=init,
                       rng_state=np.random.default_rng(children[c]).bit_generator.state,
                       checkpoint=checkpoint, every=every, progress=progress,
-                      blas_threads=blas_threads, warmup=warmup)
+                      blas_threads=blas_threads, warmup=warmup, ladder=ladder)
             for c in range(chains)]
     records = _run(jobs, executor, cores)
     return Trace(records, model, data, model.state_class, settings)
@@ -271,12 +303,15 @@ def resume(path: str, draws: int, *, progress: bool = True, executor=None,
     for c in range(st["chains"]):
         rec = read_chain(path, c)
         done = 0 if rec is None else rec.n_draws
+        replicas = None
         if rec is None:
             rng_state = np.random.default_rng(run["children"][c]).bit_generator.state
             state = None
         else:
             rng_state = rec.rng_state
             state = state_class(**rec.state_fields(rec.n_draws - 1))
+            if run.get("ladder") is not None:
+                replicas = rec.replica_states(state_class)
         have.append(rec)
         # a chain that already has enough draws (e.g. it ran ahead before a kill) is kept
         jobs.append(_ChainJob(chain=c, model=run["model"], data=run["data"],
@@ -284,7 +319,8 @@ def resume(path: str, draws: int, *, progress: bool = True, executor=None,
                               start=done, state=state, init=run["init"], rng_state=rng_state,
                               checkpoint=path, every=st["checkpoint_every"],
                               progress=progress, blas_threads=blas_threads,
-                              warmup=run.get("warmup")))
+                              warmup=run.get("warmup"), ladder=run.get("ladder"),
+                              replicas=replicas))
     todo = [j for j in jobs if j.start < j.total]
     new = dict(zip([j.chain for j in todo], _run(todo, executor, cores), strict=True))
     records = []
