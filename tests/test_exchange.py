@@ -4,6 +4,7 @@ swaps targets the untempered posterior."""
 import numpy as np
 import pytest
 from scipy.stats import norm
+from trace_checks import same
 
 import bnptree
 from bnptree import StickFigureModel
@@ -87,16 +88,6 @@ def _trace_run(ladder, **kw):
     return bnptree.sample(MODEL, DATA, **args)
 
 
-def _same(t1, t2):
-    for r1, r2 in zip(t1.records, t2.records, strict=True):
-        np.testing.assert_array_equal(r1.n_nodes, r2.n_nodes)
-        for group in ("node", "datum", "scalar"):
-            a, b = getattr(r1, group), getattr(r2, group)
-            assert a.keys() == b.keys()
-            for k in a:
-                np.testing.assert_array_equal(a[k], b[k], err_msg=k)
-
-
 def test_sampling_with_a_ladder_records_the_cold_rung_and_resumes_exactly(tmp_path):
     ladder = geometric_ladder(MODEL, 3, 0.4)
     full = _trace_run(ladder)
@@ -109,7 +100,7 @@ def test_sampling_with_a_ladder_records_the_cold_rung_and_resumes_exactly(tmp_pa
     part = _trace_run(ladder, draws=5, checkpoint=store, checkpoint_every=2)
     assert part.n_draws == 5
     resumed = bnptree.resume(store, draws=12, progress=False)
-    _same(full, resumed)
+    same(full, resumed)
     with pytest.raises(ValueError, match="Ladder built for this model"):
         _trace_run(geometric_ladder(StickFigureModel.paper(), 3, 0.4))
 

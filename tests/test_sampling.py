@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 import pytest
+from trace_checks import same
 
 import bnptree
 from bnptree import StickFigureModel, parameter_kernel
@@ -29,18 +30,6 @@ def run(small, **kw):
     args = dict(draws=15, tune=3, chains=3, seed=11, progress=False)
     args.update(kw)
     return bnptree.sample(model, data, **args)
-
-
-def same(t1, t2):
-    assert t1.n_chains == t2.n_chains and t1.n_draws == t2.n_draws
-    for r1, r2 in zip(t1.records, t2.records, strict=True):
-        np.testing.assert_array_equal(r1.n_nodes, r2.n_nodes)
-        for group in ("node", "datum", "scalar"):
-            a, b = getattr(r1, group), getattr(r2, group)
-            assert a.keys() == b.keys()
-            for k in a:
-                np.testing.assert_array_equal(a[k], b[k], err_msg=k)
-        np.testing.assert_array_equal(r1.counts, r2.counts)
 
 
 def test_same_seed_same_trace_whatever_the_executor(small):
