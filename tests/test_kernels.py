@@ -495,6 +495,27 @@ def test_indicator_loop_kernel_is_its_python_loop(start, refresh, monkeypatch):
         assert n_fast == 0  # no birth or death: the whole sweep in the kernel
 
 
+@pytest.mark.parametrize("refresh", [5, 1])
+def test_pools_scored_in_one_call_are_the_pools_scored_per_block(refresh, monkeypatch):
+    # every datum paired with its block's pool in one likelihood call, against one call
+    # per block (what a sweep falls back to when the paired copy would be large)
+    from bnptree.engine.moves import indicators
+
+    data, _ = articulated_arm(seed=0)
+    model = bnptree.StickFigureModel.paper()
+    state = model.init_state(data, np.random.default_rng(1))
+    calls = []
+    real = type(model).log_lik_table
+    monkeypatch.setattr(type(model), "log_lik_table",
+                        lambda self, *a, **k: calls.append(k.get("paired")) or real(self, *a, **k))
+    move = bnptree.moves.GibbsIndicators(refresh=refresh)
+    one = _sweeps(move, model, data, state, 4, 6)
+    n_one, calls[:] = calls.count(True), []
+    monkeypatch.setattr(indicators, "_PAIRED_MAX", 0)
+    assert _sweeps(move, model, data, state, 4, 6) == one
+    assert n_one >= 6 and calls.count(True) < n_one  # the paired call, then per block
+
+
 @pytest.mark.parametrize("n_cols", [2, 5])
 def test_gaussian_draw_kernels_are_their_oracles(n_cols):
     """core/mvn_kernels.py against the scipy LAPACK draws of the 2-D scan: the same draws from the

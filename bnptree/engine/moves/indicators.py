@@ -40,6 +40,8 @@ from .indicator_loop import visit_data
 
 __all__ = ["GibbsIndicators"]
 
+_PAIRED_MAX = 4_000_000  # numbers in the per-datum copy of the pools scored in one call
+
 @register("indicators")
 class GibbsIndicators(Move):
     """One Gibbs sweep over all node indicators (Algorithm 8 on the tree).
@@ -99,6 +101,12 @@ class GibbsIndicators(Move):
         # every datum against its block's auxiliaries (rows in visiting order), in batches
         if n_blocks == I:  # a pool per datum
             paired = {f: v.reshape((I, width) + v.shape[1:]) for f, v in pre.items()}
+            pre_lik = model.log_lik_table(state, data, paired, markers=order, paired=True)
+        elif sum(v.size for v in pre.values()) * -(-I // n_blocks) <= _PAIRED_MAX:
+            # each datum paired with its block's pool: one call instead of one per block
+            rows = np.repeat(np.arange(n_blocks), [b.size for b in blocks])[:, None] * width
+            rows = rows + np.arange(width)
+            paired = {f: v[rows] for f, v in pre.items()}
             pre_lik = model.log_lik_table(state, data, paired, markers=order, paired=True)
         else:
             pre_lik = np.concatenate([model.log_lik_table(
