@@ -143,6 +143,16 @@ def test_benchmark_quick_mode_runs():
         assert low - 0.05 - 1e-9 <= ratio <= high + 0.05 + 1e-9, row
 
 
+def test_refresh_benchmark_quick_mode_runs():
+    script = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "refresh.py")
+    r = subprocess.run([sys.executable, script, "--quick"], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = re.findall(r"refresh +(\d+): Gibbs sweep ([\d.]+) ms; sweeps to the true chain: "
+                      r"median (\w+)", r.stdout)
+    assert [int(v[0]) for v in rows] == [32, 4] and all(float(v[1]) > 0 for v in rows), r.stdout
+
+
 def test_bench_subcommand_is_the_same_benchmark():
     r = subprocess.run([sys.executable, "-m", "bnptree", "bench", "--help"],
                        capture_output=True, text=True, timeout=120)

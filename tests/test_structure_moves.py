@@ -72,9 +72,12 @@ CASES = {
 }
 
 
-# the default kernel on the stick model costs ~40 ms per step at this size, so that case runs
-# 10 steps per chain (a Geweke chain is exact at every step; 400 chains keep the power)
-SHORT = {"stick-default-kernel", "stick-default-kernel-scales", "stick-split-merge-neighbour"}
+# the default kernel with learned scales and the neighbour split-merge cost ~40 ms per step
+# at this size, so those cases run 10 steps per chain (a Geweke chain is exact at every
+# step; 400 chains keep the power); the paper model's default kernel runs 20 (at 10 steps
+# on seed 3 one block of correlated statistics, sin theta of every frame, reached
+# |z| = 4.05; at 20 steps max |z| is 2.91, and at 10 steps on seeds 5-13 it is 2.1-3.5)
+SHORT = {"stick-default-kernel-scales", "stick-split-merge-neighbour"}
 # seed 3's forward sample has a heavy tail in T^2 (a joint under a small s_T) that raises
 # |z| to ~4.4-4.6 on moves that pass on other seeds; those cases run on seed 5 (the neighbour
 # split-merge: max |z| 4.43 on T^2 at seed 3, 2.31 at seed 5, 2.66 at seed 7; the reuse

@@ -24,7 +24,7 @@ from ...core.markers import MarkerData
 from ...core.prior import TreePrior
 from ...engine.blocks import Block, DeclaredBlocks
 from ...engine.kernel import Sequence
-from ...engine.moves import Growth
+from ...engine.moves import GibbsIndicators, Growth
 from ...engine.nodes import NodeArrays
 from ...engine.schedule import structure_moves
 from . import (
@@ -56,9 +56,23 @@ from .moves import (
 )
 from .state import StickState
 
-__all__ = ["MISSING_MODES", "StickFigureModel"]
+__all__ = ["GIBBS_REFRESH", "MISSING_MODES", "StickFigureModel", "stick_structure_moves"]
 
 MISSING_MODES = ("marginalize", "impute")
+
+
+GIBBS_REFRESH = 4
+
+
+def stick_structure_moves(model) -> list:
+    """The structure moves of :func:`~bnptree.engine.schedule.structure_moves`, with the
+    indicators' auxiliary sticks drawn afresh :data:`GIBBS_REFRESH` times a sweep: an
+    auxiliary stick costs F rotation draws, and a stick model's Gibbs sweep almost never
+    moves a datum to one (new sticks come from split-merge), so reusing them in between
+    (exact, docs/moves.md) saves most of the sweep's cost without slowing the tree's
+    mixing (docs/performance.md)."""
+    return [GibbsIndicators(refresh=GIBBS_REFRESH) if isinstance(m, GibbsIndicators) else m
+            for m in structure_moves(model)]
 
 
 class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
@@ -211,9 +225,9 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
 
 
     def default_kernel(self) -> Sequence:
-        """The structure moves (:func:`~bnptree.engine.schedule.structure_moves`), chain
-        reversal included, then every parameter move."""
-        return Sequence(*structure_moves(self), *self.parameter_moves())
+        """The structure moves (:func:`stick_structure_moves`), chain reversal included, then
+        every parameter move."""
+        return Sequence(*stick_structure_moves(self), *self.parameter_moves())
 
     # -- structure-move support (docs/model.md sections 6-7) --------------------------------
     def propose_attachment(self, state, data, r: int, new_parent: int, rng, *,

@@ -20,14 +20,14 @@ from ...core.markers import MarkerData
 from ...core.prior import TreePrior
 from ...engine.blocks import Block, DeclaredBlocks
 from ...engine.kernel import Sequence
-from ...engine.moves import GibbsIndicators, Growth, indicator_loop
+from ...engine.moves import Growth, indicator_loop
 from ...engine.nodes import NodeArrays
 from ...engine.restricted import Restriction
 from ...engine.restricted import restricted_scan as engine_scan
-from ...engine.schedule import structure_moves
 from ..stick2d.fused import FusedScans
 from ..stick2d.hyper import StickHyperparameters
 from ..stick2d.learned import LearnedScaleAnchor
+from ..stick2d.model import stick_structure_moves
 from ..stick2d.moves import (
     JointPrecisions,
     LengthPrecisions,
@@ -52,9 +52,7 @@ from .conditionals import s_yh_log_conditional
 from .moves import Rotations3D
 from .state import Stick3DState
 
-__all__ = ["GIBBS_REFRESH", "StickFigure3DModel"]
-
-GIBBS_REFRESH = 4
+__all__ = ["StickFigure3DModel"]
 
 
 class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
@@ -195,14 +193,11 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
 
 
     def default_kernel(self) -> Sequence:
-        """The structure moves (:func:`~bnptree.engine.schedule.structure_moves`: Gibbs
-        indicators, split-merge, its neighbour form, sub-tree moves, chain reversal), then
-        every parameter move. The indicators draw their auxiliary sticks afresh
-        :data:`GIBBS_REFRESH` times a sweep (an auxiliary 3-D stick costs F matrix Fisher
-        draws; reusing them in between keeps the sweep exact, docs/moves.md)."""
-        moves = [GibbsIndicators(refresh=GIBBS_REFRESH) if isinstance(m, GibbsIndicators)
-                 else m for m in structure_moves(self)]
-        return Sequence(*moves, *self.parameter_moves())
+        """The structure moves of the 2-D model
+        (:func:`~bnptree.models.stick2d.model.stick_structure_moves`: Gibbs indicators with
+        reused auxiliaries, split-merge, its neighbour form, sub-tree moves, chain reversal),
+        then every parameter move."""
+        return Sequence(*stick_structure_moves(self), *self.parameter_moves())
 
     # -- structure-move support (docs/model.md sections 6-7) --------------------------------
     def propose_attachment(self, state, data, r: int, new_parent: int, rng, *,
