@@ -495,7 +495,7 @@ def test_indicator_loop_kernel_is_its_python_loop(start, refresh, monkeypatch):
         assert n_fast == 0  # no birth or death: the whole sweep in the kernel
 
 
-@pytest.mark.parametrize("refresh", [5, 1])
+@pytest.mark.parametrize("refresh", [16, 20])
 def test_pools_scored_in_one_call_are_the_pools_scored_per_block(refresh, monkeypatch):
     # every datum paired with its block's pool in one likelihood call, against one call
     # per block (what a sweep falls back to when the paired copy would be large)

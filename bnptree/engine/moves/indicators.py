@@ -102,8 +102,10 @@ class GibbsIndicators(Move):
         if n_blocks == I:  # a pool per datum
             paired = {f: v.reshape((I, width) + v.shape[1:]) for f, v in pre.items()}
             pre_lik = model.log_lik_table(state, data, paired, markers=order, paired=True)
-        elif sum(v.size for v in pre.values()) * -(-I // n_blocks) <= _PAIRED_MAX:
-            # each datum paired with its block's pool: one call instead of one per block
+        elif I <= 2 * n_blocks and sum(v.size for v in pre.values()) * 2 <= _PAIRED_MAX:
+            # blocks of one or two data: each datum paired with its block's pool, in one
+            # call instead of one per block (larger blocks are scored per block, where a
+            # pool's rotations are evaluated once for the whole block)
             rows = np.repeat(np.arange(n_blocks), [b.size for b in blocks])[:, None] * width
             rows = rows + np.arange(width)
             paired = {f: v[rows] for f, v in pre.items()}
