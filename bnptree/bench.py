@@ -364,18 +364,24 @@ def main(quick: bool = False) -> None:
     print(f"  median seconds to the true structure: {np.median(secs):.2f} "
           f"({np.isfinite(secs).sum()} of {len(seeds)} seeds reached it)")
     draws, tune = (10, 5) if quick else (300, 300)
-    t0 = time.perf_counter()
-    trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=2, seed=0,
-                           progress=False)
-    elapsed = time.perf_counter() - t0
     import warnings
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        ess_lp = float(az.ess(np.asarray(trace.sample_stats["lp"])))
-        ess_k = float(az.ess(np.asarray(trace.posterior["n_sticks"], dtype=float)))
-    print(f"  2 chains x ({tune} + {draws}) sweeps in {elapsed:.1f} s: ESS/s lp "
-          f"{ess_lp / elapsed:.2f}, n_sticks {ess_k / elapsed:.2f}")
+    rates = []
+    for seed in [0] if quick else range(4):
+        t0 = time.perf_counter()
+        trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=2, seed=seed,
+                               progress=False)
+        elapsed = time.perf_counter() - t0
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ess_lp = float(az.ess(np.asarray(trace.sample_stats["lp"])))
+            ess_k = float(az.ess(np.asarray(trace.posterior["n_sticks"], dtype=float)))
+        rates.append((ess_lp / elapsed, ess_k / elapsed))
+        print(f"  seed {seed}: 2 chains x ({tune} + {draws}) sweeps in {elapsed:.1f} s: ESS/s "
+              f"lp {ess_lp / elapsed:.2f}, n_sticks {ess_k / elapsed:.2f}")
+    print(f"  median ESS/s over {len(rates)} seeds: lp {np.median([r[0] for r in rates]):.2f}, "
+          f"n_sticks {np.median([r[1] for r in rates]):.2f} (a seed whose chains disagree, "
+          f"one in a local mode, has an ESS near 1)")
 
     print("\nmemory")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
