@@ -69,8 +69,8 @@ def stick_structure_moves(model) -> list:
     indicators' auxiliary sticks drawn afresh :data:`GIBBS_REFRESH` times a sweep: an
     auxiliary stick costs F rotation draws, and a stick model's Gibbs sweep almost never
     moves a datum to one (new sticks come from split-merge), so reusing them in between
-    (exact, docs/moves.md) saves most of the sweep's cost without slowing the tree's
-    mixing (docs/performance.md)."""
+    (exact) saves three quarters of the Gibbs sweep's time without slowing the tree's
+    mixing (docs/moves.md, ``benchmarks/refresh.py``)."""
     return [GibbsIndicators(refresh=GIBBS_REFRESH) if isinstance(m, GibbsIndicators) else m
             for m in structure_moves(model)]
 
