@@ -285,14 +285,16 @@ def sweep_ms(model, I, F, K, repeat, rng, budget, compare=False):
         return fast, 1e3 * time_call(lambda: kernel.step(state, model, data, rng), 2, budget)
 
 
-def time_to_structure(model, data, truth, seed, max_sweeps, max_seconds):
-    """Seconds (and sweeps) until the true tree and segmentation are first reached."""
+def time_to_structure(model, data, truth, seed, max_sweeps, max_seconds, kernel=None):
+    """Seconds (and sweeps) from the single-stick start until the true tree and segmentation
+    are first reached, under ``kernel`` (default: the model's default kernel); (inf, None)
+    when not within ``max_sweeps`` or ``max_seconds``."""
     import bnptree
     from bnptree.core.tree import canonical_form
 
     target = canonical_form(truth.parents, truth.indicators)
     rng = np.random.default_rng(seed)
-    kernel = bnptree.default_kernel(model)
+    kernel = bnptree.default_kernel(model) if kernel is None else kernel
     state = model.init_state(data, rng, "single")
     t0 = time.perf_counter()
     for sweep in range(1, max_sweeps + 1):

@@ -64,14 +64,15 @@ MISSING_MODES = ("marginalize", "impute")
 GIBBS_REFRESH = 4
 
 
-def stick_structure_moves(model) -> list:
+def stick_structure_moves(model, refresh: int = GIBBS_REFRESH) -> list:
     """The structure moves of :func:`~bnptree.engine.schedule.structure_moves`, with the
-    indicators' auxiliary sticks drawn afresh :data:`GIBBS_REFRESH` times a sweep: an
+    indicators' auxiliary sticks drawn afresh ``refresh`` times a sweep (default
+    :data:`GIBBS_REFRESH`): an
     auxiliary stick costs F rotation draws, and a stick model's Gibbs sweep almost never
     moves a datum to one (new sticks come from split-merge), so reusing them in between
     (exact) saves three quarters of the Gibbs sweep's time without slowing the tree's
     mixing (docs/moves.md, ``benchmarks/refresh.py``)."""
-    return [GibbsIndicators(refresh=GIBBS_REFRESH) if isinstance(m, GibbsIndicators) else m
+    return [GibbsIndicators(refresh=refresh) if isinstance(m, GibbsIndicators) else m
             for m in structure_moves(model)]
 
 
