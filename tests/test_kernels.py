@@ -209,6 +209,24 @@ def test_rigid_fit_kernel_is_its_oracle(case):
     assert np.abs(a.theta - state.theta).max() > 1e-3  # the fit moved the sticks
 
 
+def test_mask_pattern_kernel_is_its_oracle():
+    from bnptree.core.mask_patterns import mask_patterns, mask_patterns_numpy
+
+    rng = np.random.default_rng(4)
+    rows = (rng.random((5, 9)) > 0.4).astype(float)
+    M = rows[rng.integers(0, 5, 40)]  # 40 markers sharing at most 5 mask rows
+    for members in (np.arange(40), rng.permutation(40)[:17], np.array([3]),
+                    np.zeros(0, dtype=np.int64)):
+        group, first = mask_patterns(M, members)
+        g2, f2 = mask_patterns_numpy(M, members)
+        np.testing.assert_array_equal(group, g2)
+        np.testing.assert_array_equal(first, f2)
+        if members.size:  # groups in order of first appearance, each its members' mask
+            assert first[0] == members[0] and group[0] == 0
+            np.testing.assert_array_equal(M[first[group]], M[members])
+            assert len({tuple(r) for r in M[first]}) == first.size
+
+
 # -- the engine's kernels ----------------------------------------------------------------
 @pytest.mark.parametrize("seed", range(3))
 def test_allocation_kernel_is_its_oracle(seed):

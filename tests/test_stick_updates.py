@@ -162,12 +162,15 @@ def test_T_draw_and_density_from_the_canonical_form(setup):
 
 
 def test_low_rank_T_draw_matches_the_dense_form(setup):
-    # with fewer markers than frames the scan draws T_k through the Woodbury identity: the
-    # same density as the dense form, and draws with its mean and covariance
+    # with fewer groups of markers (sharing a mask row) than frames the scan draws T_k
+    # through the Woodbury identity: the same density as the dense form, and draws with its
+    # mean and covariance
     model, state, data, rng = setup
     for k in range(1, 6):
         h, D, W = S.T_marginal_factors(model, state, data, k)
         assert W.shape[1] < W.shape[0]
+        if not data.has_missing:  # one group of markers: W has a column per coordinate
+            assert W.shape[1] == 2
         Lam = np.diag(D) - W @ W.T
         v, lq = S.mvn_draw_logpdf_lowrank(h, D, W, rng)
         assert lq == pytest.approx(S.mvn_draw_logpdf(h, Lam, rng, value=v)[1], abs=1e-8)

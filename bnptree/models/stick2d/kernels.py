@@ -21,6 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ...core.mask_patterns import mask_patterns
 from ...core.mvn_kernels import mvn_draw, mvn_draw_lowrank
 from ...core.special import LOG_2PI, gamma_logpdf1, log_i0_1, normal_logpdf1, vonmises_logpdf1
 from ...core.vonmises import vonmises_draw, wrap
@@ -233,7 +234,8 @@ def _theta_terms(X, M, parents, theta, T, s_x, s_yh, s_T, y, k, members, kids, a
 
 @njit(cache=True)
 def _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, kids):
-    """``(h, D, W)`` of T_k's y-marginal Gaussian, precision ``diag(D) - W W^T``
+    """``(h, D, W)`` of T_k's y-marginal Gaussian, precision ``diag(D) - W W^T``, W with
+    two columns per group of members that share a mask row
     (:func:`.scan.T_marginal_factors`)."""
     F = theta.shape[1]
     n2 = 2 * F
@@ -244,7 +246,6 @@ def _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, ki
     n = members.size
     D = np.empty(n2)
     h = np.empty(n2)
-    W = np.zeros((n2, 2 * n))
     cos = np.empty(F)
     sin = np.empty(F)
     for f in range(F):
@@ -256,11 +257,16 @@ def _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, ki
             h[2 * f + 1] += sT * (T[kids[j], f, 1] - L_k * sin[f])
         D[2 * f] = s_rho + nk * sT
         D[2 * f + 1] = s_rho + nk * sT
+    group, first = mask_patterns(M, members)
+    q0 = np.zeros(first.size)
+    q1 = np.zeros(first.size)
     half = 0.5 * L_k
     for a in range(n):
         i = members[a]
-        c0 = sx * math.sqrt(1.0 / (s_yh[k] + sx * Fi[i]))  # s_x sqrt(C_n0)
-        c1 = sx * math.sqrt(1.0 / (s_yv[k] + sx * Fi[i]))
+        c0 = sx * sx / (s_yh[k] + sx * Fi[i])  # s_x^2 C_n0
+        c1 = sx * sx / (s_yv[k] + sx * Fi[i])
+        q0[group[a]] += c0
+        q1[group[a]] += c1
         u0 = 0.0
         u1 = 0.0
         for f in range(F):
@@ -275,14 +281,22 @@ def _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, ki
             u1 += -sin[f] * r1 + cos[f] * r2
             h[2 * f] += sx * r1
             h[2 * f + 1] += sx * r2
-            # columns (n, 0) and (n, 1): R_f[:, 0] = (cos, sin), R_f[:, 1] = (-sin, cos)
-            W[2 * f, 2 * a] = c0 * m * cos[f]
-            W[2 * f + 1, 2 * a] = c0 * m * sin[f]
-            W[2 * f, 2 * a + 1] = -c1 * m * sin[f]
-            W[2 * f + 1, 2 * a + 1] = c1 * m * cos[f]
         g0, g1 = c0 * u0, c1 * u1
-        for row in range(n2):
-            h[row] -= W[row, 2 * a] * g0 + W[row, 2 * a + 1] * g1
+        for f in range(F):
+            m = M[i, f]
+            if m != 0.0:
+                h[2 * f] -= m * (cos[f] * g0 - sin[f] * g1)
+                h[2 * f + 1] -= m * (sin[f] * g0 + cos[f] * g1)
+    # columns (p, 0) and (p, 1): R_f[:, 0] = (cos, sin), R_f[:, 1] = (-sin, cos)
+    W = np.zeros((n2, 2 * first.size))
+    for p in range(first.size):
+        w0, w1 = math.sqrt(q0[p]), math.sqrt(q1[p])
+        for f in range(F):
+            m = M[first[p], f]
+            W[2 * f, 2 * p] = w0 * m * cos[f]
+            W[2 * f + 1, 2 * p] = w0 * m * sin[f]
+            W[2 * f, 2 * p + 1] = -w1 * m * sin[f]
+            W[2 * f + 1, 2 * p + 1] = w1 * m * cos[f]
     return h, D, W
 
 
@@ -326,7 +340,7 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
         # T given theta, y integrated out
         hT, D, W = _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, node,
                               members, kids)
-        if n < F:  # rank 2n below 2F: Woodbury
+        if W.shape[1] < W.shape[0]:  # rank below 2F: Woodbury
             Tk, lq = mvn_draw_lowrank(hT, D, W, rng, has_target, t_T[node].ravel())
         else:
             Lam = -np.dot(W, W.T.copy())

@@ -10,6 +10,7 @@ import numpy as np
 
 from ...core import backend
 from ...core.distributions import gamma_logpdf, normal_logpdf, vonmises_logpdf, vonmises_sample
+from ...core.mask_patterns import mask_patterns_numpy
 from .conditionals import s_T_conditional, s_yh_laplace, s_yh_terms
 from .hyper import rates
 from .kernels import scan_nodes
@@ -73,8 +74,12 @@ def T_marginal_factors_rotated(state, X, M, Fi, k: int, R, R_half, end_rho, RL_k
     ``R_f [l/2, 0..]`` of its markers (F, D), its parent's end (F, D), ``R_f L_k`` (F, D) and
     the local positions' precisions ``prec_y`` (D,): D holds the parent, children and data
     terms of each frame, and marker n's coordinate d contributes the column
-    ``W[(f, a), (n, d)] = s_x sqrt(C_nd) m_nf R_f[a, d]``, ``C_nd = 1 / (p_d + s_x F_n)``:
-    rank D n, so with fewer markers than frames the Woodbury identity solves in O(F n^2)."""
+    ``s_x sqrt(C_nd) m_nf R_f[a, d]`` at row (f, a), ``C_nd = 1 / (p_d + s_x F_n)``. Markers
+    with the same mask row m_n have proportional columns, so W holds one column per group of
+    them (:func:`~bnptree.core.mask_patterns.mask_patterns_numpy`) and coordinate,
+    ``sqrt(sum_n s_x^2 C_nd) m_pf R_f[a, d]``: the same W W^T at rank D times the number of
+    groups (D with every marker observed in every frame), so the Woodbury identity solves in
+    O(F groups^2)."""
     p = state.parents
     F, Dm = R.shape[0], R.shape[1]
     s_rho = state.s_T[p[k]]
@@ -85,7 +90,7 @@ def T_marginal_factors_rotated(state, X, M, Fi, k: int, R, R_half, end_rho, RL_k
         D += kids.size * state.s_T[k]
         h += state.s_T[k] * (state.T[kids] - RL_k).sum(axis=0).ravel()
     members = np.flatnonzero(state.indicators == k)
-    W = np.zeros((Dm * F, Dm * members.size))
+    W = np.zeros((Dm * F, 0))
     if members.size:
         sx = state.s_x[k]
         m = M[members]  # (n, F)
@@ -93,10 +98,14 @@ def T_marginal_factors_rotated(state, X, M, Fi, k: int, R, R_half, end_rho, RL_k
         C = 1.0 / (prec_y[None, :] + sx * Fi[members][:, None])  # (n, D)
         r = (X[members] - R_half) * m[..., None]
         u = np.einsum("fad,nfa->nd", R, r)  # Q_n^T r_n
-        # W[(f, a), (n, d)] = s_x sqrt(C_nd) m_nf R_f[a, d]
-        W = (sx * np.sqrt(C)[None, None, :, :] * m.T[:, None, :, None]
-             * R[:, :, None, :]).reshape(Dm * F, Dm * members.size)
-        h += sx * r.sum(axis=0).ravel() - W @ (sx * np.sqrt(C) * u).ravel()
+        h += (sx * r.sum(axis=0)
+              - np.einsum("nf,fad,nd->fa", m, R, sx * sx * C * u)).ravel()
+        group, first = mask_patterns_numpy(M, members)
+        q = np.zeros((first.size, Dm))
+        np.add.at(q, group, sx * sx * C)
+        # W[(f, a), (p, d)] = sqrt(q_pd) m_pf R_f[a, d]
+        W = (np.sqrt(q)[None, None, :, :] * M[first].T[:, None, :, None]
+             * R[:, :, None, :]).reshape(Dm * F, Dm * first.size)
     return h, D, W
 
 
@@ -252,7 +261,7 @@ def _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target):
         # T given theta (y integrated out)
         hT, D, W = T_marginal_factors(model, state, data, node)
         value = None if target is None else target.T[node]
-        if members.size < F:  # rank 2n below 2F: Woodbury
+        if W.shape[1] < W.shape[0]:  # rank below 2F: Woodbury
             Tk, lq = mvn_draw_logpdf_lowrank(hT, D, W, rng, value)
         else:
             Tk, lq = mvn_draw_logpdf(hT, np.diag(D) - W @ W.T, rng, value)

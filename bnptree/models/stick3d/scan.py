@@ -155,7 +155,7 @@ def _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target) -> float
         # T given R with y integrated out (the frames coupled through the shared y)
         hT, D, W = T_marginal_factors(model, state, data, node)
         value = None if target is None else target.T[node]
-        if members.size < F:  # rank 3n below 3F: Woodbury
+        if W.shape[1] < W.shape[0]:  # rank below 3F: Woodbury
             T_new, lq = mvn_draw_logpdf_lowrank(hT, D, W, rng, value, n_dims=3)
         else:
             T_new, lq = mvn_draw_logpdf(hT, np.diag(D) - W @ W.T, rng, value, n_dims=3)

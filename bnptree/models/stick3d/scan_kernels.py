@@ -9,6 +9,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ...core.mask_patterns import mask_patterns
 from ...core.mvn_kernels import mvn_draw, mvn_draw_lowrank
 from ...core.special import vonmises_logpdf1
 from ...core.vonmises import vonmises_one
@@ -114,7 +115,8 @@ def _rotation_terms(X, M, parents, R, T, s_x, s_yh, s_T, y, k, members, kids):
 @njit(cache=True)
 def _T_factors(X, M, Fi, parents, R, T, s_x, s_yh, s_yv, s_T, k, members, kids):
     """``(h, D, W)`` of T_k's y-marginal Gaussian over the frames' stacked coordinates (3F,),
-    precision ``diag(D) - W W^T`` (:func:`.conditionals.T_marginal_factors`)."""
+    precision ``diag(D) - W W^T``, W with three columns per group of members that share a
+    mask row (:func:`.conditionals.T_marginal_factors`)."""
     F = R.shape[1]
     rho = parents[k]
     l_k, l_rho = stick_length(s_yh, k), stick_length(s_yh, rho)
@@ -123,7 +125,6 @@ def _T_factors(X, M, Fi, parents, R, T, s_x, s_yh, s_yv, s_T, k, members, kids):
     n = members.size
     D = np.empty(3 * F)
     h = np.empty(3 * F)
-    W = np.zeros((3 * F, 3 * n))
     for f in range(F):
         for a in range(3):
             row = 3 * f + a
@@ -131,14 +132,17 @@ def _T_factors(X, M, Fi, parents, R, T, s_x, s_yh, s_yv, s_T, k, members, kids):
             for c in kids:
                 h[row] += sT * (T[c, f, a] - l_k * R[k, f, a, 0])
             D[row] = s_rho + nk * sT
+    group, first = mask_patterns(M, members)
+    q = np.zeros((first.size, 3))
     prior = (s_yh[k], s_yv[k], s_yv[k])
     half = 0.5 * l_k
     r = np.empty(3)
+    cs = np.empty(3)
     for j in range(n):
         i = members[j]
-        cs = np.empty(3)  # s_x sqrt(C_nd)
-        for d in range(3):
-            cs[d] = sx * math.sqrt(1.0 / (prior[d] + sx * Fi[i]))
+        for d in range(3):  # s_x^2 C_nd
+            cs[d] = sx * sx / (prior[d] + sx * Fi[i])
+            q[group[j], d] += cs[d]
         u = np.zeros(3)
         for f in range(F):
             m = M[i, f]
@@ -151,11 +155,23 @@ def _T_factors(X, M, Fi, parents, R, T, s_x, s_yh, s_yv, s_T, k, members, kids):
             for d in range(3):
                 for a in range(3):
                     u[d] += R[k, f, a, d] * r[a]
-                    W[3 * f + a, 3 * j + d] = cs[d] * m * R[k, f, a, d]
+        for f in range(F):
+            m = M[i, f]
+            if m == 0.0:
+                continue
+            for a in range(3):
+                s = 0.0
+                for d in range(3):
+                    s += R[k, f, a, d] * cs[d] * u[d]
+                h[3 * f + a] -= m * s
+    W = np.zeros((3 * F, 3 * first.size))
+    for p in range(first.size):
         for d in range(3):
-            g = cs[d] * u[d]
-            for row in range(3 * F):
-                h[row] -= W[row, 3 * j + d] * g
+            w = math.sqrt(q[p, d])
+            for f in range(F):
+                m = M[first[p], f]
+                for a in range(3):
+                    W[3 * f + a, 3 * p + d] = w * m * R[k, f, a, d]
     return h, D, W
 
 
@@ -207,7 +223,7 @@ def scan_nodes(X, M, Fi, parents, indicators, R, T, s_x, s_yh, s_yv, s_T, y, nod
         # T given R, y integrated out (the frames coupled through the shared y)
         hT, D, W = _T_factors(X, M, Fi, parents, R, T, s_x, s_yh, s_yv, s_T, node, members,
                               kids)
-        if n < F:  # rank 3n below 3F: Woodbury
+        if W.shape[1] < W.shape[0]:  # rank below 3F: Woodbury
             Tk, lq = mvn_draw_lowrank(hT, D, W, rng, has_target, t_T[node].ravel())
         else:
             Lam = -np.dot(W, W.T.copy())
