@@ -147,15 +147,28 @@ def _prior_terms(theta, k, f, rho, kids, n_kids, kappa_rho, kappa_nd):
 
 
 @njit(cache=True)
-def _residual_sums(X, M, i, k, theta, T, y1, y2):
+def trig(theta):
+    """``(cos theta, sin theta)`` elementwise (the sticks' rotations, computed once for the
+    loops over markers and frames that use them)."""
+    flat = np.ascontiguousarray(theta).reshape(-1)
+    c = np.empty(flat.size)
+    s = np.empty(flat.size)
+    for j in range(flat.size):
+        c[j] = math.cos(flat[j])
+        s[j] = math.sin(flat[j])
+    return c.reshape(theta.shape), s.reshape(theta.shape)
+
+
+@njit(cache=True)
+def _residual_sums(X, M, i, cos, sin, T, k, y1, y2):
     """``(sum_f m_if |x_if - R(theta_kf) y - T_kf|^2, sum_f m_if)`` for marker i at node k
-    with local position y = (y1, y2)."""
+    with local position y = (y1, y2); ``cos``, ``sin`` (F,) of theta_k."""
     sq = 0.0
     w = 0.0
     for f in range(M.shape[1]):
         m = M[i, f]
         if m != 0.0:
-            c, s = math.cos(theta[k, f]), math.sin(theta[k, f])
+            c, s = cos[f], sin[f]
             r1 = X[i, f, 0] - (c * y1 - s * y2) - T[k, f, 0]
             r2 = X[i, f, 1] - (s * y1 + c * y2) - T[k, f, 1]
             sq += m * (r1 * r1 + r2 * r2)
@@ -164,10 +177,11 @@ def _residual_sums(X, M, i, k, theta, T, y1, y2):
 
 
 @njit(cache=True)
-def _y_conditional(X, M, Fi, theta, T, s_x, s_yh, s_yv, k, members, mean, sd):
-    """Mean and sd (n, 2) of y_i | x_i, phi_k for the markers ``members`` of node k."""
+def _y_conditional(X, M, Fi, cos, sin, T, s_x, s_yh, s_yv, k, members, mean, sd):
+    """Mean and sd (n, 2) of y_i | x_i, phi_k for the markers ``members`` of node k;
+    ``cos``, ``sin`` (F,) of theta_k."""
     sx, py, pv = s_x[k], s_yh[k], s_yv[k]
-    F = theta.shape[1]
+    F = cos.size
     prior1 = 3.0 / math.sqrt(py)
     for n in range(members.size):
         i = members[n]
@@ -175,7 +189,7 @@ def _y_conditional(X, M, Fi, theta, T, s_x, s_yh, s_yv, k, members, mean, sd):
         w2 = 0.0
         for f in range(F):
             if M[i, f] != 0.0:
-                c, s = math.cos(theta[k, f]), math.sin(theta[k, f])
+                c, s = cos[f], sin[f]
                 d1, d2 = X[i, f, 0] - T[k, f, 0], X[i, f, 1] - T[k, f, 1]
                 w1 += M[i, f] * (c * d1 + s * d2)
                 w2 += M[i, f] * (-s * d1 + c * d2)
@@ -319,7 +333,8 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
         ym = np.empty((n, 2))
         ysd = np.empty((n, 2))
         if n:
-            _y_conditional(X, M, Fi, theta, T, s_x, s_yh, s_yv, node, members, ym, ysd)
+            ck, sk = trig(theta[node])
+            _y_conditional(X, M, Fi, ck, sk, T, s_x, s_yh, s_yv, node, members, ym, ysd)
             for j in range(n):
                 y[members[j], 0] = ym[j, 0]
                 y[members[j], 1] = ym[j, 1]
@@ -352,7 +367,8 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
             T[node, f, 0] = Tk[2 * f]
             T[node, f, 1] = Tk[2 * f + 1]
         # precisions: Gamma proposals with the expected statistics under y | x, phi
-        _y_conditional(X, M, Fi, theta, T, s_x, s_yh, s_yv, node, members, ym, ysd)
+        ck, sk = trig(theta[node])
+        _y_conditional(X, M, Fi, ck, sk, T, s_x, s_yh, s_yv, node, members, ym, ysd)
         ss_x = 0.0
         n_obs = 0.0
         ss_v = 0.0
@@ -360,7 +376,7 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
         syy = 0.0
         for j in range(n):
             i = members[j]
-            sq, w = _residual_sums(X, M, i, node, theta, T, ym[j, 0], ym[j, 1])
+            sq, w = _residual_sums(X, M, i, ck, sk, T, node, ym[j, 0], ym[j, 1])
             ss_x += sq + w * (ysd[j, 0] ** 2 + ysd[j, 1] ** 2)
             n_obs += Fi[i]
             ss_v += ym[j, 1] ** 2 + ysd[j, 1] ** 2
@@ -428,7 +444,8 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
         kids = np.flatnonzero(parents == node)
         y0 = np.empty((n, 2))
         sd = np.empty((n, 2))
-        _y_conditional(X, M, Fi, theta, T, s_x, s_yh, s_yv, node, members, y0, sd)
+        ck, sk = trig(theta[node])
+        _y_conditional(X, M, Fi, ck, sk, T, s_x, s_yh, s_yv, node, members, y0, sd)
         # theta's (a, b) are affine in y: their values at y0, at (y2, -y1) and at 0
         for basis in range(3):
             for j in range(n):
@@ -677,12 +694,13 @@ def log_lik_markers(X, M, Fi, indicators, theta, T, s_x, s_yh, s_yv, y):
     """Per marker log p(y_i | phi) + log p(x_i | y_i, phi) (:func:`.likelihood.log_lik_data`)."""
     I, F = M.shape
     out = np.empty(I)
+    cos, sin = trig(theta)
     for i in range(I):
         k = indicators[i]
         half = 3.0 / math.sqrt(s_yh[k])
         ly = (0.5 * (math.log(s_yh[k]) + math.log(s_yv[k])) - LOG_2PI
               - 0.5 * s_yh[k] * (y[i, 0] - half) ** 2 - 0.5 * s_yv[k] * y[i, 1] ** 2)
-        sq = _residual_sums(X, M, i, k, theta, T, y[i, 0], y[i, 1])[0]
+        sq = _residual_sums(X, M, i, cos[k], sin[k], T, k, y[i, 0], y[i, 1])[0]
         out[i] = ly + Fi[i] * (math.log(s_x[k]) - LOG_2PI) - 0.5 * s_x[k] * sq
     return out
 

@@ -25,6 +25,7 @@ from .kernels import (
     children_along_axis,
     children_off_end,
     stick_length,
+    trig,
 )
 
 __all__ = ["T_conditional_nodes", "joint_node_sums", "length_slice", "residual_node_sums",
@@ -86,9 +87,11 @@ def y_conditional_markers(X, M, Fi, indicators, theta, T, s_x, s_yh, s_yv, marke
     mean = np.empty((n, 2))
     sd = np.empty((n, 2))
     one = np.empty(1, dtype=np.int64)
+    cos, sin = trig(theta)
     for j in range(n):
         one[0] = markers[j]
-        _y_conditional(X, M, Fi, theta, T, s_x, s_yh, s_yv, indicators[markers[j]], one,
+        k = indicators[markers[j]]
+        _y_conditional(X, M, Fi, cos[k], sin[k], T, s_x, s_yh, s_yv, k, one,
                        mean[j:j + 1], sd[j:j + 1])
     return mean, sd
 
@@ -97,9 +100,10 @@ def y_conditional_markers(X, M, Fi, indicators, theta, T, s_x, s_yh, s_yv, marke
 def residual_node_sums(X, M, indicators, theta, T, y, n_nodes):
     """``sum_i sum_f m_if |x_if - R_kf y_i - T_kf|^2`` over each node's markers (K+1,)."""
     out = np.zeros(n_nodes)
+    cos, sin = trig(theta)
     for i in range(M.shape[0]):
         k = indicators[i]
-        out[k] += _residual_sums(X, M, i, k, theta, T, y[i, 0], y[i, 1])[0]
+        out[k] += _residual_sums(X, M, i, cos[k], sin[k], T, k, y[i, 0], y[i, 1])[0]
     return out
 
 
