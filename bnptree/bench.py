@@ -101,7 +101,10 @@ def per_move_table(label, model, data, state, repeat, rng):
     def call(move):
         return lambda: move.step(state, model, data, rng)
 
-    print(f"\n{label}: per move (ms per call)")
+    # a structure move's cost depends on the pair or node it draws: means over many calls
+    repeat, budget = 10 * repeat, 3.0
+    print(f"\n{label}: per move (ms per call, the mean of up to {repeat} calls or "
+          f"{budget:.0f} s)")
     print(f"  {'move':34s} {'compiled':>10s} {'numpy':>10s} {'ratio':>8s}")
     for move in kernel.moves:
         name = move.name
@@ -110,10 +113,11 @@ def per_move_table(label, model, data, state, repeat, rng):
                     + (f" s={move.move.n_scans}" if isinstance(move.move, SplitMergeBase)
                        else "") + f" ({move.probability:.0%} of sweeps)")
             move = move.move
-        side_by_side(name, call(move), repeat)
+        side_by_side(name, call(move), repeat, budget)
     side_by_side("every parameter move together", call(bnptree.parameter_kernel(model)),
-                 repeat)
-    fast, slow = side_by_side(f"full sweep (K = {state.n_nodes})", call(kernel), repeat)
+                 repeat, budget)
+    fast, slow = side_by_side(f"full sweep (K = {state.n_nodes})", call(kernel), repeat,
+                              budget)
     print(f"  full default sweeps per second: {1e3 / fast:.0f} compiled, "
           f"{1e3 / slow:.0f} numpy")
     return fast

@@ -228,16 +228,22 @@ def _sq_distance(data, S, k):
     return sq / np.maximum(both.sum(axis=1), 1)
 
 
+def _close(a, b):
+    """``np.isclose(a, b)`` for finite arrays (its default tolerances), without its
+    overhead."""
+    return np.abs(a - b) <= 1e-8 + 1e-5 * np.abs(b)
+
+
 def nearest_anchor(data, S, anchors, rng) -> np.ndarray:
     """For each datum of S, the position in ``anchors`` of the anchor it is nearest to
     (mean squared distance over the frames both observe; ties at random). Depends on the
     data only."""
     if len(anchors) == 2:
         di, dj = _sq_distance(data, S, anchors[0]), _sq_distance(data, S, anchors[1])
-        tie = np.isclose(di, dj)
+        tie = _close(di, dj)
         return np.where(np.where(tie, rng.random(S.size) < 0.5, di < dj), 0, 1)
     d = np.stack([_sq_distance(data, S, k) for k in anchors], 1)
-    near = np.isclose(d, d.min(axis=1, keepdims=True))
+    near = _close(d, d.min(axis=1, keepdims=True))
     # ties broken uniformly: a random key for each tied anchor, the largest wins
     key = np.where(near, rng.random(d.shape), -1.0)
     return np.argmax(key, axis=1)
