@@ -186,6 +186,6 @@ def test_the_hopkins_arm_in_pixels_and_normalised_coordinates(coordinates):
     best = trace.map_state()
     assert purity(best.indicators, data.labels) >= 0.9, coordinates
     # in pixels at most six sticks; the normalised coordinates divide x and y by different
-    # numbers, so a turning group is not rigid in them and takes more sticks (6 or 7 over
-    # seeds 0-5 of examples/units.py, docs/model.md section 8)
+    # numbers, so a turning group is not rigid in them and can take more sticks (4 to 7
+    # over seeds 0-5 of examples/units.py, docs/model.md section 8)
     assert best.n_nodes <= (6 if coordinates == "pixel" else 8), (coordinates, best.n_nodes)
