@@ -183,3 +183,25 @@ class UntemperedGibbs(GibbsIndicators):
 
     def step(self, state, model, data, rng):
         return super().step(state, _UntemperedTable(model), data, rng)
+
+
+class _LatentsKept:
+    """A model whose ``sample_latents`` returns the state as it is."""
+
+    def __init__(self, model):
+        self._model = model
+
+    def __getattr__(self, name):
+        return getattr(self._model, name)
+
+    def sample_latents(self, state, data, markers, rng):
+        return state
+
+
+class SplitMergeKeepingLatents(SplitMerge):
+    """Mutant: after an accepted proposal the moved markers keep the latents the proposal's
+    scans left (local positions at their conditional means, imputed entries unchanged)
+    instead of drawing them from their conditionals."""
+
+    def step(self, state, model, data, rng):
+        return super().step(state, _LatentsKept(model), data, rng)

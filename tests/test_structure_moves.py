@@ -10,6 +10,7 @@ from mutants import (
     PaperWeights,
     RerootKeepingRootChildren,
     ReversalAnchorAtNewChild,
+    SplitMergeKeepingLatents,
     SplitMergeNoChildAssignment,
     SplitMergePairsFromTheState,
 )
@@ -92,6 +93,34 @@ def test_structure_move_leaves_the_joint_invariant(name):
     run = dict(RUN, n_steps=10) if name in SHORT else RUN
     run = dict(run, seed=SEEDS.get(name, run["seed"]))
     check(shared_geweke_test(model, move, n_markers=n, n_frames=2, **run))
+
+
+# gaps: three markers miss a frame each, so a node's markers fall into up to four mask
+# patterns and the scans' translation draws group them by pattern (docs/model.md section 6),
+# through the Woodbury form or the dense one; the data step keeps the latents, so the local
+# positions (and imputed entries) the move draws after an acceptance are what is tested
+GAPS = np.ones((5, 3), dtype=bool)
+GAPS[0, 1] = GAPS[3, 2] = GAPS[4, 0] = False
+
+
+def _with_gaps(missing, move):
+    model = StickFigureModel.paper(growth_prior=(2.0, 2.0), missing=missing)
+    return shared_geweke_test(model, move, n_markers=5, n_frames=3, mask=GAPS,
+                              redraw_latents=False, **RUN)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("missing", ["marginalize", "impute"])
+def test_split_merge_with_gaps_leaves_the_joint_invariant(missing):
+    check(_with_gaps(missing, moves.SplitMerge()))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("missing", ["marginalize", "impute"])
+def test_split_merge_that_keeps_the_old_latents_fails(missing):
+    res = _with_gaps(missing, SplitMergeKeepingLatents())
+    assert not res.passed(4.0), res.summary()
+    assert res.worst(1)[0][0].startswith("y"), res.summary()
 
 
 @pytest.mark.slow
