@@ -1,8 +1,9 @@
-"""Planted mutants: each overrides one method of a correct move with a known error, so the
-statistical tests can show that they catch it (docs/diagnostics.md)."""
+"""Planted mutants: each overrides one method of a correct move (or model) with a known
+error, so the statistical tests can show that they catch it (docs/diagnostics.md)."""
 
 import numpy as np
 
+from bnptree import StickFigureModel
 from bnptree.engine.move import Move, MoveInfo
 from bnptree.engine.moves import (
     ChainReversal,
@@ -185,23 +186,11 @@ class UntemperedGibbs(GibbsIndicators):
         return super().step(state, _UntemperedTable(model), data, rng)
 
 
-class _LatentsKept:
-    """A model whose ``sample_latents`` returns the state as it is."""
 
-    def __init__(self, model):
-        self._model = model
-
-    def __getattr__(self, name):
-        return getattr(self._model, name)
+class KeepingLatents(StickFigureModel):
+    """Mutant model: ``sample_latents`` returns the state as it is, so that after an accepted
+    split-merge the moved markers keep the latents the proposal's scans left (local
+    positions at their conditional means, imputed entries unchanged)."""
 
     def sample_latents(self, state, data, markers, rng):
         return state
-
-
-class SplitMergeKeepingLatents(SplitMerge):
-    """Mutant: after an accepted proposal the moved markers keep the latents the proposal's
-    scans left (local positions at their conditional means, imputed entries unchanged)
-    instead of drawing them from their conditionals."""
-
-    def step(self, state, model, data, rng):
-        return super().step(state, _LatentsKept(model), data, rng)

@@ -6,11 +6,11 @@ import pytest
 from forward_cache import shared_geweke_test
 from mutants import (
     HalfTurnAlwaysAccepted,
+    KeepingLatents,
     NeighbourNoChildAssignment,
     PaperWeights,
     RerootKeepingRootChildren,
     ReversalAnchorAtNewChild,
-    SplitMergeKeepingLatents,
     SplitMergeNoChildAssignment,
     SplitMergePairsFromTheState,
 )
@@ -103,22 +103,22 @@ GAPS = np.ones((5, 3), dtype=bool)
 GAPS[0, 1] = GAPS[3, 2] = GAPS[4, 0] = False
 
 
-def _with_gaps(missing, move):
-    model = StickFigureModel.paper(growth_prior=(2.0, 2.0), missing=missing)
-    return shared_geweke_test(model, move, n_markers=5, n_frames=3, mask=GAPS,
+def _with_gaps(missing, model_class=StickFigureModel):
+    model = model_class.paper(growth_prior=(2.0, 2.0), missing=missing)
+    return shared_geweke_test(model, moves.SplitMerge(), n_markers=5, n_frames=3, mask=GAPS,
                               redraw_latents=False, **RUN)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("missing", ["marginalize", "impute"])
 def test_split_merge_with_gaps_leaves_the_joint_invariant(missing):
-    check(_with_gaps(missing, moves.SplitMerge()))
+    check(_with_gaps(missing))
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("missing", ["marginalize", "impute"])
 def test_split_merge_that_keeps_the_old_latents_fails(missing):
-    res = _with_gaps(missing, SplitMergeKeepingLatents())
+    res = _with_gaps(missing, KeepingLatents)
     assert not res.passed(4.0), res.summary()
     assert res.worst(1)[0][0].startswith("y"), res.summary()
 
