@@ -247,10 +247,11 @@ def _theta_terms(X, M, parents, theta, T, s_x, s_yh, s_T, y, k, members, kids, a
 
 
 @njit(cache=True)
-def _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, kids):
+def _T_factors(X, M, Fi, parents, theta, cos, sin, T, s_x, s_yh, s_yv, s_T, k, members,
+               kids):
     """``(h, D, W)`` of T_k's y-marginal Gaussian, precision ``diag(D) - W W^T``, W with
     two columns per group of members that share a mask row
-    (:func:`.scan.T_marginal_factors`)."""
+    (:func:`.scan.T_marginal_factors`); ``cos``, ``sin`` (F,) of theta_k."""
     F = theta.shape[1]
     n2 = 2 * F
     rho = parents[k]
@@ -260,10 +261,7 @@ def _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, k, members, ki
     n = members.size
     D = np.empty(n2)
     h = np.empty(n2)
-    cos = np.empty(F)
-    sin = np.empty(F)
     for f in range(F):
-        cos[f], sin[f] = math.cos(theta[k, f]), math.sin(theta[k, f])
         h[2 * f] = s_rho * (L_rho * math.cos(theta[rho, f]) + T[rho, f, 0])
         h[2 * f + 1] = s_rho * (L_rho * math.sin(theta[rho, f]) + T[rho, f, 1])
         for j in range(nk):
@@ -353,8 +351,9 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
                 logq += vonmises_logpdf1(th, mu, kap)
                 theta[node, f] = th
         # T given theta, y integrated out
-        hT, D, W = _T_factors(X, M, Fi, parents, theta, T, s_x, s_yh, s_yv, s_T, node,
-                              members, kids)
+        ck, sk = trig(theta[node])
+        hT, D, W = _T_factors(X, M, Fi, parents, theta, ck, sk, T, s_x, s_yh, s_yv, s_T,
+                              node, members, kids)
         if W.shape[1] < W.shape[0]:  # rank below 2F: Woodbury
             Tk, lq = mvn_draw_lowrank(hT, D, W, rng, has_target, t_T[node].ravel())
         else:
@@ -367,7 +366,6 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
             T[node, f, 0] = Tk[2 * f]
             T[node, f, 1] = Tk[2 * f + 1]
         # precisions: Gamma proposals with the expected statistics under y | x, phi
-        ck, sk = trig(theta[node])
         _y_conditional(X, M, Fi, ck, sk, T, s_x, s_yh, s_yv, node, members, ym, ysd)
         ss_x = 0.0
         n_obs = 0.0
