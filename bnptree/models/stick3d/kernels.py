@@ -55,24 +55,29 @@ def _cos(P, Q):
 
 
 @njit(cache=True)
-def _g(R, parents, k, f, kappa_rho, kappa_nd):
-    """g(R_kf) (docs/model.md section 10) with the rotations in R."""
+def _g(R, parents, k, f, kappa_rho, kappa_nd, series, lo, hi, coef):
+    """g(R_kf) (docs/model.md section 10) with the rotations in R, the pair normaliser as
+    in :func:`_log_c_pair`."""
     K1, F = R.shape[0], R.shape[1]
     g = 0.0
     if f < F - 1:
-        g -= mf_log_normaliser_pair(kappa_nd, kappa_rho, _cos(R[k, f], R[parents[k], f + 1]))
+        g -= _log_c_pair(kappa_nd, kappa_rho, _cos(R[k, f], R[parents[k], f + 1]), series,
+                         lo, hi, coef)
     if f > 0:
         for c in range(1, K1):
             if parents[c] == k:
-                g -= mf_log_normaliser_pair(kappa_nd, kappa_rho, _cos(R[c, f - 1], R[k, f]))
+                g -= _log_c_pair(kappa_nd, kappa_rho, _cos(R[c, f - 1], R[k, f]), series, lo,
+                                 hi, coef)
     return g
 
 
 @njit(cache=True)
-def rotation_update(R, A0, parents, depth, kappa_rho, kappa_nd, rng):
+def rotation_update(R, A0, parents, depth, kappa_rho, kappa_nd, rng, series, lo, hi, coef):
     """The rotation update in place on R (K+1, F, 3, 3): for each block (depth parity 1
     then 0, frame parity 0 then 1), every site's proposal from MF(prior terms + A0) in
-    row-major order, then one uniform per site; returns (proposed, accepted)."""
+    row-major order, then one uniform per site; returns (proposed, accepted). g's pair
+    normalisers as in :func:`_log_c_pair` (the table of
+    :func:`~bnptree.core.matrix_fisher.pair_table`, as the log joint evaluates them)."""
     K1, F = R.shape[0], R.shape[1]
     n_prop = 0
     n_acc = 0
@@ -101,7 +106,8 @@ def rotation_update(R, A0, parents, depth, kappa_rho, kappa_nd, rng):
             j = 0
             for k in rows:
                 for f in cols:
-                    g_old[j] = _g(R, parents, k, f, kappa_rho, kappa_nd)
+                    g_old[j] = _g(R, parents, k, f, kappa_rho, kappa_nd, series, lo, hi,
+                                       coef)
                     j += 1
             old = np.empty((n, 3, 3))
             j = 0
@@ -114,7 +120,8 @@ def rotation_update(R, A0, parents, depth, kappa_rho, kappa_nd, rng):
             j = 0
             for k in rows:
                 for f in cols:
-                    g_new[j] = _g(R, parents, k, f, kappa_rho, kappa_nd)
+                    g_new[j] = _g(R, parents, k, f, kappa_rho, kappa_nd, series, lo, hi,
+                                       coef)
                     j += 1
             j = 0
             for k in rows:
