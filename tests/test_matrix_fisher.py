@@ -70,6 +70,38 @@ def test_proper_svd_and_general_parameter():
         assert mf.mf_log_normaliser(F) == pytest.approx(reference_log_c(*s), rel=1e-11)
 
 
+SVD_CASES = [np.zeros((3, 3)), np.eye(3), -np.eye(3), np.diag([1.0, 1.0, 0.0]),
+             np.diag([5.0, 0.0, 0.0]), np.outer([1.0, 2.0, 3.0], [3.0, 1.0, 0.5]),
+             np.diag([3.0, 3.0, 3.0]), np.diag([1e6, 1e6, -1e6]), np.diag([2.0, -1.0, 1e-12])]
+
+
+def test_proper_svd_kernel_matches_lapack():
+    """The Jacobi SVD against its LAPACK oracle: the same singular values (with det F's
+    sign on the last), rotations U and V that reproduce F, on random parameters over twelve
+    orders of magnitude and on rank-deficient and repeated-value ones."""
+    rng = np.random.default_rng(21)
+    cases = [rng.normal(size=(3, 3)) * 10 ** rng.uniform(-3, 9) for _ in range(500)]
+    for F in cases + SVD_CASES:
+        U, s, V = mf.proper_svd(F)
+        _, s_ref, _ = mf.proper_svd_numpy(F)
+        scale = max(np.abs(F).max(), 1e-300)
+        np.testing.assert_allclose(s, s_ref, rtol=0, atol=1e-14 * scale)
+        np.testing.assert_allclose(U @ np.diag(s) @ V.T, F, rtol=0, atol=1e-14 * scale)
+        for Q in (U, V):
+            np.testing.assert_allclose(Q.T @ Q, np.eye(3), atol=1e-14)
+            assert np.linalg.det(Q) == pytest.approx(1.0, abs=1e-14)
+        assert s[0] >= s[1] >= abs(s[2]) - 1e-14 * scale
+
+
+@pytest.mark.parametrize("lam", [(0, 0, 0, 0), (0, 1, 2, 3), (0, 0, 5, 5), (0, 1e-9, 1e3, 1e6),
+                                 (0, 2e6, 2e6, 4e6)])
+def test_envelope_b_is_the_root(lam):
+    lam = np.asarray(lam, dtype=float)
+    b = mf._envelope_b(lam)
+    assert 1.0 <= b <= 4.0
+    assert np.sum(1.0 / (b + 2.0 * lam)) == pytest.approx(1.0, rel=1e-13)
+
+
 def test_logpdf_normalises():
     F = np.array([[1.0, 0.5, 0.0], [-0.3, 2.0, 0.2], [0.1, 0.0, 0.7]])
     R = haar(400_000, 2)

@@ -28,7 +28,7 @@ __all__ = ["bingham_coefficients", "matrix_fisher_logpdf", "matrix_fisher_sample
            "mf_draw_logpdf", "mf_draw_pair", "mf_draw_scaled", "mf_log_normaliser",
            "mf_log_normaliser_many", "mf_log_normaliser_pair", "mf_log_normaliser_pairs",
            "mf_log_normaliser_s", "pair_log_normaliser", "pair_series1", "pair_table",
-           "proper_svd", "quaternion_to_rotation", "rotation_angle"]
+           "proper_svd", "proper_svd_numpy", "quaternion_to_rotation", "rotation_angle"]
 
 # 8-point Gauss-Legendre nodes and weights on [-1, 1]
 _GL_X = np.array([-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
@@ -105,21 +105,156 @@ def mf_log_normaliser_s(s1, s2, s3):
 
 
 @njit(cache=True)
+def _sign_canonical(v):
+    """v or -v, whichever has its largest-magnitude entry positive."""
+    j = 0
+    if abs(v[1]) > abs(v[j]):
+        j = 1
+    if abs(v[2]) > abs(v[j]):
+        j = 2
+    return -v if v[j] < 0.0 else v
+
+
+@njit(cache=True)
+def _unit_normal(u):
+    """The unit vector orthogonal to the unit vector u nearest to the coordinate axis least
+    aligned with u."""
+    j = 0
+    if abs(u[1]) < abs(u[j]):
+        j = 1
+    if abs(u[2]) < abs(u[j]):
+        j = 2
+    e = np.zeros(3)
+    e[j] = 1.0
+    v = e - u[j] * u
+    return v / math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
+
+
+@njit(cache=True)
+def _cross(a, b):
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
+@njit(cache=True)
+def _jacobi_columns(F):
+    """One-sided Jacobi (Hestenes): ``(V, norms)`` with the columns of ``F V`` orthogonal
+    (V orthogonal) and ``norms`` their lengths."""
+    A = np.empty((3, 3))
+    V = np.zeros((3, 3))
+    for i in range(3):
+        V[i, i] = 1.0
+        for j in range(3):
+            A[i, j] = F[i, j]
+    for _ in range(60):
+        rotated = False
+        for p, q in ((0, 1), (0, 2), (1, 2)):
+            alpha = A[0, p] ** 2 + A[1, p] ** 2 + A[2, p] ** 2
+            beta = A[0, q] ** 2 + A[1, q] ** 2 + A[2, q] ** 2
+            gamma = A[0, p] * A[0, q] + A[1, p] * A[1, q] + A[2, p] * A[2, q]
+            if abs(gamma) <= 1e-15 * math.sqrt(alpha * beta):
+                continue
+            rotated = True
+            zeta = (beta - alpha) / (2.0 * gamma)
+            t = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+            c = 1.0 / math.sqrt(1.0 + t * t)
+            sn = c * t
+            for i in range(3):
+                ap, aq = A[i, p], A[i, q]
+                A[i, p], A[i, q] = c * ap - sn * aq, sn * ap + c * aq
+                vp, vq = V[i, p], V[i, q]
+                V[i, p], V[i, q] = c * vp - sn * vq, sn * vp + c * vq
+        if not rotated:
+            break
+    norms = np.empty(3)
+    for j in range(3):
+        norms[j] = math.sqrt(A[0, j] ** 2 + A[1, j] ** 2 + A[2, j] ** 2)
+    return V, norms
+
+
+# singular values closer than this (relative to the largest) are taken as equal
+_SVD_TIE = 1e-12
+
+
+@njit(cache=True)
 def proper_svd(F):
     """``(U, s, V)`` with ``F = U diag(s) V^T``, U and V rotations (det +1), ``s[0] >= s[1]
-    >= |s[2]|`` and the sign of det F on ``s[2]``."""
-    U, s, Vt = np.linalg.svd(F)
+    >= |s[2]|`` and the sign of det F on ``s[2]``.
+
+    The right singular vectors come from one-sided Jacobi (each singular value to full
+    relative accuracy; a LAPACK call costs several times more at this size), sorted by
+    singular value and made canonical: each distinct one's sign fixed (largest entry
+    positive), and within a plane of equal values (to ``_SVD_TIE``) the vector nearest a
+    coordinate axis, or V = I when all three are equal. Then ``u0 = F v0 / |F v0|``, u1
+    from F v1 orthogonalised against it, ``u2 = u0 x u1`` and ``s_j = u_j . F v_j`` (s2
+    carrying det F's sign). So the decomposition does not depend on rounding in F where
+    singular values repeat, as they do for the pair parameters ``k1 P + k2 Q``
+    (:func:`proper_svd_numpy` is the oracle)."""
+    W, norms = _jacobi_columns(F)
+    j0, j1, j2 = 0, 1, 2  # the columns in order of decreasing norm (stable)
+    if norms[1] > norms[0]:
+        j0, j1 = 1, 0
+    if norms[2] > max(norms[0], norms[1]):
+        j0, j1, j2 = 2, j0, j1
+    elif norms[2] > min(norms[0], norms[1]):
+        j1, j2 = 2, j1
+    n0, n1, n2 = norms[j0], norms[j1], norms[j2]
+    v0 = np.array([W[0, j0], W[1, j0], W[2, j0]])
+    v1 = np.array([W[0, j1], W[1, j1], W[2, j1]])
+    tie = _SVD_TIE * n0
+    V = np.zeros((3, 3))
+    if n0 == 0.0 or n0 - n2 <= tie:  # F = 0, or F / s0 a rotation (times +-1)
+        for i in range(3):
+            V[i, i] = 1.0
+    else:
+        if n0 - n1 <= tie:  # v0, v1 span a plane of equal values: fixed by its normal
+            v2 = _sign_canonical(_cross(v0, v1))
+            v0 = _unit_normal(v2)
+            v1 = _cross(v2, v0)
+        elif n1 - n2 <= tie:  # v1, v2 span one: fixed by v0
+            v0 = _sign_canonical(v0)
+            v1 = _unit_normal(v0)
+        else:
+            v0 = _sign_canonical(v0)
+            v1 = _sign_canonical(v1)
+        v2 = _cross(v0, v1)
+        V[:, 0], V[:, 1], V[:, 2] = v0, v1, v2
+    U = np.empty((3, 3))
+    s = np.zeros(3)
+    if n0 == 0.0:
+        for i in range(3):
+            U[i, i] = 1.0
+            for j in range(3):
+                if j != i:
+                    U[i, j] = 0.0
+        return U, s, V
+    C = _mul(F, V, False, False)  # columns F v_j
+    c0 = C[:, 0].copy()
+    u0 = c0 / math.sqrt(c0[0] ** 2 + c0[1] ** 2 + c0[2] ** 2)
+    c1 = C[:, 1].copy()
+    c1 = c1 - (u0[0] * c1[0] + u0[1] * c1[1] + u0[2] * c1[2]) * u0
+    r1 = math.sqrt(c1[0] ** 2 + c1[1] ** 2 + c1[2] ** 2)
+    u1 = c1 / r1 if r1 > 1e-300 else _unit_normal(u0)
+    u2 = _cross(u0, u1)
+    U[:, 0], U[:, 1], U[:, 2] = u0, u1, u2
+    for j in range(3):
+        s[j] = U[0, j] * C[0, j] + U[1, j] * C[1, j] + U[2, j] * C[2, j]
+    return U, s, V
+
+
+def proper_svd_numpy(F):
+    """The oracle of :func:`proper_svd`, from LAPACK's SVD."""
+    U, s, Vt = np.linalg.svd(np.asarray(F, dtype=float))
     V = Vt.T.copy()
-    du = np.linalg.det(U)
-    dv = np.linalg.det(V)
+    du, dv = np.linalg.det(U), np.linalg.det(V)
     if du < 0.0:
         U[:, 2] = -U[:, 2]
     if dv < 0.0:
         V[:, 2] = -V[:, 2]
-    out = s.copy()
     if du * dv < 0.0:
-        out[2] = -out[2]
-    return U, out, V
+        s = s.copy()
+        s[2] = -s[2]
+    return U, s, V
 
 
 @njit(cache=True)
@@ -276,21 +411,23 @@ def quaternion_to_rotation(q):
 
 @njit(cache=True)
 def _envelope_b(lam):
-    """The envelope's b in (0, 4]: the root of ``sum_j 1 / (b + 2 lam_j) = 1`` (Kent et al.
-    2013, q = 4), by bisection."""
-    lo, hi = 0.0, 4.0
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        v = 0.0
+    """The envelope's b in [1, 4]: the root of ``h(b) = sum_j 1 / (b + 2 lam_j) - 1`` (Kent
+    et al. 2013, q = 4; one lam_j is 0, so h(1) >= 0 >= h(4)), by Newton's method from
+    b = 1: h is convex and decreasing, so the iterates rise to the root without passing
+    it. (Any b in (0, 4] gives an exact sampler; this one accepts most often.)"""
+    b = 1.0
+    for _ in range(100):
+        v = -1.0
+        d = 0.0
         for j in range(4):
-            v += 1.0 / (mid + 2.0 * lam[j])
-        if v > 1.0:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo <= 1e-15 * hi:
+            t = 1.0 / (b + 2.0 * lam[j])
+            v += t
+            d += t * t
+        step = v / d
+        b += step
+        if step <= 1e-15 * b:
             break
-    return hi
+    return min(b, 4.0)
 
 
 @njit(cache=True)
@@ -325,11 +462,25 @@ def _bingham_draw(rng, c):
 
 
 @njit(cache=True)
+def _mul(A, B, ta, tb):
+    """The 3 x 3 product ``op(A) op(B)``, op the transpose where ``ta`` / ``tb`` (plain
+    loops: BLAS's call costs more than the product at this size)."""
+    C = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            t = 0.0
+            for k in range(3):
+                t += (A[k, i] if ta else A[i, k]) * (B[j, k] if tb else B[k, j])
+            C[i, j] = t
+    return C
+
+
+@njit(cache=True)
 def mf_draw(rng, F):
     """One rotation from MF(F)."""
     U, s, V = proper_svd(np.ascontiguousarray(F))
     q = _bingham_draw(rng, bingham_coefficients(s))
-    return U @ quaternion_to_rotation(q) @ V.T
+    return _mul(_mul(U, quaternion_to_rotation(q), False, False), V, False, True)
 
 
 @njit(cache=True)
@@ -340,7 +491,8 @@ def mf_draw_logpdf(rng, F, has_target, target):
     if has_target:
         R = target.copy()
     else:
-        R = U @ quaternion_to_rotation(_bingham_draw(rng, bingham_coefficients(s))) @ V.T
+        q = _bingham_draw(rng, bingham_coefficients(s))
+        R = _mul(_mul(U, quaternion_to_rotation(q), False, False), V, False, True)
     t = 0.0
     for a in range(3):
         for b in range(3):
@@ -349,55 +501,21 @@ def mf_draw_logpdf(rng, F, has_target, target):
 
 
 @njit(cache=True)
-def _axis_frame(n):
-    """A rotation whose last column is the unit vector n."""
-    ref = np.zeros(3)
-    j = 0
-    if abs(n[1]) < abs(n[j]):
-        j = 1
-    if abs(n[2]) < abs(n[j]):
-        j = 2
-    ref[j] = 1.0
-    e1 = np.cross(ref, n)
-    e1 /= np.sqrt(e1[0] ** 2 + e1[1] ** 2 + e1[2] ** 2)
-    e2 = np.cross(n, e1)
-    B = np.empty((3, 3))
-    B[:, 0], B[:, 1], B[:, 2] = e1, e2, n
-    return B
-
-
-@njit(cache=True)
 def mf_draw_scaled(rng, k, Q):
     """One rotation from MF(k Q) for a rotation Q and k >= 0 (U = Q, V = I, s = (k, k, k))."""
     s = np.array([k, k, k])
-    return Q @ quaternion_to_rotation(_bingham_draw(rng, bingham_coefficients(s)))
+    return _mul(Q, quaternion_to_rotation(_bingham_draw(rng, bingham_coefficients(s))), False,
+                False)
 
 
 @njit(cache=True)
 def mf_draw_pair(rng, k1, P, k2, Q):
-    """One rotation from MF(k1 P + k2 Q) for rotations P, Q and k1, k2 >= 0, without a
-    numerical decomposition: with ``P^T Q`` a turn by w about the unit axis n,
-    ``k1 I + k2 P^T Q`` is a turn by ``phi = arg(k1 + k2 e^{iw})`` about n times the
-    symmetric ``|k1 + k2 e^{iw}| (I - n n^T) + (k1 + k2) n n^T``, which gives U, s and V
-    directly (the Bingham form takes s in any order)."""
-    D = P.T @ Q
-    cw = min(1.0, max(-1.0, 0.5 * (D[0, 0] + D[1, 1] + D[2, 2] - 1.0)))
-    axis = np.array([D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]])
-    norm = np.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
-    if norm < 1e-9:  # w near 0 or pi: the general decomposition
-        return mf_draw(rng, k1 * P + k2 * Q)
-    n = axis / norm
-    sw = 0.5 * norm  # sin w
-    zr, zi = k1 + k2 * cw, k2 * sw
-    r = np.sqrt(zr * zr + zi * zi)
-    phi = math.atan2(zi, zr)
-    V = _axis_frame(n)
-    c, s_ = math.cos(phi), math.sin(phi)
-    Rz = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
-    U = P @ V @ Rz  # P Rot(n, phi) V = P V Rz
-    s = np.array([r, r, k1 + k2])
-    q = _bingham_draw(rng, bingham_coefficients(s))
-    return U @ quaternion_to_rotation(q) @ V.T
+    """One rotation from MF(k1 P + k2 Q) for rotations P, Q and k1, k2 >= 0."""
+    F = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            F[i, j] = k1 * P[i, j] + k2 * Q[i, j]
+    return mf_draw(rng, F)
 
 
 @njit(cache=True)
