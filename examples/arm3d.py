@@ -45,7 +45,7 @@ def main(fast: bool, b_sx: float, seed: int, paper: bool = False) -> None:
              else bnptree.StickFigure3DModel(b_sx=b_sx))
     draws, tune, chains = (3, 2, 2) if fast else (150, 150, 4)
     trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=seed,
-                           progress=not fast)
+                           init="single", progress=not fast)
     K = np.asarray(trace.posterior["n_sticks"])
     values, counts = np.unique(K, return_counts=True)
     print(f"3-D arm: {data!r}; {chains} chains x ({tune} + {draws}) sweeps, b_sx = {b_sx:g}"

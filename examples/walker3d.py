@@ -3,14 +3,14 @@ how often a stick holds two limbs, and how often the upper-arm markers (LUPA/RUP
 LELB/RELB) are off the torso's stick; the 3-D figures and the MAP skeleton as BVH.
 
     python examples/walker3d.py [--fast] [--b-sx B] [--paper] [--init single|rigid]
-                                [--out DIR]
+                                [--seed S] [--out DIR]
 
 Reads ../shared/data/walks/cmu_07_01.c3d ($BNPTREE_SHARED replaces ../shared); 4 chains x
-(150 + 150) sweeps from one stick for each model, seed 1. ``--b-sx`` sets the noise prior's
-rate for both models (the paper's 1 by default). The models learn their scales and anchor
-(docs/model.md section 8); ``--paper`` fixes them as the paper does, in 3-D and in the side
-view; ``--init rigid`` starts the chains from rigid
-groups of markers (docs/sampling.md).
+(150 + 150) sweeps for each model from its default start (rigid groups of markers in 3-D,
+one stick in the side view; ``--init single|rigid`` sets both), seed 1 (``--seed``).
+``--b-sx`` sets the noise prior's rate for both models (the paper's 1 by default). The
+models learn their scales and anchor (docs/model.md section 8); ``--paper`` fixes them as
+the paper does, in 3-D and in the side view.
 """
 
 import os
@@ -44,7 +44,7 @@ def off_torso(trace, parts, names) -> dict:
 
 
 def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
-         paper: bool = False, init: str = "single") -> None:
+         paper: bool = False, init: str | None = None, seed: int = 1) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -56,7 +56,7 @@ def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
         model = cls.paper(b_sx=b_sx) if paper else cls(b_sx=b_sx)
         data = load(WALK, n_frames=8 if fast else 35, view=view)
         parts = body_parts(data.names)
-        trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=1,
+        trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=seed,
                                init=init, progress=not fast)
         K = np.asarray(trace.posterior["n_sticks"])
         scores = label_scores(trace, parts, BODY_PARTS, exclusive=LIMBS)
@@ -83,4 +83,5 @@ if __name__ == "__main__":
          out=args[args.index("--out") + 1] if "--out" in args else "walker3d-figures",
          b_sx=float(args[args.index("--b-sx") + 1]) if "--b-sx" in args else 1.0,
          paper="--paper" in args,
-         init=args[args.index("--init") + 1] if "--init" in args else "single")
+         init=args[args.index("--init") + 1] if "--init" in args else None,
+         seed=int(args[args.index("--seed") + 1]) if "--seed" in args else 1)

@@ -32,6 +32,23 @@ def run(small, **kw):
     return bnptree.sample(model, data, **args)
 
 
+def test_the_default_start_is_the_models(small):
+    """init=None: the model's DefaultStart (the 3-D model's rigid groups), else one stick."""
+    from bnptree.engine.protocols import DefaultStart, implements
+
+    model3 = bnptree.StickFigure3DModel.paper()
+    _, data3 = model3.sample_prior(12, 4, np.random.default_rng(2))
+    assert implements(model3, DefaultStart) and model3.default_start() == "rigid"
+    assert not implements(small[0], DefaultStart)
+    for model, data, default, other in ((model3, data3, "rigid", "single"),
+                                        (*small, "single", "rigid")):
+        lp = {init: np.asarray(bnptree.sample(
+            model, data, draws=2, tune=0, chains=1, seed=3, init=init,
+            progress=False).sample_stats["lp"]) for init in (None, default, other)}
+        assert np.array_equal(lp[None], lp[default])
+        assert not np.array_equal(lp[None], lp[other])
+
+
 def test_same_seed_same_trace_whatever_the_executor(small):
     t1 = run(small, cores=1)
     t2 = run(small, cores=3)

@@ -342,7 +342,7 @@ def test_the_3d_arm_from_one_stick_finds_the_true_chain():
 
     data, truth = bnptree.data.articulated_arm_3d(seed=0)
     trace = bnptree.sample(StickFigure3DModel.unit_free(), data, draws=150, tune=150,
-                           chains=4, seed=3, progress=False)
+                           chains=4, seed=3, init="single", progress=False)
     best = trace.map_state()
     assert T.canonical_form(best.parents, best.indicators) == T.canonical_form(
         truth.parents, truth.indicators)

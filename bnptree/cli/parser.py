@@ -48,9 +48,10 @@ def _add_run_options(p, out: str, draws: int) -> None:
     p.add_argument("--tune", type=_non_negative_int, default=300, help="warm-up draws per chain")
     p.add_argument("--chains", type=_positive_int, default=4, help="number of chains")
     p.add_argument("--seed", type=_non_negative_int, default=0, help="random seed")
-    p.add_argument("--init", choices=("single", "rigid", "prior"), default="single",
+    p.add_argument("--init", choices=("single", "rigid", "prior"), default=None,
                    help="how chains start: one stick; sticks on groups of markers that keep "
-                        "their distances (a different number per chain); a prior draw")
+                        "their distances (a different number per chain); a prior draw "
+                        "(default: the model's, one stick in 2-D and rigid groups in 3-D)")
     p.add_argument("--no-progress", dest="progress", action="store_false",
                    help="do not show progress bars")
 

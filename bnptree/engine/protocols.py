@@ -23,6 +23,7 @@ from .nodes import NodeArrays
 
 __all__ = [
     "Compiled",
+    "DefaultStart",
     "FusedRestrictedScan",
     "Flippable",
     "HalfTurnable",
@@ -234,6 +235,15 @@ class MovableAnchor(Protocol):
     def learns_anchor(self) -> bool: ...
 
     def carry_anchor(self, before, after, old_child: int, new_child: int) -> Any: ...
+
+
+@runtime_checkable
+class DefaultStart(Protocol):
+    """A model whose chains start, unless told otherwise, from ``init_state(data, rng,
+    default_start())`` rather than from one stick (``"single"``): the 3-D stick model
+    starts from rigid groups (docs/sampling.md)."""
+
+    def default_start(self) -> str: ...
 
 
 @runtime_checkable

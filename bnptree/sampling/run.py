@@ -22,7 +22,14 @@ from ..core.checks import check_int
 from ..engine.exchange import Ladder, swap_step
 from ..engine.kernel import as_move
 from ..engine.move import MoveInfo
-from ..engine.protocols import Compiled, Observations, StagedWarmUp, TreeModel
+from ..engine.protocols import (
+    Compiled,
+    DefaultStart,
+    Observations,
+    StagedWarmUp,
+    TreeModel,
+    implements,
+)
 from ..engine.schedule import default_kernel
 from .progress import progress_bar
 from .record import ChainRecord, RecordBuilder
@@ -178,7 +185,7 @@ def _run(jobs, executor, cores):
 
 
 def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chains: int = 4,
-           seed=None, init="single", progress: bool = True, checkpoint: str | None = None,
+           seed=None, init=None, progress: bool = True, checkpoint: str | None = None,
            executor=None, cores: int | None = None, checkpoint_every: int = 50,
            blas_threads: int | None = 1, ladder: Ladder | None = None) -> Trace:
     """Run MCMC chains and return a :class:`~bnptree.trace.Trace`.
@@ -199,11 +206,13 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
         Number of independent chains.
     seed : int or SeedSequence, optional
         Reproduces the run exactly; each chain gets ``SeedSequence(seed).spawn(chains)[c]``.
-    init : {"single", "rigid", "prior"} or state
+    init : {"single", "rigid", "prior"}, state or None
         ``"single"``: one stick holding every marker, fitted to them; ``"rigid"`` (stick
         models): sticks fitted to groups of markers that keep their distances, a different
         number of groups per chain (docs/sampling.md); ``"prior"``: a draw from the prior;
-        or a given state (used for every chain).
+        or a given state (used for every chain). None: the model's default start
+        (:class:`~bnptree.engine.protocols.DefaultStart`; ``"rigid"`` for the 3-D stick
+        model), else ``"single"``.
     progress : bool
         A progress bar per chain (sticks, log joint, acceptance rates).
     checkpoint : str, optional
@@ -254,6 +263,8 @@ def sample(model, data, kernel=None, *, draws: int = 1000, tune: int = 200, chai
                                    and ladder.models[0] is model):
         raise ValueError("ladder must be a Ladder built for this model "
                          "(bnptree.engine.exchange.geometric_ladder(model, n_rungs, beta_min))")
+    if init is None:
+        init = model.default_start() if implements(model, DefaultStart) else "single"
     if not isinstance(init, str):
         _initial_state(model, data, init, None)
     elif init not in INITS:

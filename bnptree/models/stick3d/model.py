@@ -262,8 +262,15 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
         return simulate.sample_data(self, state, rng, data, latents)
 
     def init_state(self, data: MarkerData, rng, how: str = "single") -> Stick3DState:
-        """A starting state: ``"single"`` (one fitted stick) or ``"prior"``."""
+        """A starting state: ``"single"`` (one fitted stick), ``"rigid"`` (sticks on
+        groups of markers that keep their distances) or ``"prior"``."""
         return simulate.init_state(self, data, rng, how)
+
+    def default_start(self) -> str:
+        """Chains start from rigid groups (``"rigid"``): in 3-D the markers of one
+        segment keep their distances exactly, as no projection changes them
+        (docs/sampling.md)."""
+        return "rigid"
 
     # -- summaries --------------------------------------------------------------------------
     def statistics(self, state, data: MarkerData) -> dict[str, np.ndarray]:
