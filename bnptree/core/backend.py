@@ -76,8 +76,13 @@ def fields(source, names) -> tuple:
 
 
 def ints(*arrays) -> tuple:
-    """The arrays as C-contiguous int64 arrays (a kernel's labels and indices)."""
-    return tuple(np.ascontiguousarray(a, dtype=np.int64) for a in arrays)
+    """The arrays as C-contiguous writeable int64 arrays (a kernel's labels and indices; a
+    read-only one is copied, so that kernels compile for one array type)."""
+    out = []
+    for a in arrays:
+        v = np.ascontiguousarray(a, dtype=np.int64)
+        out.append(v if v.flags.writeable else v.copy())
+    return tuple(out)
 
 
 def run_share(steps, part: int = 0, parts: int = 1) -> None:

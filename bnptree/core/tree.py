@@ -132,13 +132,20 @@ def topological_order(parents) -> np.ndarray:
     return np.asarray(order, dtype=np.int64)
 
 
-def depths(parents) -> np.ndarray:
-    """Depth of every node (root 0, its children 1, ...)."""
-    p = np.asarray(parents, dtype=np.int64)
+@lru_cache(maxsize=512)
+def _depths_cached(key: bytes) -> np.ndarray:
+    p = np.frombuffer(key, dtype=np.int64)
     d = np.zeros(p.size, dtype=np.int64)
     for k in topological_order(p)[1:]:
         d[k] = d[p[k]] + 1
+    d.setflags(write=False)
     return d
+
+
+def depths(parents) -> np.ndarray:
+    """Depth of every node (root 0, its children 1, ...): a read-only array, shared by
+    calls on the same tree (the parameter moves ask for it every sweep)."""
+    return _depths_cached(np.ascontiguousarray(parents, dtype=np.int64).tobytes())
 
 
 def tree_depth(parents) -> int:

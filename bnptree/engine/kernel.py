@@ -42,11 +42,11 @@ class Sequence(Move):
         self.moves = tuple(as_move(m) for m in moves)
 
     def step(self, state, model, data, rng):
-        info = MoveInfo()
+        infos = []
         for m in self.moves:
             state, i = m.step(state, model, data, rng)
-            info = info.merge(i) if i is not None else info
-        return state, info
+            infos.append(i)
+        return state, MoveInfo.combine(infos)
 
     def __repr__(self) -> str:
         return f"Sequence({', '.join(map(repr, self.moves))})"

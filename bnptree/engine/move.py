@@ -32,6 +32,19 @@ class MoveInfo:
         return cls(MappingProxyType({f"{prefix}.{k}": (int(p), int(a))
                                      for k, (p, a) in counts.items()}))
 
+    @classmethod
+    def combine(cls, infos) -> MoveInfo:
+        """The counts of all of ``infos`` (None entries skipped), summed where the names
+        agree: what merging them one after another gives, in one pass."""
+        out: dict = {}
+        for info in infos:
+            if info is None:
+                continue
+            for k, (p, a) in info.counts.items():
+                p0, a0 = out.get(k, (0, 0))
+                out[k] = (p0 + p, a0 + a)
+        return cls(MappingProxyType(out))
+
     def merge(self, other: MoveInfo) -> MoveInfo:
         """Counts of both, summed where the names agree."""
         out = dict(self.counts)
