@@ -41,6 +41,26 @@ def time_call(fn, repeat, budget=None):
     return (time.perf_counter() - t0) / n
 
 
+def interleaved(fns, rounds, budget):
+    """Mean seconds per call of each of ``fns``, timed in alternating rounds of about
+    ``budget`` seconds each, so that the machine's drift during the run affects all of them
+    alike (for ratios of costs that vary from call to call)."""
+    total = [0.0] * len(fns)
+    calls = [0] * len(fns)
+    for fn in fns:
+        fn()  # warm up
+    for _ in range(rounds):
+        for j, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            while True:
+                fn()
+                calls[j] += 1
+                if time.perf_counter() - t0 > budget:
+                    break
+            total[j] += time.perf_counter() - t0
+    return [t / n for t, n in zip(total, calls, strict=True)], calls
+
+
 def header():
     import arviz
     import numba
@@ -221,11 +241,15 @@ def three_d_table(repeat, rng) -> None:
                  repeat)
     side_by_side("split-merge scan (every stick)",
                  lambda: scan.param_scan(m3, s3, d3, nodes, None, rng), repeat)
-    f3, _ = side_by_side(f"3-D full sweep (K = {s3.n_nodes})", lambda: k3.step(s3, m3, d3, rng),
-                         repeat)
-    f2, _ = side_by_side(f"2-D full sweep, side view (K = {s2.n_nodes})",
-                         lambda: k2.step(s2, m2, d2, rng), repeat)
-    print(f"  3-D sweep / 2-D sweep (compiled): {f3 / f2:.2f}")
+    sweep3, sweep2 = (lambda: k3.step(s3, m3, d3, rng)), (lambda: k2.step(s2, m2, d2, rng))
+    side_by_side(f"3-D full sweep (K = {s3.n_nodes})", sweep3, repeat)
+    side_by_side(f"2-D full sweep, side view (K = {s2.n_nodes})", sweep2, repeat)
+    # a sweep's cost varies with the proposals it draws: the ratio from many sweeps of
+    # each, in alternating rounds
+    (f3, f2), (n3, n2) = interleaved([sweep3, sweep2], 2 if repeat < 10 else 6,
+                                     0.1 if repeat < 10 else 1.0)
+    print(f"  3-D sweep / 2-D sweep (compiled, {n3} and {n2} sweeps in alternating rounds): "
+          f"{1e3 * f3:.2f} / {1e3 * f2:.2f} ms = {f3 / f2:.2f}")
 
 
 def compile_cost(quick: bool) -> None:
