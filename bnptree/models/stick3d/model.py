@@ -268,7 +268,7 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
 
     def default_start(self) -> str:
         """Chains start from rigid groups (``"rigid"``): in 3-D the markers of one
-        segment keep their distances exactly, as no projection changes them
+        segment keep their distances up to the noise, which no projection disturbs
         (docs/sampling.md)."""
         return "rigid"
 
