@@ -219,15 +219,10 @@ def proper_svd(F):
             v1 = _sign_canonical(v1)
         v2 = _cross(v0, v1)
         V[:, 0], V[:, 1], V[:, 2] = v0, v1, v2
-    U = np.empty((3, 3))
     s = np.zeros(3)
     if n0 == 0.0:
-        for i in range(3):
-            U[i, i] = 1.0
-            for j in range(3):
-                if j != i:
-                    U[i, j] = 0.0
-        return U, s, V
+        return np.eye(3), s, V
+    U = np.empty((3, 3))
     C = _mul(F, V, False, False)  # columns F v_j
     c0 = C[:, 0].copy()
     u0 = c0 / math.sqrt(c0[0] ** 2 + c0[1] ** 2 + c0[2] ** 2)

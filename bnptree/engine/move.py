@@ -47,11 +47,7 @@ class MoveInfo:
 
     def merge(self, other: MoveInfo) -> MoveInfo:
         """Counts of both, summed where the names agree."""
-        out = dict(self.counts)
-        for k, (p, a) in other.counts.items():
-            p0, a0 = out.get(k, (0, 0))
-            out[k] = (p0 + p, a0 + a)
-        return MoveInfo(MappingProxyType(out))
+        return MoveInfo.combine((self, other))
 
     def acceptance(self, name: str) -> float:
         """Accepted / proposed for one move (NaN when it proposed nothing)."""

@@ -96,20 +96,26 @@ def rotation_log_prior(model, R, R_parent) -> np.ndarray:
     return lp
 
 
+def pair_series_args(h) -> tuple:
+    """``(series, lo, hi, coef)`` of the pair normaliser's Chebyshev table for the
+    hyperparameters ``h`` (:func:`~bnptree.core.matrix_fisher.pair_table`), as the compiled
+    kernels take it; ``series`` False where only the quadrature is accurate enough."""
+    table = pair_table(h.kappa_nd, h.kappa_rho)
+    lo, hi, coef = (0.0, 1.0, np.zeros(1)) if table is None else table
+    return table is not None, float(lo), float(hi), np.ascontiguousarray(coef, dtype=float)
+
+
 def log_base(model, state, nodes=None) -> np.ndarray:
     """log G(phi_k | phi_parent) for ``nodes`` (default: all non-root nodes)."""
     h, b = model.hyper, rates(model.hyper, state)
     nodes = np.arange(1, state.parents.size) if nodes is None else np.atleast_1d(nodes)
     if backend.compiled():
-        table = pair_table(h.kappa_nd, h.kappa_rho)
-        lo, hi, coef = (0.0, 1.0, np.zeros(1)) if table is None else table
         return log_base_nodes(
             *backend.ints(state.parents), *backend.fields(state, (
                 "R", "T", "s_x", "s_yh", "s_yv", "s_T")), *backend.ints(nodes),
             float(h.a_sx), float(h.a_syh), float(h.a_syv), float(h.a_sT), float(b.s_x),
             float(b.s_yh), float(b.s_yv), float(b.s_T), float(h.kappa_rho), float(h.kappa_nd),
-            float(mf_log_normaliser_pair(0.0, h.kappa_rho, 1.0)), table is not None,
-            float(lo), float(hi), np.ascontiguousarray(coef, dtype=float))
+            float(mf_log_normaliser_pair(0.0, h.kappa_rho, 1.0)), *pair_series_args(h))
     par = state.parents[nodes]
     lp = (gamma_logpdf(state.s_x[nodes], h.a_sx, b.s_x)
           + gamma_logpdf(state.s_yh[nodes], h.a_syh, b.s_yh)

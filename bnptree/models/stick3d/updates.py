@@ -10,7 +10,7 @@ import numpy as np
 
 from ...core import backend
 from ...core import tree as _tree
-from ...core.matrix_fisher import mf_draw, pair_table
+from ...core.matrix_fisher import mf_draw
 from ..stick2d.updates import (
     gamma_update,
     parity_blocks,
@@ -22,6 +22,7 @@ from ..stick2d.updates import (
     update_y,
 )
 from ..stick2d.updates import update_T as _update_T
+from .base import pair_series_args
 from .conditionals import (
     T_conditional,
     rotation_correction,
@@ -57,12 +58,9 @@ def update_R(model, state, data, rng, log_correction=rotation_correction):
     R = np.array(state.R)
     if backend.compiled() and log_correction is rotation_correction:
         h = model.hyper
-        table = pair_table(h.kappa_nd, h.kappa_rho)
-        lo, hi, coef = (0.0, 1.0, np.zeros(1)) if table is None else table
         n_prop, n_acc = rotation_update(R, np.ascontiguousarray(A0), *backend.ints(p, depth),
                                         float(h.kappa_rho), float(h.kappa_nd), rng,
-                                        table is not None, float(lo), float(hi),
-                                        np.ascontiguousarray(coef, dtype=float))
+                                        *pair_series_args(h))
         return state.replace(R=R), int(n_prop), int(n_acc)
     n_prop = n_acc = 0
     for rows, cols in parity_blocks(depth, F):
