@@ -262,3 +262,27 @@ def test_pair_series_kernel_is_numpys_chebval(k1, k2):
     np.testing.assert_array_equal(_pair_series(cw, k1, k2, lo, hi, coef[:2]),
                                   chebyshev.chebval(np.clip((2 * r - lo - hi) / (hi - lo),
                                                             -1, 1), coef[:2]))
+
+
+def test_bessel_series_is_scipys_i0e():
+    """The normaliser's piecewise series against scipy's i0e, across every piece, at the
+    pieces' edges, at 0 and far into the tail."""
+    from bnptree.core.bessel_series import EDGES, i0e4
+
+    edges = np.array(EDGES)
+    x = np.concatenate([np.linspace(0.0, 70.0, 14001), np.geomspace(1e-12, 1e15, 2701),
+                        edges, np.nextafter(edges[1:], 0.0), [0.0]])
+    x = np.concatenate([x, np.zeros(-x.size % 4)]).reshape(-1, 4)
+    got = np.array([i0e4(*row) for row in x]).ravel()
+    np.testing.assert_allclose(got, special.i0e(x.ravel()), rtol=3e-15, atol=0)
+    assert i0e4(0.0, 0.0, 0.0, 0.0) == (1.0, 1.0, 1.0, 1.0)
+
+
+def test_log_normaliser_kernel_matches_its_numpy_oracle():
+    """The compiled quadrature (the series' Bessel values) against the same nodes with
+    scipy's i0e, over 16 orders of magnitude and every sign pattern."""
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        s = rng.standard_normal(3) * 10.0 ** rng.uniform(-8, 8, size=3)
+        want = mf.mf_log_normaliser_s_numpy(*s)
+        assert mf.mf_log_normaliser_s(*s) == pytest.approx(want, rel=1e-14, abs=1e-14)

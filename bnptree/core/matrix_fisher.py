@@ -6,12 +6,13 @@ rotations, the last value carrying the sign of det F) and is the one-dimensional
 
     c(s) = int_{-1}^{1} 1/2 I0((s1 - s2)(1 - u) / 2) I0((s1 + s2)(1 + u) / 2) exp(s3 u) du,
 
-computed here on the log scale with exponentially scaled Bessel functions and Gauss-Legendre
-panels that halve towards both ends of the interval, where the integrand concentrates at
-large s. Draws go through unit quaternions: with R = U R(q) V^T, ``tr(F^T R)`` is the
-diagonal quadratic form ``sum_j c_j q_j^2`` in q, a Bingham distribution on the 3-sphere,
-sampled exactly by rejection from an angular central Gaussian envelope (Kent, Ganeiber &
-Mardia 2013). Both are compiled kernels; draws take normals and uniforms from the caller's
+computed here on the log scale with exponentially scaled Bessel functions (evaluated many at
+a time, :mod:`bnptree.core.bessel_series`) and Gauss-Legendre panels that halve towards both
+ends of the interval, where the integrand concentrates at large s. Draws go through unit
+quaternions: with R = U R(q) V^T, ``tr(F^T R)`` is the diagonal quadratic form
+``sum_j c_j q_j^2`` in q, a Bingham distribution on the 3-sphere, sampled exactly by
+rejection from an angular central Gaussian envelope (Kent, Ganeiber & Mardia 2013). Both
+are compiled kernels; draws take normals and uniforms from the caller's
 ``numpy.random.Generator``.
 """
 
@@ -22,13 +23,14 @@ import math
 import numpy as np
 from numba import njit
 
-from .special import i0e1
+from .bessel_series import i0e4
 
 __all__ = ["bingham_coefficients", "matrix_fisher_logpdf", "matrix_fisher_sample", "mf_draw",
            "mf_draw_logpdf", "mf_draw_pair", "mf_draw_scaled", "mf_log_normaliser",
            "mf_log_normaliser_many", "mf_log_normaliser_pair", "mf_log_normaliser_pairs",
-           "mf_log_normaliser_s", "pair_log_normaliser", "pair_series1", "pair_table",
-           "proper_svd", "proper_svd_numpy", "quaternion_to_rotation", "rotation_angle"]
+           "mf_log_normaliser_s", "mf_log_normaliser_s_numpy", "pair_log_normaliser",
+           "pair_series1", "pair_table", "proper_svd", "proper_svd_numpy",
+           "quaternion_to_rotation", "rotation_angle"]
 
 # 8-point Gauss-Legendre nodes and weights on [-1, 1]
 _GL_X = np.array([-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
@@ -40,22 +42,16 @@ _GL_W = np.array([0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
 _PANELS = 60  # panels per half of [-1, 1], halving towards its end: down to 2**-60
 
 
-@njit(cache=True)
-def _reduced(u, a, b, s3, top):
-    """The integrand of c(s) times exp(-top), with ``a = |s1 - s2| / 2``, ``b = |s1 + s2| / 2``."""
-    p = a * (1.0 - u)
-    q = b * (1.0 + u)
-    ip = 1.0 if p == 0.0 else i0e1(p)  # a = 0: two equal values (the pair parameters)
-    return 0.5 * ip * i0e1(q) * math.exp(p + q + s3 * u - top)
+_NODES = 2 * _PANELS * _GL_X.size  # the most nodes of one value
 
 
 @njit(cache=True)
-def _half(a, b, s3, top, end, scale, reach):
-    """The integral over the part of the half of [-1, 1] next to ``end`` (+1 or -1) within
-    distance ``reach`` of it, in panels [2^-(k+1), 2^-k] x reach of the distance to the end,
-    down to one that the integrand is smooth over (narrower than half of its narrowest
-    scale ``scale``), which runs to the end."""
-    total = 0.0
+def _half_nodes(end, scale, reach, u, w, n):
+    """Nodes and weights (from index n of ``u``, ``w``) for the part of the half of [-1, 1]
+    next to ``end`` (+1 or -1) within distance ``reach`` of it, in panels [2^-(k+1), 2^-k] x
+    reach of the distance to the end, down to one that the integrand is smooth over
+    (narrower than half of its narrowest scale ``scale``), which runs to the end; returns the
+    new count."""
     hi = reach
     for _ in range(_PANELS):
         lo = 0.5 * hi
@@ -64,13 +60,14 @@ def _half(a, b, s3, top, end, scale, reach):
             lo = 0.0
         half = 0.5 * (hi - lo)
         mid = 0.5 * (hi + lo)
-        for n in range(_GL_X.size):
-            t = mid + half * _GL_X[n]
-            total += half * _GL_W[n] * _reduced(end * (1.0 - t), a, b, s3, top)
+        for m in range(_GL_X.size):
+            u[n] = end * (1.0 - (mid + half * _GL_X[m]))
+            w[n] = half * _GL_W[m]
+            n += 1
         if last:
             break
         hi = lo
-    return total
+    return n
 
 
 # parts of [-1, 1] where the integrand is below exp(-_NEGLIGIBLE) of its maximum are left out
@@ -78,9 +75,10 @@ _NEGLIGIBLE = 50.0
 
 
 @njit(cache=True)
-def mf_log_normaliser_s(s1, s2, s3):
-    """``log c(s)`` for proper singular values (any order and signs with an even number of
-    negatives give the same value), accurate from 0 to beyond 1e8.
+def _quadrature(s1, s2, s3, u, w):
+    """The quadrature of c(s): nodes and weights into ``u`` and ``w`` (``_NODES`` long),
+    and ``(n, a, b, top)``: the node count, ``a = |s1 - s2| / 2``, ``b = |s1 + s2| / 2``
+    and the exponent ``top`` that the integrand is scaled by.
 
     The integrand is at most ``exp(E(u) - top) / 2`` with E linear, so next to the end
     where E is largest only a distance ``_NEGLIGIBLE / |E'|`` matters, and the other half
@@ -92,16 +90,48 @@ def mf_log_normaliser_s(s1, s2, s3):
     scale = 1.0 / (1.0 + a + b + abs(s3))
     slope = 0.5 * abs(e_plus - e_minus)  # |E'(u)|
     reach = min(1.0, _NEGLIGIBLE / slope) if slope > 0.0 else 1.0
+    first = 1.0 if e_plus >= top else -1.0
+    n = _half_nodes(first, scale, reach, u, w, 0)
+    if 0.5 * (e_plus + e_minus) - top > -_NEGLIGIBLE:  # the other half
+        n = _half_nodes(-first, scale, 1.0, u, w, n)
+    return n, a, b, top
+
+
+@njit(cache=True)
+def mf_log_normaliser_s(s1, s2, s3):
+    """``log c(s)`` for proper singular values (any order and signs with an even number of
+    negatives give the same value), accurate from 0 to beyond 1e8: the integrand times
+    ``exp(-top)`` on the nodes of :func:`_quadrature`, four nodes' Bessel values at a time."""
+    nodes = np.empty((2, _NODES))
+    u, w = nodes[0], nodes[1]
+    n, a, b, top = _quadrature(s1, s2, s3, u, w)
     total = 0.0
-    if e_plus >= top:
-        total += _half(a, b, s3, top, 1.0, scale, reach)
-        if 0.5 * (e_plus + e_minus) - top > -_NEGLIGIBLE:  # the other half, u in [-1, 0]
-            total += _half(a, b, s3, top, -1.0, scale, 1.0)
-    else:
-        total += _half(a, b, s3, top, -1.0, scale, reach)
-        if 0.5 * (e_plus + e_minus) - top > -_NEGLIGIBLE:
-            total += _half(a, b, s3, top, 1.0, scale, 1.0)
+    for j in range(0, n, 4):  # n is a multiple of the panels' 8 nodes
+        # the p's and the q's of four nodes together: each four lie in nearby pieces
+        p0, p1, p2, p3 = (a * (1.0 - u[j]), a * (1.0 - u[j + 1]), a * (1.0 - u[j + 2]),
+                          a * (1.0 - u[j + 3]))
+        q0, q1, q2, q3 = (b * (1.0 + u[j]), b * (1.0 + u[j + 1]), b * (1.0 + u[j + 2]),
+                          b * (1.0 + u[j + 3]))
+        ip0, ip1, ip2, ip3 = i0e4(p0, p1, p2, p3)
+        iq0, iq1, iq2, iq3 = i0e4(q0, q1, q2, q3)
+        # (unrolled: a loop over the four indexing the tuples runs at half the speed)
+        total += w[j] * 0.5 * ip0 * iq0 * math.exp(p0 + q0 + s3 * u[j] - top)
+        total += w[j + 1] * 0.5 * ip1 * iq1 * math.exp(p1 + q1 + s3 * u[j + 1] - top)
+        total += w[j + 2] * 0.5 * ip2 * iq2 * math.exp(p2 + q2 + s3 * u[j + 2] - top)
+        total += w[j + 3] * 0.5 * ip3 * iq3 * math.exp(p3 + q3 + s3 * u[j + 3] - top)
     return top + math.log(total)
+
+
+def mf_log_normaliser_s_numpy(s1, s2, s3) -> float:
+    """:func:`mf_log_normaliser_s` on the same nodes with scipy's ``i0e`` (its oracle)."""
+    from scipy.special import i0e
+
+    u, w = np.empty(_NODES), np.empty(_NODES)
+    n, a, b, top = _quadrature(float(s1), float(s2), float(s3), u, w)
+    u, w = u[:n], w[:n]
+    p, q = a * (1.0 - u), b * (1.0 + u)
+    return float(top + np.log(np.sum(w * 0.5 * i0e(p) * i0e(q)
+                                     * np.exp(p + q + s3 * u - top))))
 
 
 @njit(cache=True)
