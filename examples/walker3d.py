@@ -3,11 +3,12 @@ how often a stick holds two limbs, and how often the upper-arm markers (LUPA/RUP
 LELB/RELB) are off the torso's stick; the 3-D figures and the MAP skeleton as BVH.
 
     python examples/walker3d.py [--fast] [--b-sx B] [--paper] [--init single|rigid]
-                                [--seed S] [--out DIR]
+                                [--seed S] [--tune N] [--draws N] [--out DIR]
 
 Reads ../shared/data/walks/cmu_07_01.c3d ($BNPTREE_SHARED replaces ../shared); 4 chains x
-(150 + 150) sweeps for each model from its default start (rigid groups of markers in 3-D,
-one stick in the side view; ``--init single|rigid`` sets both), seed 1 (``--seed``).
+(150 + 150) sweeps (``--tune``, ``--draws``) for each model from its default start (rigid
+groups of markers in 3-D, one stick in the side view; ``--init single|rigid`` sets both),
+seed 1 (``--seed``).
 ``--b-sx`` sets the noise prior's rate for both models (the paper's 1 by default). The
 models learn their scales and anchor (docs/model.md section 8); ``--paper`` fixes them as
 the paper does, in 3-D and in the side view.
@@ -44,13 +45,14 @@ def off_torso(trace, parts, names) -> dict:
 
 
 def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
-         paper: bool = False, init: str | None = None, seed: int = 1) -> None:
+         paper: bool = False, init: str | None = None, seed: int = 1, tune: int = 150,
+         draws: int = 150) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     from bnptree import plot
 
-    draws, tune, chains = (3, 2, 2) if fast else (150, 150, 4)
+    draws, tune, chains = (3, 2, 2) if fast else (draws, tune, 4)
     os.makedirs(out, exist_ok=True)
     for view, cls in (("3d", bnptree.StickFigure3DModel), ("side", bnptree.StickFigureModel)):
         model = cls.paper(b_sx=b_sx) if paper else cls(b_sx=b_sx)
@@ -84,4 +86,6 @@ if __name__ == "__main__":
          b_sx=float(args[args.index("--b-sx") + 1]) if "--b-sx" in args else 1.0,
          paper="--paper" in args,
          init=args[args.index("--init") + 1] if "--init" in args else None,
-         seed=int(args[args.index("--seed") + 1]) if "--seed" in args else 1)
+         seed=int(args[args.index("--seed") + 1]) if "--seed" in args else 1,
+         tune=int(args[args.index("--tune") + 1]) if "--tune" in args else 150,
+         draws=int(args[args.index("--draws") + 1]) if "--draws" in args else 150)
