@@ -3,11 +3,15 @@ plane, fitted in 3-D from one stick; the posterior of the tree, the MAP segmenta
 log joint of the true tree beside the chains', the figures in 3-D with side and front
 views, and the MAP stick figure out as BVH.
 
-    python examples/arm3d.py [--fast] [--b-sx B] [--paper] [--seed S]
+    python examples/arm3d.py [--fast] [--b-sx B] [--paper] [--seed S] [--init single|rigid]
+                             [--no-hold]
 
 ``--b-sx`` sets the noise prior's rate (the paper's 1 by default; 0.01 sharpens it);
 the model learns its scales and anchor (docs/model.md section 8); ``--paper`` fixes them as
-the paper does (``StickFigure3DModel.paper()``).
+the paper does (``StickFigure3DModel.paper()``). ``--init rigid`` starts from rigid groups
+of markers (the 3-D model's default start) instead of one stick; ``--no-hold`` runs the
+default kernel from the first sweep instead of holding the learned scales for the first half
+of the warm-up (docs/sampling.md).
 """
 
 import argparse
@@ -34,7 +38,8 @@ def true_tree_log_joint(model, data, truth, sweeps, rng) -> float:
     return model.log_joint(state, data)
 
 
-def main(fast: bool, b_sx: float, seed: int, paper: bool = False) -> None:
+def main(fast: bool, b_sx: float, seed: int, paper: bool = False, init: str = "single",
+         hold: bool = True) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -44,11 +49,13 @@ def main(fast: bool, b_sx: float, seed: int, paper: bool = False) -> None:
     model = (bnptree.StickFigure3DModel.paper(b_sx=b_sx) if paper
              else bnptree.StickFigure3DModel(b_sx=b_sx))
     draws, tune, chains = (3, 2, 2) if fast else (150, 150, 4)
-    trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=seed,
-                           init="single", progress=not fast)
+    kernel = None if hold else model.default_kernel()
+    trace = bnptree.sample(model, data, kernel, draws=draws, tune=tune, chains=chains,
+                           seed=seed, init=init, progress=not fast)
     K = np.asarray(trace.posterior["n_sticks"])
     values, counts = np.unique(K, return_counts=True)
-    print(f"3-D arm: {data!r}; {chains} chains x ({tune} + {draws}) sweeps, b_sx = {b_sx:g}"
+    print(f"3-D arm: {data!r}; {chains} chains x ({tune} + {draws}) sweeps from "
+          f"{'one stick' if init == 'single' else 'rigid groups'}, b_sx = {b_sx:g}"
           + (", the paper's fixed scales" if paper else ", learned scales and anchor"))
     print("posterior of the number of sticks: " + ", ".join(
         f"K = {v}: {c / K.size:.2f}" for v, c in zip(values, counts, strict=True)))
@@ -78,5 +85,9 @@ if __name__ == "__main__":
     p.add_argument("--b-sx", type=float, default=1.0, help="rate of the noise prior")
     p.add_argument("--paper", action="store_true", help="the paper's fixed scales and root")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--init", choices=("single", "rigid"), default="single",
+                   help="the chains' start (default: one stick)")
+    p.add_argument("--no-hold", action="store_true",
+                   help="learn the scales from the first sweep")
     args = p.parse_args()
-    main(args.fast, args.b_sx, args.seed, args.paper)
+    main(args.fast, args.b_sx, args.seed, args.paper, args.init, not args.no_hold)

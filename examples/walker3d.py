@@ -3,7 +3,7 @@ how often a stick holds two limbs, and how often the upper-arm markers (LUPA/RUP
 LELB/RELB) are off the torso's stick; the 3-D figures and the MAP skeleton as BVH.
 
     python examples/walker3d.py [--fast] [--b-sx B] [--paper] [--init single|rigid]
-                                [--seed S] [--tune N] [--draws N] [--out DIR]
+                                [--seed S] [--tune N] [--draws N] [--no-hold] [--out DIR]
 
 Reads ../shared/data/walks/cmu_07_01.c3d ($BNPTREE_SHARED replaces ../shared); 4 chains x
 (150 + 150) sweeps (``--tune``, ``--draws``) for each model from its default start (rigid
@@ -11,7 +11,9 @@ groups of markers in 3-D, one stick in the side view; ``--init single|rigid`` se
 seed 1 (``--seed``).
 ``--b-sx`` sets the noise prior's rate for both models (the paper's 1 by default). The
 models learn their scales and anchor (docs/model.md section 8); ``--paper`` fixes them as
-the paper does, in 3-D and in the side view.
+the paper does, in 3-D and in the side view. ``--no-hold`` runs the default kernel from the
+first sweep (the scales learned from the start) instead of holding the scales for the first
+half of the warm-up (docs/sampling.md).
 """
 
 import os
@@ -46,7 +48,7 @@ def off_torso(trace, parts, names) -> dict:
 
 def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
          paper: bool = False, init: str | None = None, seed: int = 1, tune: int = 150,
-         draws: int = 150) -> None:
+         draws: int = 150, hold: bool = True) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -58,8 +60,9 @@ def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
         model = cls.paper(b_sx=b_sx) if paper else cls(b_sx=b_sx)
         data = load(WALK, n_frames=8 if fast else 35, view=view)
         parts = body_parts(data.names)
-        trace = bnptree.sample(model, data, draws=draws, tune=tune, chains=chains, seed=seed,
-                               init=init, progress=not fast)
+        kernel = None if hold else model.default_kernel()
+        trace = bnptree.sample(model, data, kernel, draws=draws, tune=tune, chains=chains,
+                               seed=seed, init=init, progress=not fast)
         K = np.asarray(trace.posterior["n_sticks"])
         scores = label_scores(trace, parts, BODY_PARTS, exclusive=LIMBS)
         print(f"{view}: {data!r}, b_sx = {b_sx:g}"
@@ -88,4 +91,5 @@ if __name__ == "__main__":
          init=args[args.index("--init") + 1] if "--init" in args else None,
          seed=int(args[args.index("--seed") + 1]) if "--seed" in args else 1,
          tune=int(args[args.index("--tune") + 1]) if "--tune" in args else 150,
-         draws=int(args[args.index("--draws") + 1]) if "--draws" in args else 150)
+         draws=int(args[args.index("--draws") + 1]) if "--draws" in args else 150,
+         hold="--no-hold" not in args)

@@ -180,3 +180,13 @@ def test_walker_limb_check():
     # per limb: a and b share stick 1 but b also has stick 2 of its own
     ind = np.array([1, 1, 1, 2, 3, 4, 4, 5])
     assert [walker.own_stick(ind, m) for m in limbs.values()] == [False, True, True, True]
+
+
+@pytest.mark.parametrize("script, flags, says", [
+    ("arm3d.py", ["--init", "rigid", "--no-hold"], "sweeps from rigid groups"),
+    ("walker3d.py", ["--no-hold", "--tune", "6", "--draws", "4"], "3d: MarkerData(")])
+def test_3d_examples_take_their_start_and_warm_up_options(script, flags, says, tmp_path):
+    r = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), "--fast", *flags],
+                       capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert says in r.stdout, r.stdout
