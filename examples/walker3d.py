@@ -47,14 +47,16 @@ def off_torso(trace, parts, names) -> dict:
 
 
 def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
-         paper: bool = False, init: str | None = None, seed: int = 1, tune: int = 150,
-         draws: int = 150, hold: bool = True) -> None:
+         paper: bool = False, init: str | None = None, seed: int = 1, tune: int | None = None,
+         draws: int | None = None, hold: bool = True) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     from bnptree import plot
 
-    draws, tune, chains = (3, 2, 2) if fast else (draws, tune, 4)
+    chains = 2 if fast else 4
+    tune = (2 if fast else 150) if tune is None else tune
+    draws = (3 if fast else 150) if draws is None else draws
     os.makedirs(out, exist_ok=True)
     for view, cls in (("3d", bnptree.StickFigure3DModel), ("side", bnptree.StickFigureModel)):
         model = cls.paper(b_sx=b_sx) if paper else cls(b_sx=b_sx)
@@ -65,7 +67,7 @@ def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
                                seed=seed, init=init, progress=not fast)
         K = np.asarray(trace.posterior["n_sticks"])
         scores = label_scores(trace, parts, BODY_PARTS, exclusive=LIMBS)
-        print(f"{view}: {data!r}, b_sx = {b_sx:g}"
+        print(f"{view}: {data!r}, {chains} chains x ({tune} + {draws}) sweeps, b_sx = {b_sx:g}"
               + (", the paper's fixed scales" if paper else ", learned scales and anchor")
               + f"; sticks {K.min()}-{K.max()} (mean {K.mean():.1f})")
         for limb in LIMBS:
@@ -90,6 +92,6 @@ if __name__ == "__main__":
          paper="--paper" in args,
          init=args[args.index("--init") + 1] if "--init" in args else None,
          seed=int(args[args.index("--seed") + 1]) if "--seed" in args else 1,
-         tune=int(args[args.index("--tune") + 1]) if "--tune" in args else 150,
-         draws=int(args[args.index("--draws") + 1]) if "--draws" in args else 150,
+         tune=int(args[args.index("--tune") + 1]) if "--tune" in args else None,
+         draws=int(args[args.index("--draws") + 1]) if "--draws" in args else None,
          hold="--no-hold" not in args)

@@ -184,7 +184,7 @@ def test_walker_limb_check():
 
 @pytest.mark.parametrize("script, flags, says", [
     ("arm3d.py", ["--init", "rigid", "--no-hold"], "sweeps from rigid groups"),
-    ("walker3d.py", ["--no-hold", "--tune", "6", "--draws", "4"], "3d: MarkerData(")])
+    ("walker3d.py", ["--no-hold", "--tune", "6", "--draws", "4"], "2 chains x (6 + 4) sweeps")])
 def test_3d_examples_take_their_start_and_warm_up_options(script, flags, says, tmp_path):
     r = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), "--fast", *flags],
                        capture_output=True, text=True, timeout=600, cwd=tmp_path)
