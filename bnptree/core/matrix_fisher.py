@@ -22,6 +22,8 @@ import math
 
 import numpy as np
 from numba import njit
+from numpy.polynomial import chebyshev
+from scipy.special import i0e
 
 from .bessel_series import i0e4
 
@@ -124,8 +126,6 @@ def mf_log_normaliser_s(s1, s2, s3):
 
 def mf_log_normaliser_s_numpy(s1, s2, s3) -> float:
     """:func:`mf_log_normaliser_s` on the same nodes with scipy's ``i0e`` (its oracle)."""
-    from scipy.special import i0e
-
     u, w = np.empty(_NODES), np.empty(_NODES)
     n, a, b, top = _quadrature(float(s1), float(s2), float(s3), u, w)
     u, w = u[:n], w[:n]
@@ -320,8 +320,6 @@ def _pair_table(k1: float, k2: float):
     r = |k1 + k2 e^{iw}| over [lo, hi] = [|k1 - k2|, k1 + k2], checked against the
     quadrature on 2001 points; None if no degree in ``_PAIR_DEGREES`` is within
     ``_PAIR_TOL``."""
-    from numpy.polynomial import chebyshev
-
     lo, hi = abs(k1 - k2), k1 + k2
     if hi - lo <= 1e-12 * max(hi, 1.0):  # a constant (k1 or k2 zero)
         return lo, hi, np.array([mf_log_normaliser_s(hi, hi, k1 + k2)])
