@@ -567,10 +567,11 @@ def test_gaussian_draw_kernels_are_their_oracles(n_cols):
 @pytest.mark.parametrize("move, field", [(bnptree.moves.LocalPositions, "y"),
                                          (bnptree.moves.Translations, "T"),
                                          (bnptree.moves.NoisePrecisions, "s_x"),
+                                         (bnptree.moves.VerticalPrecisions, "s_yv"),
                                          (bnptree.moves.JointPrecisions, "s_T"),
                                          (bnptree.moves.LengthPrecisions, "s_yh")])
 def test_parameter_update_kernels_are_their_oracles(case, move, field):
-    """The compiled conditionals of y, T, s_x and s_T and the compiled slice update of log s_yh
+    """The compiled moves of y, T, s_x, s_yv and s_T and the compiled slice update of log s_yh
     give the numpy code's draws from the same seed (the last case: a node with no markers,
     only a child)."""
     model, state, data, _ = _scan_cases()[min(case, 3)]
@@ -583,7 +584,7 @@ def test_parameter_update_kernels_are_their_oracles(case, move, field):
         return new, info.counts, getattr(m, "last_evaluations", None)
 
     (a, ca, ea), (b, cb, eb) = _both(run)
-    for f in ("y", "T", "s_x", "s_T", "s_yh"):
+    for f in ("y", "T", "s_x", "s_yv", "s_T", "s_yh"):
         np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=1e-10, atol=1e-12)
     assert ca == cb and ea == eb
     assert not np.allclose(getattr(a, field), getattr(state, field))  # the move moved it

@@ -27,9 +27,16 @@ from .conditionals import (
     theta_prior_terms,
     theta_proposal_terms,
 )
+from .hyper import rates
 from .kernels import rotations
 from .likelihood import observations
 from .state import rotate
+from .update_kernels import (
+    joint_precision_step,
+    noise_step,
+    translations_step,
+    vertical_step,
+)
 
 __all__ = [
     "gamma_update",
@@ -63,6 +70,14 @@ def update_T(model, state, data, rng, conditional=T_conditional):
     p = state.parents
     K1 = p.size
     depth = _tree.depths(p)
+    if backend.compiled() and conditional is T_conditional:
+        X, M, _ = observations(model, state, data)
+        T = np.array(state.T, dtype=float)
+        translations_step(backend.frozen(X), backend.frozen(M),
+                          *backend.ints(p, state.indicators, depth), state.theta, T,
+                          *backend.fields(state, ("s_x", "s_yh", "s_T", "y")), rng)
+        n = (K1 - 1) * T.shape[1]
+        return state.replace(T=T), n, n
     for parity in (1, 0):
         nodes = np.flatnonzero((depth % 2 == parity) & (np.arange(K1) > 0))
         if nodes.size == 0:
@@ -150,13 +165,49 @@ def gamma_update(field, conditional, root: bool):
     return update
 
 
-update_s_x = gamma_update("s_x", s_x_conditional, root=False)
+_update_s_x = gamma_update("s_x", s_x_conditional, root=False)
+_update_s_yv = gamma_update("s_yv", s_yv_conditional, root=False)
+_update_s_T = gamma_update("s_T", s_T_conditional, root=True)
 
 
-update_s_yv = gamma_update("s_yv", s_yv_conditional, root=False)
+def update_s_x(model, state, data, rng):
+    """Draw s_x from its Gamma full conditional (:func:`.conditionals.s_x_conditional`; the
+    compiled backend in one call of :func:`.update_kernels.noise_step`, the same draws)."""
+    if not backend.compiled():
+        return _update_s_x(model, state, data, rng)
+    h = model.hyper
+    X, M, Fi = observations(model, state, data)
+    s = np.array(state.s_x, dtype=float)
+    noise_step(backend.frozen(X), backend.frozen(M), backend.frozen(Fi),
+               *backend.ints(state.indicators), *backend.fields(state, ("theta", "T", "y")),
+               s, float(h.a_sx), float(h.likelihood_power), float(rates(h, state).s_x), rng)
+    return state.replace(s_x=s), s.size - 1, s.size - 1
 
 
-update_s_T = gamma_update("s_T", s_T_conditional, root=True)
+def update_s_yv(model, state, data, rng):
+    """Draw s_yv from its Gamma full conditional (:func:`.conditionals.s_yv_conditional`;
+    compiled: :func:`.update_kernels.vertical_step`, the same draws)."""
+    if not backend.compiled():
+        return _update_s_yv(model, state, data, rng)
+    h = model.hyper
+    s = np.array(state.s_yv, dtype=float)
+    vertical_step(*backend.ints(state.indicators), *backend.fields(state, ("y",)), s,
+                  float(h.a_syv), float(rates(h, state).s_yv), rng)
+    return state.replace(s_yv=s), s.size - 1, s.size - 1
+
+
+def update_s_T(model, state, data, rng):
+    """Draw s_T (the root's too) from its Gamma full conditional
+    (:func:`.conditionals.s_T_conditional`; compiled:
+    :func:`.update_kernels.joint_precision_step`, the same draws)."""
+    if not backend.compiled():
+        return _update_s_T(model, state, data, rng)
+    h, r = model.hyper, rates(model.hyper, state)
+    s = np.array(state.s_T, dtype=float)
+    joint_precision_step(*backend.ints(state.parents),
+                         *backend.fields(state, ("theta", "T", "s_yh")), s, float(h.a_sT),
+                         float(h.a_0T), float(r.s_T), float(r.root_T), rng)
+    return state.replace(s_T=s), s.size, s.size
 
 
 def s_yh_elements(state):

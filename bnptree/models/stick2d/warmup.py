@@ -11,18 +11,20 @@ from ...core import backend
 from ...core.prior import TreePrior
 from ...engine.moves import indicator_loop
 from ...engine.restricted import Restriction, restricted_scan
-from . import fits, updates
+from . import conditionals, fits, updates
 from .moves import LengthPrecisions
 
 __all__ = ["warm_up"]
 
 
 def fixed_tree(model, state, data, rng) -> None:
-    """The compiled fixed-tree updates of y, T, s_x, s_T and log s_yh
+    """The compiled fixed-tree updates of y, T, s_x, s_yv, s_T and log s_yh
     (:mod:`.update_kernels`)."""
     updates.update_y(model, state, data, rng)
     updates.update_T(model, state, data, rng)
+    conditionals.T_conditional(model, state, data, np.array([1]))  # (the sub-tree moves')
     updates.update_s_x(model, state, data, rng)
+    updates.update_s_yv(model, state, data, rng)
     updates.update_s_T(model, state, data, rng)
     LengthPrecisions().step(state, model, data, rng)
 
