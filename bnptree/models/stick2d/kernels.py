@@ -501,22 +501,39 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
 
 
 @njit(cache=True)
-def _correction(theta, parents, kids_of, n_kids, k, f, kappa_rho, kappa_nd):
-    """g(theta_kf) of docs/model.md section 4 (:func:`.conditionals.theta_correction`)."""
-    F = theta.shape[1]
+def _correction(cos, sin, parents, kids_of, n_kids, k, f, kappa_rho, kappa_nd):
+    """g(theta_kf) of docs/model.md section 4 (:func:`.conditionals.theta_correction`) from
+    the angles' ``cos`` and ``sin``."""
+    F = cos.shape[1]
     g = 0.0
     if f < F - 1:
         rho = parents[k]
-        g -= log_i0_1(math.hypot(
-            kappa_nd * math.cos(theta[k, f]) + kappa_rho * math.cos(theta[rho, f + 1]),
-            kappa_nd * math.sin(theta[k, f]) + kappa_rho * math.sin(theta[rho, f + 1])))
+        g -= log_i0_1(math.hypot(kappa_nd * cos[k, f] + kappa_rho * cos[rho, f + 1],
+                                 kappa_nd * sin[k, f] + kappa_rho * sin[rho, f + 1]))
     if f > 0:
         for j in range(n_kids[k]):
             c = kids_of[k, j]
-            g -= log_i0_1(math.hypot(
-                kappa_nd * math.cos(theta[c, f - 1]) + kappa_rho * math.cos(theta[k, f]),
-                kappa_nd * math.sin(theta[c, f - 1]) + kappa_rho * math.sin(theta[k, f])))
+            g -= log_i0_1(math.hypot(kappa_nd * cos[c, f - 1] + kappa_rho * cos[k, f],
+                                     kappa_nd * sin[c, f - 1] + kappa_rho * sin[k, f]))
     return g
+
+
+@njit(cache=True)
+def _prior_terms_cs(cos, sin, k, f, rho, kids, n_kids, kappa_rho, kappa_nd):
+    """:func:`_prior_terms` from the angles' ``cos`` and ``sin``."""
+    F = cos.shape[1]
+    a = kappa_rho * cos[rho, f]
+    b = kappa_rho * sin[rho, f]
+    for j in range(n_kids):
+        a += kappa_rho * cos[kids[j], f]
+        b += kappa_rho * sin[kids[j], f]
+    if f > 0:
+        a += kappa_nd * cos[k, f - 1]
+        b += kappa_nd * sin[k, f - 1]
+    if f < F - 1:
+        a += kappa_nd * cos[k, f + 1]
+        b += kappa_nd * sin[k, f + 1]
+    return a, b
 
 
 @njit(cache=True)
@@ -559,6 +576,7 @@ def rotations(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T, y, kap
     n_prop = 0
     n_acc = 0
     prop = np.empty(K1 * F)
+    cos, sin = trig(theta)  # kept in step with theta
     for dpar in (1, 0):
         for fpar in range(2):
             n = 0
@@ -567,8 +585,8 @@ def rotations(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T, y, kap
                     continue
                 rho = parents[k]
                 for f in range(fpar, F, 2):
-                    a, b = _prior_terms(theta, k, f, rho, kids_of[k], n_kids[k], kappa_rho,
-                                        kappa_nd)
+                    a, b = _prior_terms_cs(cos, sin, k, f, rho, kids_of[k], n_kids[k],
+                                           kappa_rho, kappa_nd)
                     a += a0[k, f]
                     b += b0[k, f]
                     prop[n] = wrap(vonmises_draw(rng, math.hypot(a, b)) + math.atan2(b, a))
@@ -579,16 +597,17 @@ def rotations(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T, y, kap
                 if depth[k] % 2 != dpar:
                     continue
                 for f in range(fpar, F, 2):
-                    old = theta[k, f]
-                    g_old = _correction(theta, parents, kids_of, n_kids, k, f, kappa_rho,
+                    old_c, old_s = cos[k, f], sin[k, f]
+                    g_old = _correction(cos, sin, parents, kids_of, n_kids, k, f, kappa_rho,
                                         kappa_nd)
-                    theta[k, f] = prop[n]
-                    g_new = _correction(theta, parents, kids_of, n_kids, k, f, kappa_rho,
+                    cos[k, f], sin[k, f] = math.cos(prop[n]), math.sin(prop[n])
+                    g_new = _correction(cos, sin, parents, kids_of, n_kids, k, f, kappa_rho,
                                         kappa_nd)
                     if math.log(rng.random()) < g_new - g_old:
                         n_acc += 1
+                        theta[k, f] = prop[n]
                     else:
-                        theta[k, f] = old
+                        cos[k, f], sin[k, f] = old_c, old_s
                     n += 1
     return n_prop, n_acc
 
