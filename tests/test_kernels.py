@@ -107,6 +107,22 @@ def test_theta_chain_kernel_is_its_oracle():
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
 
 
+def test_base_draw_kernel_is_its_oracle():
+    # learned scales away from 1 (the Gamma rates carry them) and a learned anchor (the
+    # root's joint off the origin); children under the root, under leaves and repeated
+    model = bnptree.StickFigureModel(kappa_nd=3.0, kappa_rho=0.7)
+    tree = (np.array([-1, 0, 1, 1]), np.array([1, 1, 2, 2, 3, 3]))
+    state, _ = model.sample_prior(6, 7, np.random.default_rng(4), tree=tree, scales=(2.5, 0.3),
+                                  anchor=np.array([0.4, -1.2]))
+    under = np.array([0, 3, 3, 1, 0, 2])
+    a, b = _both(lambda: model.sample_base(state, under, np.random.default_rng(6)))
+    assert list(a) == list(b)
+    for f in a:
+        assert a[f].shape == b[f].shape
+        np.testing.assert_allclose(a[f], b[f], rtol=1e-13, atol=1e-12)
+    assert np.all(a["s_x"] > 0) and np.unique(a["s_yh"]).size == under.size
+
+
 def _scan_cases():
     """(model, state, data, nodes): the arm at its rigid fit, the occluded arm (gaps
     integrated out, and imputed), a prior draw of a branching tree with a learned anchor,

@@ -11,7 +11,7 @@ from ...core.prior import TreePrior
 from ...core.special import gamma_logpdf1
 from ...engine.nodes import NodeArrays
 from .hyper import rates
-from .kernels import log_base_nodes, theta_chain
+from .kernels import base_draws, log_base_nodes, theta_chain
 from .state import stick_lengths
 
 __all__ = [
@@ -36,9 +36,16 @@ def joint_means(state) -> np.ndarray:
 
 # -- base distribution G(phi_k | phi_parent) (docs/model.md section 2) -----------------------
 def sample_base(model, state, parents, rng) -> NodeArrays:
-    """Draw one child's parameters under each node in ``parents`` (eqs. 3-5)."""
+    """Draw one child's parameters under each node in ``parents`` (eqs. 3-5; the compiled
+    backend in one call of :func:`.kernels.base_draws`, the same draws)."""
     h, b = model.hyper, rates(model.hyper, state)
     parents = np.atleast_1d(np.asarray(parents, dtype=np.int64))
+    if backend.compiled():
+        s_x, s_yh, s_yv, s_T, T, theta = base_draws(
+            *backend.fields(state, ("theta", "T", "s_yh", "s_T")), *backend.ints(parents),
+            float(h.a_sx), float(h.a_syh), float(h.a_syv), float(h.a_sT), 1.0 / b.s_x,
+            1.0 / b.s_yh, 1.0 / b.s_yv, 1.0 / b.s_T, float(h.kappa_rho), float(h.kappa_nd), rng)
+        return {"s_x": s_x, "s_yh": s_yh, "s_yv": s_yv, "s_T": s_T, "T": T, "theta": theta}
     B = parents.size
     F = state.theta.shape[1]
     out = {

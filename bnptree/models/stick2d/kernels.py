@@ -26,7 +26,7 @@ from ...core.mvn_kernels import mvn_draw, mvn_draw_lowrank
 from ...core.special import LOG_2PI, gamma_logpdf1, log_i0_1, normal_logpdf1, vonmises_logpdf1
 from ...core.vonmises import vonmises_draw, wrap
 
-__all__ = ["align_nodes", "children_along_axis", "children_off_end", "gamma_step",
+__all__ = ["align_nodes", "base_draws", "children_along_axis", "children_off_end", "gamma_step",
            "laplace_log_length", "log_base_nodes", "log_length_step", "log_lik_markers",
            "rotations", "scan_nodes", "stick_length", "theta_chain", "woodbury_paired",
            "woodbury_table"]
@@ -53,6 +53,33 @@ def theta_chain(theta_rows, rows, kappa_rho, kappa_nd, rng):
             s = kappa_nd * math.sin(th[b, f - 1]) + sin_p[rows[b], f]
             th[b, f] = wrap(vonmises_draw(rng, math.hypot(c, s)) + math.atan2(s, c))
     return th
+
+
+@njit(cache=True)
+def base_draws(theta, T, s_yh, s_T, rows, a_sx, a_syh, a_syv, a_sT, scale_sx, scale_syh,
+               scale_syv, scale_sT, kappa_rho, kappa_nd, rng):
+    """One child's parameters under each node in ``rows`` (:func:`.base.sample_base`, the
+    same draws in its order): the four precisions, each ``Gamma(a, 1 / scale)`` for every
+    child in turn, then the joints ``T_rho + R L_rho + z / sqrt(s_rho,T)`` (z in C order
+    over child, frame, axis), then the angle chains (:func:`theta_chain`)."""
+    B = rows.size
+    F = theta.shape[1]
+    out = np.empty((4, B))
+    shapes = (a_sx, a_syh, a_syv, a_sT)
+    scales = (scale_sx, scale_syh, scale_syv, scale_sT)
+    for j in range(4):
+        for b in range(B):
+            out[j, b] = rng.gamma(shapes[j], scales[j])
+    Tn = np.empty((B, F, 2))
+    for b in range(B):
+        p = rows[b]
+        L = stick_length(s_yh, p)
+        sd = 1.0 / math.sqrt(s_T[p])
+        for f in range(F):
+            Tn[b, f, 0] = (T[p, f, 0] + L * math.cos(theta[p, f])) + sd * rng.standard_normal()
+            Tn[b, f, 1] = (T[p, f, 1] + L * math.sin(theta[p, f])) + sd * rng.standard_normal()
+    th = theta_chain(theta, rows, kappa_rho, kappa_nd, rng)
+    return out[0], out[1], out[2], out[3], Tn, th
 
 
 @njit(cache=True)
