@@ -139,3 +139,22 @@ def test_the_cmu_walk_gives_every_limb_a_stick_of_its_own():
     for limb in LIMBS:
         assert scores.own_stick[limb] >= 0.5, scores.summary()
         assert scores.shared[limb] < 0.9, scores.summary()
+
+
+@pytest.mark.slow
+def test_the_cmu_walk_in_3d_gives_every_limb_a_stick_of_its_own():
+    """The 3-D walk (examples/walker3d.py; docs/model.md section 10): the default 3-D
+    model, start and warm-up, 4 chains x (150 + 150) sweeps. Over seeds 1-8 every limb has
+    a stick of its own in every draw at six seeds and the right arm in 75% at the other two,
+    where it also shares one in up to 91% of the draws (a chain that merged it stays so):
+    the bounds below hold at each of those seeds."""
+    from bnptree import StickFigure3DModel
+
+    data = load(C3D, n_frames=35, view="3d")
+    trace = sample(StickFigure3DModel(), data, draws=150, tune=150, chains=4, seed=1,
+                   progress=False)
+    scores = label_scores(trace, body_parts(data.names), BODY_PARTS, exclusive=LIMBS)
+    assert np.mean([scores.own_stick[limb] for limb in LIMBS]) >= 0.9, scores.summary()
+    for limb in LIMBS:
+        assert scores.own_stick[limb] >= 0.75, scores.summary()
+        assert scores.shared[limb] < 0.95, scores.summary()
