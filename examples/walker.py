@@ -59,6 +59,7 @@ def main(fast: bool = False, trc: bool = False, out: str = "walker-figures",
     for limb, (own, shared) in limb_criteria(scores).items():
         print(f"{limb}: a stick of its own in {own:.0%} of draws, a stick shared with "
               f"another limb in {shared:.0%}")
+    print(scores.chain_summary(lp))
     os.makedirs(out, exist_ok=True)
     plot_posterior_samples(trace, n=3).savefig(os.path.join(out, "fig7_samples.png"), dpi=90)
     plot_predictive_density(trace, n_draws=10 if fast else 50).savefig(

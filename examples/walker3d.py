@@ -73,6 +73,7 @@ def main(fast: bool = False, out: str = "walker3d-figures", b_sx: float = 1.0,
         for limb in LIMBS:
             print(f"  {limb}: a stick of its own in {scores.own_stick[limb]:.0%} of draws, "
                   f"a stick shared with another limb in {scores.shared[limb]:.0%}")
+        print("  " + scores.chain_summary(trace.sample_stats["lp"]).replace("\n", "\n  "))
         off = off_torso(trace, parts, list(data.names))
         print("  upper-arm markers off the torso's stick: "
               + ", ".join(f"{n} {v:.0%}" for n, v in off.items()))

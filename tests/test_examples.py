@@ -46,6 +46,7 @@ def _walker(out, cwd):
     for limb in ("left arm", "right arm", "left leg", "right leg"):
         assert f"{limb}: a stick of its own in" in out, out
     assert "occluded walker:" in out and "imputed with RMSE" in out, out
+    assert "chain 1 (mean log joint " in out and "own/shared left arm " in out, out
     for name in ("fig7_samples.png", "fig7_density.png", "fig11_occluded.png"):
         assert os.path.getsize(os.path.join(cwd, "walker-figures", name)) > 10_000, name
 
@@ -69,6 +70,7 @@ def _walker3d(out, cwd):
         assert f"{view}: MarkerData(" in out, out
     assert out.count("a stick of its own in") == 8, out
     assert out.count("upper-arm markers off the torso's stick: LUPA") == 2, out
+    assert out.count("(mean log joint") == 4 and "own/shared left arm " in out, out
     assert os.path.getsize(os.path.join(cwd, "walker3d-figures", "walk3d_map.png")) > 10_000
     assert os.path.getsize(os.path.join(cwd, "walker3d-figures", "walk3d.bvh")) > 1_000
 

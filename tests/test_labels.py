@@ -48,6 +48,20 @@ def test_scores_on_the_arm_and_on_hopkins():
     assert np.all(res.ari[fours & (res.purity == 1)] == pytest.approx(1.0))
     assert set(res.own_stick) == {"s1", "s2", "s3", "s4"} and set(res.shared) == {"s1", "s2"}
     assert all(0 <= v <= 1 for v in res.own_stick.values())
+    # per chain: the fractions of each chain's draws, whose mean is the overall fraction
+    for g in res.own_stick:
+        own_c = res.own_by_chain[g]
+        assert own_c.shape == (2,) and np.all((0 <= own_c) & (own_c <= 1))
+        assert own_c.mean() == pytest.approx(res.own_stick[g])
+        seg = ind[1]
+        members = np.flatnonzero(data.labels == int(g[1]))
+        assert own_c[1] == pytest.approx(np.mean([any(
+            set(data.labels[s == k]) == {int(g[1])} for k in np.unique(s[members]))
+            for s in seg]))
+    assert res.shared_by_chain["s1"].mean() == pytest.approx(res.shared["s1"])
+    lines = res.chain_summary(np.zeros((2, 20)) - 5.0).splitlines()
+    assert len(lines) == 2 and lines[1].startswith("chain 1 (mean log joint -5.0): own/shared s1 ")
+    assert f"s2 {res.own_by_chain['s2'][1]:.0%}/{res.shared_by_chain['s2'][1]:.0%}" in lines[1]
     assert "a stick of its own" in res.summary()
     # one stick holding everything: no group has a stick of its own, and s1 shares with s2
     single = data.labels * 0 + 1

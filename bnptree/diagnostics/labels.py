@@ -81,6 +81,10 @@ class LabelScores:
     shared : dict
         Per group, the fraction of draws in which a stick holds its markers and markers of
         another of ``exclusive`` groups.
+    own_by_chain, shared_by_chain : dict
+        The same per chain, a (chains,) array per group: where chains settle in different
+        trees, which of them gives a group its own stick (with the chains' log joints,
+        ``trace.sample_stats["lp"]``, it shows which tree the chains that fit best hold).
     """
 
     groups: tuple
@@ -88,6 +92,8 @@ class LabelScores:
     purity: np.ndarray
     own_stick: dict
     shared: dict
+    own_by_chain: dict = dataclasses.field(default_factory=dict)
+    shared_by_chain: dict = dataclasses.field(default_factory=dict)
 
     def summary(self) -> str:
         q = np.quantile
@@ -98,6 +104,21 @@ class LabelScores:
         for g in self.groups:
             shared = f"{self.shared[g]:.3f}" if g in self.shared else "-"
             lines.append(f"  {g:16s} {self.own_stick[g]:8.3f}   {shared:>20s}")
+        return "\n".join(lines)
+
+    def chain_summary(self, lp=None, groups=None) -> str:
+        """One line per chain: the fraction of its draws in which each of ``groups``
+        (default: the ``exclusive`` ones, else all) has a stick of its own / shares one,
+        after the chain's mean log joint when ``lp`` (chains, draws) is given."""
+        groups = tuple(groups or self.shared_by_chain or self.groups)
+        lines = []
+        for c in range(self.ari.shape[0]):
+            head = f"chain {c}" + ("" if lp is None else
+                                   f" (mean log joint {np.mean(np.asarray(lp)[c]):.1f})")
+            cells = [f"{g} {self.own_by_chain[g][c]:.0%}"
+                     + (f"/{self.shared_by_chain[g][c]:.0%}" if g in self.shared_by_chain
+                        else "") for g in groups]
+            lines.append(f"{head}: own/shared " + ", ".join(cells))
         return "\n".join(lines)
 
 
@@ -123,8 +144,8 @@ def label_scores(trace, labels, groups=None, exclusive=None) -> LabelScores:
     ind = trace.posterior["indicators"]  # (C, D, I)
     C, D = ind.shape[:2]
     ari, pur = np.zeros((C, D)), np.zeros((C, D))
-    own = dict.fromkeys(names.values(), 0)
-    shared = dict.fromkeys(exclusive, 0)
+    own = {g: np.zeros(C, dtype=np.int64) for g in names.values()}
+    shared = {g: np.zeros(C, dtype=np.int64) for g in names.values() if g in exclusive}
     for c in range(C):
         for d in range(D):
             seg = ind[c, d]
@@ -136,14 +157,15 @@ def label_scores(trace, labels, groups=None, exclusive=None) -> LabelScores:
                 if len(held) == 1 and (g := held.pop()) > 0:
                     with_own.add(names[g])
             for name in with_own:
-                own[name] += 1
+                own[name][c] += 1
             for g, name in names.items():
                 if name not in shared:
                     continue
                 others = {names[h] for k in np.unique(seg[labels == g])
                           for h in set(labels[seg == k].tolist()) if h > 0 and h != g}
-                shared[name] += bool(others & exclusive)
+                shared[name][c] += bool(others & exclusive)
     n = C * D
-    own = {g: own[g] / n for g in names.values()}
-    return LabelScores(tuple(names.values()), ari, pur, own,
-                       {g: v / n for g, v in shared.items()})
+    return LabelScores(tuple(names.values()), ari, pur,
+                       {g: int(v.sum()) / n for g, v in own.items()},
+                       {g: int(v.sum()) / n for g, v in shared.items()},
+                       {g: v / D for g, v in own.items()}, {g: v / D for g, v in shared.items()})
