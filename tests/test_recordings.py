@@ -134,11 +134,17 @@ def test_the_cmu_walk_gives_every_limb_a_stick_of_its_own():
     data = load(C3D, scale=1)
     trace = sample(StickFigureModel(), data, draws=200, tune=300, chains=4, seed=1,
                    progress=False)
+    _assert_limbs(trace, data, own=0.5, together=0.8, shared=0.9)
+
+
+def _assert_limbs(trace, data, own, together, shared):
+    """Every limb has a stick of its own in at least ``own`` of the draws, the four in
+    ``together`` on average, and none shares a stick with another in ``shared`` of them."""
     scores = label_scores(trace, body_parts(data.names), BODY_PARTS, exclusive=LIMBS)
-    assert np.mean([scores.own_stick[limb] for limb in LIMBS]) >= 0.8, scores.summary()
+    assert np.mean([scores.own_stick[limb] for limb in LIMBS]) >= together, scores.summary()
     for limb in LIMBS:
-        assert scores.own_stick[limb] >= 0.5, scores.summary()
-        assert scores.shared[limb] < 0.9, scores.summary()
+        assert scores.own_stick[limb] >= own, scores.summary()
+        assert scores.shared[limb] < shared, scores.summary()
 
 
 @pytest.mark.slow
@@ -153,8 +159,4 @@ def test_the_cmu_walk_in_3d_gives_every_limb_a_stick_of_its_own():
     data = load(C3D, n_frames=35, view="3d")
     trace = sample(StickFigure3DModel(), data, draws=150, tune=150, chains=4, seed=1,
                    progress=False)
-    scores = label_scores(trace, body_parts(data.names), BODY_PARTS, exclusive=LIMBS)
-    assert np.mean([scores.own_stick[limb] for limb in LIMBS]) >= 0.9, scores.summary()
-    for limb in LIMBS:
-        assert scores.own_stick[limb] >= 0.75, scores.summary()
-        assert scores.shared[limb] < 0.95, scores.summary()
+    _assert_limbs(trace, data, own=0.75, together=0.9, shared=0.95)
