@@ -1,6 +1,7 @@
 """Scores against groups of markers: body parts from marker names, and the posterior of
 ARI, purity and own sticks, on the arm and on Hopkins."""
 
+import re
 import subprocess
 import sys
 
@@ -101,3 +102,5 @@ def test_groups_from_a_file_and_the_summary_option(tmp_path):
                            capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, r.stderr
         assert "scores against the groups" in r.stdout and f"  {group} " in r.stdout
+        assert re.search(rf"chain 1 \(mean log joint -?[\d.]+\): own/shared {group} \d+%",
+                         r.stdout), r.stdout

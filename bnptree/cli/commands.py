@@ -135,9 +135,9 @@ def cmd_summary(args) -> int:
 
 
 def labels_text(trace, source: str) -> str:
-    """The scores of a trace against groups of markers: ``source`` is a file of
-    ``name,group`` lines, or ``auto`` (body parts from standard marker names, else the
-    data's labels)."""
+    """The scores of a trace against groups of markers, pooled and per chain: ``source`` is
+    a file of ``name,group`` lines, or ``auto`` (body parts from standard marker names,
+    else the data's labels)."""
     from ..diagnostics import BODY_PARTS, LIMBS, body_parts, label_scores, read_groups
 
     data = trace.data
@@ -155,8 +155,10 @@ def labels_text(trace, source: str) -> str:
             raise UserError("--labels FILE needs marker names in the data")
         labels, groups = read_groups(source, data.names)
         exclusive = None
-    return "scores against the groups (all chains, after warm-up):\n" + label_scores(
-        trace, labels, groups, exclusive).summary() + "\n"
+    scores = label_scores(trace, labels, groups, exclusive)
+    return ("scores against the groups (all chains, after warm-up):\n" + scores.summary()
+            + "\nper chain, each group's own stick / a stick shared with another:\n"
+            + scores.chain_summary(trace.sample_stats["lp"]) + "\n")
 
 
 def cmd_export(args) -> int:
