@@ -74,7 +74,8 @@ def update_T(model, state, data, rng, conditional=T_conditional):
         X, M, _ = observations(model, state, data)
         T = np.array(state.T, dtype=float)
         translations_step(backend.frozen(X), backend.frozen(M),
-                          *backend.ints(p, state.indicators, depth), state.theta, T,
+                          *backend.ints(p, state.indicators, depth),
+                          *backend.fields(state, ("theta",)), T,
                           *backend.fields(state, ("s_x", "s_yh", "s_T", "y")), rng)
         n = (K1 - 1) * T.shape[1]
         return state.replace(T=T), n, n
