@@ -53,7 +53,6 @@ def main(fast: bool = False, trc: bool = False, out: str = "walker-figures",
                            init=init, progress=not fast)
     print(summary_text(trace))
     lp = np.asarray(trace.sample_stats["lp"])
-    print("chains' mean log joint: " + ", ".join(f"{v:.1f}" for v in lp.mean(axis=1)))
     scores = label_scores(trace, parts, BODY_PARTS, exclusive=LIMBS)
     print(scores.summary())
     for limb, (own, shared) in limb_criteria(scores).items():
