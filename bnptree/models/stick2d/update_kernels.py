@@ -204,18 +204,10 @@ def translations_step(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T
     F = T.shape[1]
     cos, sin = trig(theta)
     for parity in (1, 0):
-        n = 0
-        for k in range(1, parents.size):
-            if depth[k] % 2 == parity:
-                n += 1
+        nodes = np.flatnonzero((depth % 2 == parity) & (np.arange(parents.size) > 0))
+        n = nodes.size
         if n == 0:
             continue
-        nodes = np.empty(n, dtype=np.int64)
-        n = 0
-        for k in range(1, parents.size):
-            if depth[k] % 2 == parity:
-                nodes[n] = k
-                n += 1
         mean, prec = _T_conditional(X, M, parents, indicators, cos, sin, T, s_x, s_yh, s_T,
                                     y, nodes)
         for j in range(n):
