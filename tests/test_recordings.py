@@ -150,13 +150,14 @@ def _assert_limbs(trace, data, own, together, shared):
 @pytest.mark.slow
 def test_the_cmu_walk_in_3d_gives_every_limb_a_stick_of_its_own():
     """The 3-D walk (examples/walker3d.py; docs/model.md section 10): the default 3-D
-    model, start and warm-up, 4 chains x (150 + 150) sweeps. Over seeds 1-8 every limb has
-    a stick of its own in every draw at six seeds and the right arm in 75% at the other two,
-    where it also shares one in up to 91% of the draws (a chain that merged it stays so):
-    the bounds below hold at each of those seeds."""
+    model, start and warm-up, 4 chains x (150 + 150) sweeps at the example's seed. Every
+    limb has a stick holding only its own markers in at least 90% of the draws and no limb
+    shares a stick with another in 90% of them. (Over seeds 1-8 this holds at six; at the
+    other two a chain that merged the right arm with another limb during the warm-up stays
+    so, and the right arm has its own stick in 75% of the draws.)"""
     from bnptree import StickFigure3DModel
 
     data = load(C3D, n_frames=35, view="3d")
     trace = sample(StickFigure3DModel(), data, draws=150, tune=150, chains=4, seed=1,
                    progress=False)
-    _assert_limbs(trace, data, own=0.75, together=0.9, shared=0.95)
+    _assert_limbs(trace, data, own=0.9, together=0.9, shared=0.9)
