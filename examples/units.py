@@ -1,10 +1,10 @@
 """The same fit in any units: the arm (turned, moved, in units ``--units C``, each frame
 centred) or the Hopkins arm (pixels or normalised coordinates), fitted with every default
-of ``bnptree.sample``; ``--paper`` fits the paper's model to the data rescaled to radius 1
-instead (docs/model.md section 8).
+of ``bnptree.sample`` (``--draws`` sets the kept draws per chain); ``--paper`` fits the
+paper's model to the data rescaled to radius 1 instead (docs/model.md section 8).
 
     python examples/units.py [--fast] [--data arm|hopkins-pixel|hopkins-normalized]
-                             [--units C] [--paper] [--seed S]
+                             [--units C] [--paper] [--seed S] [--draws N]
 
 Prints the share of each chain's draws on the true stick figure (the arm; compared by
 ``joint_form``, which does not ask which joint is the root) or the MAP's purity and
@@ -39,14 +39,16 @@ def arm(units: float, scale):
     return bnptree.MarkerData.from_raw(raw, scale=scale, labels=data.labels), truth
 
 
-def main(data_name: str, units: float, paper: bool, seed: int, fast: bool) -> None:
+def main(data_name: str, units: float, paper: bool, seed: int, fast: bool,
+         draws: int | None = None) -> None:
     model = bnptree.StickFigureModel.paper() if paper else bnptree.StickFigureModel()
     scale = "auto" if paper else 1.0  # the paper's model needs the rescale; ours does not
     if data_name == "arm":
         data, truth = arm(units, scale)
     else:
         data = load_hopkins(HOPKINS, coordinates=data_name.split("-")[1], scale=scale)
-    settings = dict(draws=4, tune=2, chains=2) if fast else {}
+    settings = (dict(draws=4, tune=2, chains=2) if fast
+                else {} if draws is None else dict(draws=draws))
     trace = bnptree.sample(model, data, seed=seed, progress=not fast, **settings)
     best = trace.map_state()
     name = "the paper's model" if paper else "the default model"
@@ -78,5 +80,6 @@ if __name__ == "__main__":
     p.add_argument("--units", type=float, default=1.0, help="the arm's units (a factor)")
     p.add_argument("--paper", action="store_true", help="the paper's model, rescaled data")
     p.add_argument("--seed", type=int, default=0, help="the chains' seed")
+    p.add_argument("--draws", type=int, default=None, help="kept draws per chain")
     a = p.parse_args()
-    main(a.data, a.units, a.paper, a.seed, a.fast)
+    main(a.data, a.units, a.paper, a.seed, a.fast, a.draws)

@@ -185,7 +185,8 @@ def test_the_hopkins_arm_in_pixels_and_normalised_coordinates(coordinates):
                            progress=False)
     best = trace.map_state()
     assert purity(best.indicators, data.labels) >= 0.9, coordinates
-    # in pixels at most six sticks; the normalised coordinates divide x and y by different
-    # numbers, so a turning group is not rigid in them and can take more sticks (4 to 7
-    # over seeds 0-5 of examples/units.py, docs/model.md section 8)
-    assert best.n_nodes <= (6 if coordinates == "pixel" else 8), (coordinates, best.n_nodes)
+    # at most six sticks in both coordinates (MAP 4 to 6 sticks at seeds 0-5 of this run
+    # in each; the normalised coordinates divide x and y by different numbers, so a
+    # turning group is not rigid in them and longer runs can find more: docs/model.md
+    # section 8)
+    assert best.n_nodes <= 6, (coordinates, best.n_nodes)
