@@ -156,3 +156,24 @@ def test_figures_pick_frames_and_draws_that_show_structure():
     assert len({t.split(",")[0] for t in titles}) > 1, titles  # more than one chain
     fig = plot.plot_predictive_density(trace, frames=[3])
     assert any(ax.get_ylabel().startswith("log density") for ax in fig.axes)  # colour bar
+
+
+def test_a_frame_with_every_marker_hidden_is_drawn_between_its_neighbours(tmp_path):
+    from bnptree.models.stick2d.figures import _panel_limits, structure_frames
+
+    data, truth = articulated_arm(n_frames=9)
+    mask = np.ones(data.mask.shape, dtype=bool)
+    mask[:, 4] = False  # an occluder over the whole figure in frame 4
+    hidden = data.with_mask(mask)
+    limits = _panel_limits(hidden, np.arange(9))
+    assert np.all(np.isfinite(limits))
+    full = _panel_limits(data, np.arange(9))
+    (x0, x1), (y0, y1) = limits[4]
+    (a3, b3), (c3, d3) = full[3]
+    (a5, b5), (c5, d5) = full[5]
+    assert np.isclose(x0 + x1, (a3 + b3 + a5 + b5) / 2)  # centred halfway in time
+    assert np.isclose(y0 + y1, (c3 + d3 + c5 + d5) / 2)
+    assert 4 not in structure_frames(hidden, 8)  # it shows nothing
+    path = plot.animate(truth, hidden, str(tmp_path / "arm.gif"))
+    fig = plot.plot_stick_figure(truth, hidden, frames=[3, 4, 5])
+    assert len(fig.axes) >= 3 and path.endswith(".gif")

@@ -53,11 +53,18 @@ def _panel_limits(data, frames, pad: float = 0.3):
     markers, with one half-width for all of them (the largest half-extent of the markers,
     plus ``pad`` of it for the sticks' ends), so every panel has the same scale and a stick
     far from the data cannot stretch it."""
-    x = data.to_original(data.positions)[:, np.atleast_1d(frames)]
-    lo, hi = np.nanmin(x, axis=0), np.nanmax(x, axis=0)  # (n, 2)
-    centre = (lo + hi) / 2
-    half = (1 + pad) * max(float(np.max(hi - lo)) / 2, 1e-12)
-    return [((c[0] - half, c[0] + half), (c[1] - half, c[1] + half)) for c in centre]
+    frames = np.atleast_1d(frames)
+    x = data.to_original(data.positions)
+    seen = data.mask.any(axis=0)  # frames with a marker in view (an occluder can hide all)
+    lo, hi = np.nanmin(x[:, seen], axis=0), np.nanmax(x[:, seen], axis=0)  # (seen, D)
+    centre = np.empty((data.n_frames, x.shape[-1]))
+    for d in range(x.shape[-1]):  # a frame with every marker hidden: between its neighbours
+        centre[:, d] = np.interp(np.arange(data.n_frames), np.flatnonzero(seen),
+                                 (lo[:, d] + hi[:, d]) / 2)
+    shown = np.isin(np.flatnonzero(seen), frames)
+    extent = (hi - lo)[shown] if shown.any() else hi - lo
+    half = (1 + pad) * max(float(np.max(extent)) / 2, 1e-12)
+    return [((c[0] - half, c[0] + half), (c[1] - half, c[1] + half)) for c in centre[frames]]
 
 
 def frame_axes(ax, limits):
@@ -157,8 +164,11 @@ def structure_frames(data, n: int = 3) -> np.ndarray:
     """``n`` frames that show the figure's structure: the frames where the markers are most
     spread out (largest mean squared distance from the frame's centre), chosen from the
     more spread half of the frames and spaced over time."""
-    x = data.positions
-    spread = np.nanmean(np.sum((x - np.nanmean(x, axis=0)) ** 2, axis=-1), axis=0)
+    x, m = np.nan_to_num(data.positions), data.mask
+    seen = np.maximum(m.sum(axis=0), 1)
+    centre = np.sum(x * m[..., None], axis=0) / seen[:, None]
+    spread = np.sum(m * np.sum((x - centre) ** 2, axis=-1), axis=0) / seen
+    spread[~m.any(axis=0)] = -np.inf  # a frame with every marker hidden shows nothing
     wide = np.sort(np.argsort(spread)[::-1][: max(n, (data.n_frames + 1) // 2)])
     return wide[np.linspace(0, wide.size - 1, min(n, wide.size)).astype(int)]
 
