@@ -95,8 +95,19 @@ def test_fit_summary_and_plot_end_to_end(arm_file, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "missing data: impute" in r.stdout
     for f in ("summary.txt", "trace.nc", "trace/run.pkl", "figures/map_stick_figure.png",
-              "figures/diagnostics.png"):
+              "figures/diagnostics.png", "figures/imputed.png", "occlusion.npz"):
         assert (out / f).exists(), f
+    # what the bar hid is kept: the file's positions where the fit's data have gaps
+    import numpy as np
+
+    import bnptree
+
+    kept = np.load(out / "occlusion.npz")
+    fitted = bnptree.load_trace(str(out / "trace")).data
+    hidden = ~fitted.mask
+    assert hidden.any() and float(kept["width"]) == 0.2
+    assert np.allclose(fitted.to_original(kept["positions"])[hidden],
+                       np.load(arm_file)["positions"][hidden])
     r = run("summary", str(out))
     assert r.returncode == 0, r.stderr
     assert "maximum a posteriori tree" in r.stdout and "R-hat" in r.stdout
@@ -106,9 +117,11 @@ def test_fit_summary_and_plot_end_to_end(arm_file, tmp_path):
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "figs" / "map_stick_figure.png").exists()
     assert not (tmp_path / "figs" / "diagnostics.png").exists()
+    # the imputed markers against the hidden ones (the paper's Figs. 9 and 11)
+    r = run("plot", str(out / "trace"), "--kind", "imputed", "--out", str(tmp_path / "imp"))
+    assert r.returncode == 0, r.stderr
+    assert [p.name for p in (tmp_path / "imp").iterdir()] == ["imputed.png"]
     # the MAP stick figure out as BVH: one joint per stick of the MAP tree
-    import bnptree
-
     r = run("export", str(out), str(tmp_path / "map.bvh"))
     assert r.returncode == 0, r.stderr
     bvh = bnptree.data.read_bvh(tmp_path / "map.bvh")
@@ -142,6 +155,9 @@ def test_fit_with_the_default_model_in_the_files_units(tmp_path):
     # stick lengths come out in the file's units (the arm's sticks are about 600 mm)
     lengths = [float(v) for v in re.findall(r"length ([\d.]+)", r.stdout) if float(v) > 0]
     assert lengths and all(100 < v < 3000 for v in lengths), r.stdout
+    # nothing was hidden, so there is no imputed figure to draw: one line, status 2
+    r = run("plot", str(out), "--kind", "imputed")
+    assert r.returncode == 2 and "--occlude" in r.stderr and "Traceback" not in r.stderr
 
 
 @pytest.mark.parametrize("args, words", [

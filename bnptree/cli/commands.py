@@ -8,7 +8,14 @@ import sys
 
 import numpy as np
 
-from .outputs import UserError, open_trace, write_figures, write_outputs
+from .outputs import (
+    UserError,
+    open_occlusion,
+    open_trace,
+    save_occlusion,
+    write_figures,
+    write_outputs,
+)
 from .summary import summary_text
 
 
@@ -42,9 +49,10 @@ def cmd_prior(args) -> int:
     return 0
 
 
-def _run(model, data, args, out: str, truth=None) -> int:
+def _run(model, data, args, out: str, truth=None, occluded=None) -> int:
     """Sample with the default kernel into ``out`` (checkpointed) and write the outputs
-    (``sample`` picks the kernel, so a model's staged warm-up applies as in the API)."""
+    (``sample`` picks the kernel, so a model's staged warm-up applies as in the API);
+    ``occluded``: ``(data before the bar, width)`` when the bar hid markers."""
     import time
 
     from ..sampling import sample
@@ -54,6 +62,8 @@ def _run(model, data, args, out: str, truth=None) -> int:
     model.init_state(data, np.random.default_rng(0))  # model and data fit together
     created = not os.path.exists(out)
     os.makedirs(out, exist_ok=True)
+    if occluded is not None:
+        save_occlusion(out, *occluded)
     t0 = time.perf_counter()
     try:
         trace = sample(model, data, draws=args.draws,
@@ -68,7 +78,7 @@ def _run(model, data, args, out: str, truth=None) -> int:
         if created:  # no half-made output folder
             shutil.rmtree(out, ignore_errors=True)
         raise
-    text = write_outputs(trace, data, out, time.perf_counter() - t0, truth)
+    text = write_outputs(trace, data, out, time.perf_counter() - t0, truth, occluded)
     print(text)
     print(f"wrote {out}/trace (checkpoint store), {out}/trace.nc (ArviZ), {out}/summary.txt "
           f"and {out}/figures/")
@@ -102,11 +112,12 @@ def cmd_fit(args) -> int:
         if "view" in format_of(args.data, args.format).options():
             options["view"] = "3d"  # a 3-D model reads the recording in 3-D
     data = load(args.data, format=args.format, **options)
+    occluded = None
     if args.occlude is not None:
-        data = occlude(data, width=args.occlude)
+        occluded, data = (data, args.occlude), occlude(data, width=args.occlude)
     print(f"bnptree fit: {args.data} ({data!r}), {args.chains} chains x "
           f"({args.tune} + {args.draws}) sweeps, missing data: {args.missing}")
-    return _run(model, data, args, args.out)
+    return _run(model, data, args, args.out, occluded=occluded)
 
 
 def _parse_value(text: str):
@@ -177,7 +188,7 @@ def cmd_plot(args) -> int:
 
     trace = open_trace(args.trace)
     out = args.out or os.path.join(args.trace, "figures")
-    for path in write_figures(trace, out, args.kind):
+    for path in write_figures(trace, out, args.kind, open_occlusion(args.trace, trace.data)):
         print(f"wrote {path}")
     return 0
 
