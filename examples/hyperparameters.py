@@ -11,7 +11,8 @@ likelihood power B (default 0.5; docs/sampling.md). Four chains; (300 + 200) swe
 (400 + 200) for the occluded arm, (200 + 400) for the centred arm, (150 + 150) in 3-D.
 Prints the chains' share of draws on the true tree (the arms), the imputation error (the
 occluded arm) or how often each limb has a stick of its own and shares one with another
-limb (the walks), and R-hat of the log joint.
+limb (the walks; pooled, then chain by chain with each chain's mean log joint), and R-hat
+of the log joint.
 """
 
 import argparse
@@ -100,6 +101,7 @@ def main(name: str, overrides: dict, seed: int = 0, fast: bool = False, rungs: i
         for limb in LIMBS:
             print(f"{limb}: a stick of its own in {scores.own_stick[limb]:.0%} of draws, a "
                   f"stick shared with another limb in {scores.shared[limb]:.0%}")
+        print(scores.chain_summary(lp))
 
 
 if __name__ == "__main__":
