@@ -90,8 +90,9 @@ def write_figures(trace, out: str, kind: str, occlusion=None) -> list[str]:
     from .. import plot
 
     data = trace.data
-    imputes = "missing_predictive" in trace.posterior and data.n_dims == 2
-    if kind == "imputed" and not (occlusion is not None and imputes):
+    imputed = (occlusion is not None and "missing_predictive" in trace.posterior
+               and data.n_dims == 2)
+    if kind == "imputed" and not imputed:
         raise UserError("no imputed markers to draw: the imputed figure needs a 2-D run of "
                         "'bnptree fit --occlude WIDTH --missing impute'")
     os.makedirs(out, exist_ok=True)
@@ -115,7 +116,7 @@ def write_figures(trace, out: str, kind: str, occlusion=None) -> list[str]:
         save(plot.plot_diagnostics(trace), "diagnostics.png")
     if kind in ("gif", "all"):
         written.append(plot.animate(trace.map_state(), data, os.path.join(out, "map.gif")))
-    if kind in ("imputed", "all") and occlusion is not None and imputes:
+    if kind in ("imputed", "all") and imputed:
         from ..data import bar_edges
 
         truth, width = occlusion
