@@ -416,6 +416,44 @@ def test_woodbury_kernels_are_their_oracles(case):
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9)
 
 
+@pytest.mark.parametrize("case", range(5))
+@pytest.mark.parametrize("beta", [1.0, 0.4])
+def test_block_tables_are_the_tables_block_by_block(case, beta):
+    # the indicator sweep's blocks in one call: the same numbers as one log_lik_table call
+    # per block (exactly, compiled; to rounding, numpy), tempered or not
+    model, state, data, _ = _scan_cases()[case]
+    model = model.tempered(beta) if beta != 1.0 else model
+    rng = np.random.default_rng(case)
+    I, width, n_blocks = state.indicators.size, 6, 3
+    order = rng.permutation(I)
+    ends = np.cumsum([0] + [b.size for b in np.array_split(order, n_blocks)])
+    pre = model.sample_base(state, rng.integers(0, state.parents.size, width * n_blocks), rng)
+    per_block = [model.log_lik_table(
+        state, data, {f: v[b * width:(b + 1) * width] for f, v in pre.items()},
+        markers=order[ends[b]:ends[b + 1]]) for b in range(n_blocks)]
+    a, b = _both(model.log_lik_blocks, state, data, pre, order, ends)
+    assert a.shape == (I, width)
+    np.testing.assert_array_equal(a, np.concatenate(per_block))
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9)
+
+
+def test_a_subclass_that_replaces_the_table_scores_the_blocks_with_it():
+    calls = []
+
+    class Counted(bnptree.StickFigureModel):
+        def log_lik_table(self, state, data, params=None, markers=None, paired=False):
+            calls.append(None if markers is None else len(markers))
+            return super().log_lik_table(state, data, params, markers, paired)
+
+    model, state, data, _ = _scan_cases()[0]
+    counted = Counted(model.hyper, missing=model.missing)
+    pre = model.sample_base(state, np.zeros(8, dtype=int), np.random.default_rng(0))
+    order, ends = np.arange(state.indicators.size), np.array([0, 10, 32])
+    np.testing.assert_array_equal(counted.log_lik_blocks(state, data, pre, order, ends),
+                                  model.log_lik_blocks(state, data, pre, order, ends))
+    assert calls == [10, 22]
+
+
 def _dispatchers():
     from numba.core.registry import CPUDispatcher
 

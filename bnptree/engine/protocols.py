@@ -22,6 +22,7 @@ from .blocks import Block
 from .nodes import NodeArrays
 
 __all__ = [
+    "BlockTables",
     "Compiled",
     "DefaultStart",
     "FusedRestrictedScan",
@@ -136,6 +137,16 @@ class TreeModel(Protocol):
     def trace_dims(self, data) -> dict[str, list[str]]: ...
 
     def describe_nodes(self, state, data) -> list[str]: ...
+
+
+@runtime_checkable
+class BlockTables(Protocol):
+    """A model that scores the indicator sweep's blocks against their auxiliaries in one
+    call: ``log_lik_blocks(state, data, params, order, ends)`` is the blocks'
+    ``log_lik_table`` calls stacked, block ``b`` being the data ``order[ends[b]:ends[b+1]]``
+    against the ``b``-th of the equal slices of ``params``."""
+
+    def log_lik_blocks(self, state, data, params: NodeArrays, order, ends) -> np.ndarray: ...
 
 
 @runtime_checkable

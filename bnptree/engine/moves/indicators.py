@@ -35,6 +35,7 @@ from ...core.checks import check_int
 from ...core.prior import TreePrior
 from ..move import Move, MoveInfo
 from ..nodes import add_nodes, keep_nodes
+from ..protocols import BlockTables, implements
 from ..registry import register
 from .indicator_loop import visit_data
 
@@ -99,6 +100,7 @@ class GibbsIndicators(Move):
         width = (K0 + 1) * m
         log_m = np.log(m)
         # every datum against its block's auxiliaries (rows in visiting order), in batches
+        ends = np.cumsum([0] + [block.size for block in blocks])
         if n_blocks == I:  # a pool per datum
             paired = {f: v.reshape((I, width) + v.shape[1:]) for f, v in pre.items()}
             pre_lik = model.log_lik_table(state, data, paired, markers=order, paired=True)
@@ -110,11 +112,12 @@ class GibbsIndicators(Move):
             rows = rows + np.arange(width)
             paired = {f: v[rows] for f, v in pre.items()}
             pre_lik = model.log_lik_table(state, data, paired, markers=order, paired=True)
+        elif implements(model, BlockTables):  # the blocks in one call
+            pre_lik = model.log_lik_blocks(state, data, pre, order, ends)
         else:
             pre_lik = np.concatenate([model.log_lik_table(
                 state, data, {f: v[b * width:(b + 1) * width] for f, v in pre.items()},
                 markers=block) for b, block in enumerate(blocks)])
-        ends = np.cumsum([0] + [block.size for block in blocks])
         first, choice = 0, None
         if self._compiled_loop():
             # the compiled loop visits the data up to the first birth or death

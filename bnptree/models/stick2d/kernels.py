@@ -2,8 +2,8 @@
 and draws from the caller's ``numpy.random.Generator``, in the same order as the numpy
 function it replaces, which stays as its test oracle:
 
-- :func:`woodbury_table` and :func:`woodbury_paired` for the y-integrated likelihood
-  tables of :mod:`.likelihood` (docs/model.md section 3);
+- :func:`woodbury_table`, :func:`woodbury_blocks` and :func:`woodbury_paired` for the
+  y-integrated likelihood tables of :mod:`.likelihood` (docs/model.md section 3);
 - :func:`log_lik_markers` and :func:`log_base_nodes` for the log joint's data and base
   terms (:func:`.likelihood.log_lik_data`, :func:`.base.log_base`);
 - :func:`theta_chain` for :func:`.base.sample_theta_chain` (eqs. 4-5, docs/model.md section 2);
@@ -28,8 +28,8 @@ from ...core.vonmises import vonmises_draw, wrap
 
 __all__ = ["align_nodes", "base_draws", "children_along_axis", "children_off_end", "gamma_step",
            "laplace_log_length", "log_base_nodes", "log_length_step", "log_lik_markers",
-           "rotations", "scan_nodes", "stick_length", "theta_chain", "woodbury_paired",
-           "woodbury_table"]
+           "rotations", "scan_nodes", "stick_length", "theta_chain", "woodbury_blocks",
+           "woodbury_paired", "woodbury_table"]
 
 @njit(cache=True)
 def theta_chain(theta_rows, rows, kappa_rho, kappa_nd, rng):
@@ -709,6 +709,31 @@ def woodbury_rows(X, M, Fi, rows, s_x, s_yh, s_yv, T, theta, nodes):
             sumsq, u1, u2 = _pair_sums(X, M, i, half, cos, sin, T[b])
             out[n, m] = _woodbury_combine1(Fi[i], s_x[b], s_yh[b], s_yv[b], sumsq,
                                            u1 - Fi[i] * half, u2)
+    return out
+
+
+@njit(cache=True)
+def woodbury_blocks(X, M, Fi, order, ends, s_x, s_yh, s_yv, T, theta):
+    """:func:`woodbury_table` of block after block in one call: the markers
+    ``order[ends[b]:ends[b + 1]]`` against parameter sets ``b W`` to ``(b + 1) W - 1`` (W the
+    sets per block), rows in ``order``'s order: (order.size, W)."""
+    F = M.shape[1]
+    n_blocks = ends.size - 1
+    W = s_x.size // n_blocks
+    out = np.empty((order.size, W))
+    cos = np.empty(F)
+    sin = np.empty(F)
+    for blk in range(n_blocks):
+        for j in range(W):
+            b = blk * W + j
+            half = 3.0 / math.sqrt(s_yh[b])
+            for f in range(F):
+                cos[f], sin[f] = math.cos(theta[b, f]), math.sin(theta[b, f])
+            for n in range(ends[blk], ends[blk + 1]):
+                i = order[n]
+                sumsq, u1, u2 = _pair_sums(X, M, i, half, cos, sin, T[b])
+                out[n, j] = _woodbury_combine1(Fi[i], s_x[b], s_yh[b], s_yv[b], sumsq,
+                                               u1 - Fi[i] * half, u2)
     return out
 
 

@@ -9,13 +9,14 @@ from ...core import backend
 from ...core.distributions import LOG_2PI
 from ...core.markers import MarkerData
 from ...engine.nodes import NodeArrays
-from .kernels import log_lik_markers, woodbury_paired, woodbury_table
+from .kernels import log_lik_markers, woodbury_blocks, woodbury_paired, woodbury_table
 from .state import rotate, rotate_t, stick_lengths
 from .tempering import log_factor
 from .update_kernels import y_conditional_markers
 
 __all__ = [
     "initial_imputation",
+    "log_lik_blocks",
     "log_lik_data",
     "log_lik_own",
     "log_lik_table",
@@ -95,6 +96,31 @@ def log_lik_table(model, state, data, params: NodeArrays | None = None,
     if model.hyper.likelihood_power != 1.0:  # tempered: (s_x)^(-(1 - beta) D / 2) each
         s_x = np.asarray(params["s_x"], dtype=float)
         table = table + log_factor(model.hyper, Fi[:, None], s_x if paired else s_x[None, :], 2)
+    return table
+
+
+def log_lik_blocks(model, state, data, params: NodeArrays, order, ends, *,
+                   fused: bool = True) -> np.ndarray:
+    """:func:`log_lik_table` of block after block, stacked: the markers
+    ``order[ends[b]:ends[b + 1]]`` against the ``b``-th of the equal slices of ``params``
+    (the Gibbs sweep's auxiliaries, one pool per block). One compiled call on the compiled
+    backend when ``fused``; otherwise the blocks are scored one by one through
+    ``model.log_lik_table`` (the oracle, and what a model class that replaces it gets)."""
+    order, ends = np.asarray(order), np.asarray(ends)
+    n_blocks = ends.size - 1
+    width = np.shape(params["s_x"])[0] // n_blocks
+    if not (fused and backend.compiled()):
+        return np.concatenate([model.log_lik_table(
+            state, data, {f: v[b * width:(b + 1) * width] for f, v in params.items()},
+            markers=order[ends[b]:ends[b + 1]]) for b in range(n_blocks)])
+    X, M, Fi = observations(model, state, data)
+    s_x, s_yh, s_yv, T, th = _unpack(params)
+    args = _contiguous(X, M, Fi, s_x, s_yh, s_yv, T, th)
+    table = woodbury_blocks(*args[:3], *backend.ints(order, ends), *args[3:])
+    if model.hyper.likelihood_power != 1.0:  # tempered, as in log_lik_table
+        block = np.repeat(np.arange(n_blocks), np.diff(ends))
+        table = table + log_factor(model.hyper, Fi[order][:, None],
+                                   s_x.reshape(n_blocks, width)[block], 2)
     return table
 
 

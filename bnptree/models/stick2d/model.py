@@ -16,7 +16,7 @@ and summaries (:mod:`.summaries`).
 from __future__ import annotations
 
 import dataclasses
-from functools import partial
+from functools import cache, partial
 
 import numpy as np
 
@@ -26,6 +26,7 @@ from ...engine.blocks import Block, DeclaredBlocks
 from ...engine.kernel import Sequence
 from ...engine.moves import GibbsIndicators, Growth
 from ...engine.nodes import NodeArrays
+from ...engine.protocols import keeps_methods
 from ...engine.schedule import structure_moves
 from . import (
     attachment,
@@ -152,6 +153,12 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
                       paired: bool = False) -> np.ndarray:
         """log p(x_i | phi) with y_i integrated out, for markers x node-parameter sets."""
         return likelihood.log_lik_table(self, state, data, params, markers, paired)
+
+    def log_lik_blocks(self, state, data, params: NodeArrays, order, ends) -> np.ndarray:
+        """The Gibbs sweep's block tables in one call (:func:`.likelihood.log_lik_blocks`):
+        block by block through ``log_lik_table`` when a subclass replaces it."""
+        return likelihood.log_lik_blocks(self, state, data, params, order, ends,
+                                         fused=_keeps_table(type(self)))
 
     def log_lik_own(self, state, data) -> np.ndarray:
         """log p(x_i | phi_{c_i}) with y integrated out, for every marker (I,)."""
@@ -316,3 +323,9 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
     def skeleton(self, state, data: MarkerData, units: str = "data"):
         """The state as a skeleton of joints for export (z = 0; docs/data.md)."""
         return skeleton.skeleton(state, data, units)
+
+
+@cache
+def _keeps_table(cls) -> bool:
+    """Whether ``cls`` scores with :class:`StickFigureModel`'s own ``log_lik_table``."""
+    return keeps_methods(cls, StickFigureModel, ("log_lik_table",))
