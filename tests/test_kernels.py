@@ -13,6 +13,7 @@ from scipy import special, stats
 import bnptree
 from bnptree.core import backend
 from bnptree.core import special as nbspecial
+from bnptree.core.rng_handle import as_generator, handle
 from bnptree.core.vonmises import vonmises_sample
 from bnptree.data import articulated_arm, occlude
 from bnptree.models.stick2d import base, scan
@@ -98,6 +99,40 @@ def _both(fn, *args, **kw):
     out = fn(*args, **kw)
     with backend.use("numpy"):
         return out, fn(*args, **kw)
+
+
+@njit
+def _draws_through(rng, n):
+    g = as_generator(rng)
+    out = np.empty(3 * n)
+    for i in range(n):
+        out[3 * i] = g.random()
+        out[3 * i + 1] = g.standard_normal()
+        out[3 * i + 2] = g.gamma(1.5, 2.0)
+    return out
+
+
+def test_a_generators_handle_draws_numpys_own_stream_and_moves_it_on():
+    a, b = np.random.default_rng(11), np.random.default_rng(11)
+    got = _draws_through(handle(a), 200)
+    want = np.array([[b.random(), b.standard_normal(), b.gamma(1.5, 2.0)] for _ in range(200)])
+    np.testing.assert_array_equal(got, want.ravel())
+    assert a.random() == b.random()  # the Generator is where the kernel left it
+    np.testing.assert_array_equal(_draws_through(a, 5), _draws_through(b, 5))  # or passed itself
+    assert handle(a) == handle(a) and handle(a) != handle(b)
+    assert as_generator(a) is a  # in Python, as it is
+    for _ in range(100):  # the cache holds recent Generators, so ids are not reused in it
+        c = np.random.default_rng(3)
+        assert handle(c)[0] == c.bit_generator.ctypes.state_address
+
+
+def test_where_numba_lays_generators_out_otherwise_kernels_get_the_generator(monkeypatch):
+    from bnptree.core import rng_handle
+
+    monkeypatch.setattr(rng_handle, "HANDLES", False)
+    a, b = np.random.default_rng(4), np.random.default_rng(4)
+    assert handle(a) is a
+    np.testing.assert_array_equal(_draws_through(handle(a), 5), _draws_through(handle(b), 5))
 
 
 def test_theta_chain_kernel_is_its_oracle():

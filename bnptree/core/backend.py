@@ -11,6 +11,8 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from .rng_handle import handle
+
 __all__ = ["BACKENDS", "compiled", "fields", "frozen", "generator", "get", "ints", "run_share",
            "use"]
 
@@ -53,8 +55,9 @@ _NO_DRAWS = np.random.default_rng(0)
 
 
 def generator(rng):
-    """``rng`` for a kernel's Generator argument, with a stand-in for None."""
-    return _NO_DRAWS if rng is None else rng
+    """``rng`` for a kernel's Generator argument: its handle (:mod:`.rng_handle`, cheaper
+    to pass than the Generator), with a stand-in for None."""
+    return handle(_NO_DRAWS if rng is None else rng)
 
 
 def frozen(a, dtype=float) -> np.ndarray:

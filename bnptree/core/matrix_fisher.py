@@ -26,6 +26,7 @@ from numpy.polynomial import chebyshev
 from scipy.special import i0e
 
 from .bessel_series import i0e4
+from .rng_handle import as_generator, handle
 
 __all__ = ["bingham_coefficients", "matrix_fisher_logpdf", "matrix_fisher_sample", "mf_draw",
            "mf_draw_logpdf", "mf_draw_pair", "mf_draw_scaled", "mf_log_normaliser",
@@ -462,6 +463,7 @@ def _bingham_draw(rng, c):
     to ``(q^T Omega q)^-2 = (1 + 2 t / b)^-2``, and ``exp(-t) (1 + 2 t / b)^2`` is at most
     ``exp(-(4 - b) / 2) (4 / b)^2`` (its maximum, at t = (4 - b) / 2), which bounds the ratio.
     """
+    rng = as_generator(rng)
     top = max(max(c[0], c[1]), max(c[2], c[3]))
     lam = np.empty(4)
     for j in range(4):
@@ -501,6 +503,7 @@ def _mul(A, B, ta, tb):
 @njit(cache=True)
 def mf_draw(rng, F):
     """One rotation from MF(F)."""
+    rng = as_generator(rng)
     U, s, V = proper_svd(np.ascontiguousarray(F))
     q = _bingham_draw(rng, bingham_coefficients(s))
     return _mul(_mul(U, quaternion_to_rotation(q), False, False), V, False, True)
@@ -510,6 +513,7 @@ def mf_draw(rng, F):
 def mf_draw_logpdf(rng, F, has_target, target):
     """One rotation from MF(F) (or ``target`` when ``has_target``) and its log density
     ``tr(F^T R) - log c(F)``, with one decomposition of F."""
+    rng = as_generator(rng)
     U, s, V = proper_svd(np.ascontiguousarray(F))
     if has_target:
         R = target.copy()
@@ -526,6 +530,7 @@ def mf_draw_logpdf(rng, F, has_target, target):
 @njit(cache=True)
 def mf_draw_scaled(rng, k, Q):
     """One rotation from MF(k Q) for a rotation Q and k >= 0 (U = Q, V = I, s = (k, k, k))."""
+    rng = as_generator(rng)
     s = np.array([k, k, k])
     return _mul(Q, quaternion_to_rotation(_bingham_draw(rng, bingham_coefficients(s))), False,
                 False)
@@ -534,6 +539,7 @@ def mf_draw_scaled(rng, k, Q):
 @njit(cache=True)
 def mf_draw_pair(rng, k1, P, k2, Q):
     """One rotation from MF(k1 P + k2 Q) for rotations P, Q and k1, k2 >= 0."""
+    rng = as_generator(rng)
     F = np.empty((3, 3))
     for i in range(3):
         for j in range(3):
@@ -543,6 +549,7 @@ def mf_draw_pair(rng, k1, P, k2, Q):
 
 @njit(cache=True)
 def _mf_fill(rng, F, out):
+    rng = as_generator(rng)
     for n in range(F.shape[0]):
         out[n] = mf_draw(rng, F[n])
 
@@ -563,7 +570,7 @@ def matrix_fisher_sample(F, rng: np.random.Generator, size=None) -> np.ndarray:
     shape = F.shape[:-2] if size is None else tuple(np.atleast_1d(size))
     flat = np.ascontiguousarray(np.broadcast_to(F, shape + (3, 3)).reshape(-1, 3, 3))
     out = np.empty_like(flat)
-    _mf_fill(rng, flat, out)
+    _mf_fill(handle(rng), flat, out)
     return out.reshape(shape + (3, 3))
 
 

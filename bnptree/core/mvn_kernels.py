@@ -11,6 +11,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .rng_handle import as_generator
 from .special import LOG_2PI
 
 __all__ = ["lower_solve", "mvn_draw", "mvn_draw_lowrank"]
@@ -40,6 +41,7 @@ def lower_solve(L, b, transpose):
 def mvn_draw_lowrank(h, D, W, rng, has_target, value):
     """Draw from N(Lam^{-1} h, Lam^{-1}), ``Lam = diag(D) - W W^T`` of low rank, in
     O(rows cols^2) (Woodbury)."""
+    rng = as_generator(rng)
     n, r = W.shape
     sd = 1.0 / np.sqrt(D)
     V = W * sd.reshape(n, 1)
@@ -71,6 +73,7 @@ def mvn_draw_lowrank(h, D, W, rng, has_target, value):
 def mvn_draw(h, Lam, rng, has_target, value):
     """Draw from N(Lam^{-1} h, Lam^{-1}) (or take ``value``); ``(draw, log density)``. One
     Cholesky factorisation Lam = L L^T and triangular solves."""
+    rng = as_generator(rng)
     n = h.size
     L = np.linalg.cholesky(Lam)  # LAPACK: at F in the hundreds this is the scan's cost
     mean = lower_solve(L, lower_solve(L, h, False), True)

@@ -12,6 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .rng_handle import as_generator, handle
+
 __all__ = ["vonmises_draw", "vonmises_fill", "vonmises_one", "vonmises_sample", "wrap"]
 
 
@@ -26,6 +28,7 @@ def vonmises_draw(rng, kappa):
     Below, rho, 1 - rho, delta, Y and 1 - W are each written in a form free of cancellation
     (Z through t = tan(pi U / 2)).
     """
+    rng = as_generator(rng)
     if kappa == 0.0:
         return math.pi * (2.0 * rng.random() - 1.0)
     q = math.sqrt(1.0 + 4.0 * kappa * kappa)
@@ -61,6 +64,7 @@ def wrap(v):
 def vonmises_one(rng, mu, kappa):
     """One draw from vM(mu, kappa) wrapped to [-pi, pi): :func:`vonmises_sample` of scalars
     (the same draw) without its array handling."""
+    rng = as_generator(rng)
     return wrap(vonmises_draw(rng, kappa) + mu)
 
 
@@ -68,6 +72,7 @@ def vonmises_one(rng, mu, kappa):
 def vonmises_fill(rng, mu, kappa, out):
     """``out[n] = `` a draw from vM(mu[n], kappa[n]) wrapped to [-pi, pi), in index order
     (all three arrays flat and of one size)."""
+    rng = as_generator(rng)
     for n in range(out.size):
         out[n] = vonmises_one(rng, mu[n], kappa[n])
 
@@ -79,5 +84,5 @@ def vonmises_sample(mu, kappa, rng, size=None) -> np.ndarray:
     m = np.array(np.broadcast_to(np.asarray(mu, dtype=float), shape)).ravel()  # writable copies
     k = np.array(np.broadcast_to(np.asarray(kappa, dtype=float), shape)).ravel()
     out = np.empty(m.size)
-    vonmises_fill(rng, m, k, out)
+    vonmises_fill(handle(rng), m, k, out)
     return out.reshape(shape)

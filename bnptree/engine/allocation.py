@@ -11,6 +11,7 @@ import numpy as np
 from numba import njit
 
 from ..core.prior import subtree_counts
+from ..core.rng_handle import as_generator
 
 __all__ = ["allocate"]
 
@@ -22,6 +23,7 @@ def allocate(lik, free, c, nodes, parents, counts, rng, has_target, target_c):
     prod_j N_j / (N_j + 1)`` (j over k and its non-root ancestors, N the subtree counts)
     times ``exp(lik[n, m])``. Changes ``c`` and ``counts`` in place; returns log q. With
     ``has_target`` the choices are ``target_c``'s."""
+    rng = as_generator(rng)
     K1 = parents.size
     G = nodes.size
     N = subtree_counts(parents, counts)

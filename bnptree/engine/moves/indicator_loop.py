@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from ...core.prior import reduced_log_weights
+from ...core.rng_handle import as_generator, handle
 
 __all__ = ["visit_data", "warm_up"]
 
@@ -29,6 +30,7 @@ def visit_data(order, c, parents, counts, alive, lik, pool_parent, pool_lik, log
     into ``[existing nodes, pool]``, one uniform from ``rng``, as
     :func:`.indicators._draw`).
     """
+    rng = as_generator(rng)
     K1 = parents.size
     width = pool_parent.size
     logits = np.empty(K1 + width)
@@ -68,4 +70,4 @@ def warm_up() -> None:
     visit_data(np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64),
                  np.array([-1, 0]), np.array([0, 2]), np.ones(2, dtype=bool), lik,
                  np.zeros(2, dtype=np.int64), np.zeros((1, 2)), 0.0, 0.0,
-                 np.random.default_rng(0))
+                 handle(np.random.default_rng(0)))

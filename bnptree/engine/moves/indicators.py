@@ -123,7 +123,7 @@ class GibbsIndicators(Move):
             # the compiled loop visits the data up to the first birth or death
             first, choice = visit_data(order, c, sweep.parents, sweep.counts, sweep.alive,
                                          lik, pre_parent[:width], pre_lik, log_m,
-                                         math.log(state.growth), rng)
+                                         math.log(state.growth), backend.generator(rng))
             choice = None if choice < 0 else choice
         for b in range(int(np.searchsorted(ends, first, side="right")) - 1, n_blocks):
             block = blocks[b]

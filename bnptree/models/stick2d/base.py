@@ -44,7 +44,8 @@ def sample_base(model, state, parents, rng) -> NodeArrays:
         s_x, s_yh, s_yv, s_T, T, theta = base_draws(
             *backend.fields(state, ("theta", "T", "s_yh", "s_T")), *backend.ints(parents),
             float(h.a_sx), float(h.a_syh), float(h.a_syv), float(h.a_sT), 1.0 / b.s_x,
-            1.0 / b.s_yh, 1.0 / b.s_yv, 1.0 / b.s_T, float(h.kappa_rho), float(h.kappa_nd), rng)
+            1.0 / b.s_yh, 1.0 / b.s_yv, 1.0 / b.s_T, float(h.kappa_rho), float(h.kappa_nd),
+            backend.generator(rng))
         return {"s_x": s_x, "s_yh": s_yh, "s_yv": s_yv, "s_T": s_T, "T": T, "theta": theta}
     B = parents.size
     F = state.theta.shape[1]
@@ -72,7 +73,8 @@ def sample_theta_chain(model, theta_parent, rng, rows=None) -> np.ndarray:
     rows = (np.arange(theta_parent.shape[0]) if rows is None
             else np.ascontiguousarray(rows, dtype=np.int64))
     if backend.compiled():
-        return theta_chain(theta_parent, rows, float(h.kappa_rho), float(h.kappa_nd), rng)
+        return theta_chain(theta_parent, rows, float(h.kappa_rho), float(h.kappa_nd),
+                           backend.generator(rng))
     theta_parent = theta_parent[rows]
     B, F = theta_parent.shape
     th = np.empty((B, F))

@@ -23,6 +23,7 @@ from numba import njit
 
 from ...core.mask_patterns import mask_patterns
 from ...core.mvn_kernels import mvn_draw, mvn_draw_lowrank
+from ...core.rng_handle import as_generator
 from ...core.special import LOG_2PI, gamma_logpdf1, log_i0_1, normal_logpdf1, vonmises_logpdf1
 from ...core.vonmises import vonmises_draw, wrap
 
@@ -36,6 +37,7 @@ def theta_chain(theta_rows, rows, kappa_rho, kappa_nd, rng):
     """theta_k1 ~ vM(theta_rho1, kappa_rho), then frame by frame the normalised product of
     eq. (5), for B nodes whose parents' angles are ``theta_rows[rows[b]]`` (each parent's
     cosines and sines computed once); frames outer, nodes inner."""
+    rng = as_generator(rng)
     B = rows.size
     F = theta_rows.shape[1]
     cos_p = np.empty(theta_rows.shape)
@@ -62,6 +64,7 @@ def base_draws(theta, T, s_yh, s_T, rows, a_sx, a_syh, a_syv, a_sT, scale_sx, sc
     same draws in its order): the four precisions, each ``Gamma(a, 1 / scale)`` for every
     child in turn, then the joints ``T_rho + R L_rho + z / sqrt(s_rho,T)`` (z in C order
     over child, frame, axis), then the angle chains (:func:`theta_chain`)."""
+    rng = as_generator(rng)
     B = rows.size
     F = theta.shape[1]
     out = np.empty((4, B))
@@ -108,6 +111,7 @@ def laplace_log_length(c, C, sy, sT, A, B, u0, max_iter):
 def gamma_step(rng, has_target, value, shape, rate):
     """A Gamma(shape, rate) draw (``value`` when ``has_target``) and its log density: a
     scan's precision proposal."""
+    rng = as_generator(rng)
     v = value if has_target else rng.gamma(shape, 1.0 / rate)
     return v, gamma_logpdf1(v, shape, rate)
 
@@ -116,6 +120,7 @@ def gamma_step(rng, has_target, value, shape, rate):
 def log_length_step(rng, has_target, value, c, C, sy, sT, A, B, u0):
     """s_yh = e^u with u from the Laplace approximation of :func:`laplace_log_length`
     (``value`` when ``has_target``) and the log density of s_yh."""
+    rng = as_generator(rng)
     mode, sd = laplace_log_length(c, C, sy, sT, A, B, u0, 50)
     u = math.log(value) if has_target else mode + sd * rng.standard_normal()
     return math.exp(u), normal_logpdf1(u, mode, sd ** -2) - u
@@ -347,6 +352,7 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
     """One parameter scan of ``nodes`` in order (:func:`.scan.param_scan`), changing the
     state arrays in place; returns log q. With ``has_target`` the ``t_*`` arrays are the
     target's values, taken instead of drawn."""
+    rng = as_generator(rng)
     F = theta.shape[1]
     logq = 0.0
     a = np.empty(F)
@@ -570,6 +576,7 @@ def rotations(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T, y, kap
     (depth parity x frame parity) of von Mises proposals from eq. (19), each block's draws
     then its uniforms in row-major order, accepted with min(1, exp(g(new) - g(old))).
     Changes ``theta`` in place; returns (proposed, accepted)."""
+    rng = as_generator(rng)
     K1, F = theta.shape
     I = indicators.size
     n_kids = np.zeros(K1, dtype=np.int64)

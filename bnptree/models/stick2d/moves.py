@@ -137,7 +137,7 @@ class LengthPrecisions(Slice):
             *backend.ints(state.parents, state.indicators),
             *backend.fields(state, ("theta", "T", "s_T", "y")), s_yh, float(h.a_syh),
             float(rates(h, state).s_yh), float(b.width if self.width is None else self.width),
-            self.max_steps, rng))
+            self.max_steps, backend.generator(rng)))
         n = state.parents.size - 1
         return state.replace(s_yh=s_yh), MoveInfo.single(self.name, n, n)
 

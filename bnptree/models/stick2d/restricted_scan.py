@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from ...core import backend
+from ...core.rng_handle import as_generator
 from ...engine.allocation import allocate
 from .fits import ALIGN_GRID
 from .hyper import rates
@@ -75,6 +76,7 @@ def allocate_free(lik, Fi, s_x, c0, free, c, nodes, parents, rng, has_target, t_
     """The free data's allocation among ``nodes`` (:func:`~bnptree.engine.allocation.allocate`)
     from their likelihood rows ``lik``, with a tempered model's factor ``(c0 F_i) log s_x``
     added (``c0`` = 0 untempered); changes ``lik`` and ``c`` in place, returns log q."""
+    rng = as_generator(rng)
     if c0 != 0.0:
         for j in range(free.size):
             for m in range(nodes.size):
@@ -96,6 +98,7 @@ def launch_scans_kernel(X, M, Fi, parents, c, theta, T, s_x, s_yh, s_yv, s_T, y,
     and returns the last scan's log q. ``c0``: a tempered model's likelihood factor per
     observation and log s_x (0 untempered). One kernel for the final scan and the launch
     scans, so that they compile once."""
+    rng = as_generator(rng)
     logq = 0.0
     for n in range(n_scans):
         if n > 0:

@@ -22,6 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ...core.rng_handle import as_generator
 from .kernels import (
     _residual_sums,
     _y_conditional,
@@ -141,6 +142,7 @@ def length_slice(parents, indicators, theta, T, s_T, y, s_yh, a_syh, b_syh, widt
                  rng):
     """One slice update (stepping out, shrinkage; Neal 2003) of u = log s_yh,k for every
     stick k in order, in place on ``s_yh``; returns the number of density evaluations."""
+    rng = as_generator(rng)
     K1, F = theta.shape
     n_eval = 0
     for k in range(1, K1):
@@ -201,6 +203,7 @@ def translations_step(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T
     non-root nodes of depth parity 1, then of parity 0, each block from
     :func:`T_conditional_nodes` and drawn as ``mean + z / sqrt(prec)`` with z in C order
     over (node, frame, axis), the numpy move's draws; changes ``T`` in place."""
+    rng = as_generator(rng)
     F = T.shape[1]
     cos, sin = trig(theta)
     for parity in (1, 0):
@@ -221,6 +224,7 @@ def translations_step(X, M, parents, indicators, depth, theta, T, s_x, s_yh, s_T
 def gamma_draws(s, shape, rate, start, rng):
     """``s[k] ~ Gamma(shape[k], rate[k])`` for k >= ``start`` in order, in place (numpy's
     ``rng.gamma(shape[start:], 1 / rate[start:])``, the same draws)."""
+    rng = as_generator(rng)
     for k in range(start, s.size):
         s[k] = rng.gamma(shape[k], 1.0 / rate[k])
 
@@ -230,6 +234,7 @@ def noise_step(X, M, Fi, indicators, theta, T, y, s_x, a_sx, power, b_sx, rng):
     """The NoisePrecisions move in one call (:func:`.conditionals.s_x_conditional`, then the
     draws of :func:`gamma_draws`): shape ``a + power sum_i F_i``, rate ``b + sq / 2`` per
     node, ``b`` the state's rate; changes ``s_x`` in place."""
+    rng = as_generator(rng)
     K1 = s_x.size
     sq = residual_node_sums(X, M, indicators, theta, T, y, K1)
     n = np.zeros(K1)
@@ -242,6 +247,7 @@ def noise_step(X, M, Fi, indicators, theta, T, y, s_x, a_sx, power, b_sx, rng):
 def vertical_step(indicators, y, s_yv, a_syv, b_syv, rng):
     """The VerticalPrecisions move in one call (:func:`.conditionals.s_yv_conditional`):
     shape ``a + n_k / 2``, rate ``b + sum_i y_i2^2 / 2``; changes ``s_yv`` in place."""
+    rng = as_generator(rng)
     K1 = s_yv.size
     n = np.zeros(K1)
     yy = np.zeros(K1)
@@ -256,6 +262,7 @@ def joint_precision_step(parents, theta, T, s_yh, s_T, a_sT, a_0T, b_sT, b_0T, r
     """The JointPrecisions move in one call (:func:`.conditionals.s_T_conditional`): shape
     ``a + |H_k| F``, rate ``b + sq / 2`` over each node's children, the root's with
     ``(a_0T, b_0T)``; changes ``s_T`` in place."""
+    rng = as_generator(rng)
     K1, F = theta.shape
     sums = joint_node_sums(parents, theta, T, s_yh)
     shape = np.full(K1, a_sT)

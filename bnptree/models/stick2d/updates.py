@@ -76,7 +76,8 @@ def update_T(model, state, data, rng, conditional=T_conditional):
         translations_step(backend.frozen(X), backend.frozen(M),
                           *backend.ints(p, state.indicators, depth),
                           *backend.fields(state, ("theta",)), T,
-                          *backend.fields(state, ("s_x", "s_yh", "s_T", "y")), rng)
+                          *backend.fields(state, ("s_x", "s_yh", "s_T", "y")),
+                          backend.generator(rng))
         n = (K1 - 1) * T.shape[1]
         return state.replace(T=T), n, n
     for parity in (1, 0):
@@ -128,7 +129,7 @@ def update_theta(model, state, data, rng, log_correction=None):
                 backend.frozen(X), backend.frozen(M),
                 *backend.ints(p, state.indicators, _tree.depths(p)),
                 theta, *backend.fields(state, ("T", "s_x", "s_yh", "s_T", "y")),
-                float(h.kappa_rho), float(h.kappa_nd), rng)
+                float(h.kappa_rho), float(h.kappa_nd), backend.generator(rng))
             return state.replace(theta=theta), int(n_prop), int(n_acc)
         log_correction = theta_correction
     depth = _tree.depths(p)
@@ -181,7 +182,8 @@ def update_s_x(model, state, data, rng):
     s = np.array(state.s_x, dtype=float)
     noise_step(backend.frozen(X), backend.frozen(M), backend.frozen(Fi),
                *backend.ints(state.indicators), *backend.fields(state, ("theta", "T", "y")),
-               s, float(h.a_sx), float(h.likelihood_power), float(rates(h, state).s_x), rng)
+               s, float(h.a_sx), float(h.likelihood_power), float(rates(h, state).s_x),
+               backend.generator(rng))
     return state.replace(s_x=s), s.size - 1, s.size - 1
 
 
@@ -193,7 +195,7 @@ def update_s_yv(model, state, data, rng):
     h = model.hyper
     s = np.array(state.s_yv, dtype=float)
     vertical_step(*backend.ints(state.indicators), *backend.fields(state, ("y",)), s,
-                  float(h.a_syv), float(rates(h, state).s_yv), rng)
+                  float(h.a_syv), float(rates(h, state).s_yv), backend.generator(rng))
     return state.replace(s_yv=s), s.size - 1, s.size - 1
 
 
@@ -207,7 +209,7 @@ def update_s_T(model, state, data, rng):
     s = np.array(state.s_T, dtype=float)
     joint_precision_step(*backend.ints(state.parents),
                          *backend.fields(state, ("theta", "T", "s_yh")), s, float(h.a_sT),
-                         float(h.a_0T), float(r.s_T), float(r.root_T), rng)
+                         float(h.a_0T), float(r.s_T), float(r.root_T), backend.generator(rng))
     return state.replace(s_T=s), s.size, s.size
 
 

@@ -39,14 +39,15 @@ def sample_rotation_chain(model, R_parent, rng) -> np.ndarray:
     h = model.hyper
     if backend.compiled():
         return rotation_chain(np.ascontiguousarray(R_parent, dtype=float), float(h.kappa_rho),
-                              float(h.kappa_nd), rng)
+                              float(h.kappa_nd), backend.generator(rng))
     B, F = R_parent.shape[:2]
     R = np.empty((B, F, 3, 3))
     Rp = np.ascontiguousarray(R_parent, dtype=float)
+    g = backend.generator(rng)
     for f in range(F):
         for b in range(B):
-            R[b, f] = (mf_draw_scaled(rng, h.kappa_rho, Rp[b, 0]) if f == 0 else
-                       mf_draw_pair(rng, h.kappa_nd, np.ascontiguousarray(R[b, f - 1]),
+            R[b, f] = (mf_draw_scaled(g, h.kappa_rho, Rp[b, 0]) if f == 0 else
+                       mf_draw_pair(g, h.kappa_nd, np.ascontiguousarray(R[b, f - 1]),
                                     h.kappa_rho, Rp[b, f]))
     return R
 

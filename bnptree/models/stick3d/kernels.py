@@ -21,6 +21,7 @@ from ...core.matrix_fisher import (
     mf_log_normaliser_pair,
     pair_series1,
 )
+from ...core.rng_handle import as_generator
 from ...core.special import LOG_2PI, gamma_logpdf1
 from ..stick2d.kernels import stick_length
 
@@ -32,6 +33,7 @@ __all__ = ["log_base_nodes", "log_lik_markers", "rotation_chain", "rotation_upda
 def rotation_chain(R_parent, kappa_rho, kappa_nd, rng):
     """R_k1 ~ MF(kappa_rho R_rho,1), R_kf ~ MF(kappa_nd R_k,f-1 + kappa_rho R_rho,f) for B
     nodes (B, F, 3, 3): frames outer, nodes inner."""
+    rng = as_generator(rng)
     B, F = R_parent.shape[0], R_parent.shape[1]
     R = np.empty((B, F, 3, 3))
     for f in range(F):
@@ -78,6 +80,7 @@ def rotation_update(R, A0, parents, depth, kappa_rho, kappa_nd, rng, series, lo,
     row-major order, then one uniform per site; returns (proposed, accepted). g's pair
     normalisers as in :func:`_log_c_pair` (the table of
     :func:`~bnptree.core.matrix_fisher.pair_table`, as the log joint evaluates them)."""
+    rng = as_generator(rng)
     K1, F = R.shape[0], R.shape[1]
     n_prop = 0
     n_acc = 0
@@ -140,6 +143,7 @@ def scan_rotations(R, A0, parents, node, kappa_rho, kappa_nd, rng, has_target, R
     """The split-merge scan's rotations of ``node`` in place on R: even then odd frames,
     each from MF(prior terms + A0[f]) (or set to ``R_target[f]`` when ``has_target``);
     returns the log density of the values taken."""
+    rng = as_generator(rng)
     K1, F = R.shape[0], R.shape[1]
     logq = 0.0
     for fpar in (0, 1):

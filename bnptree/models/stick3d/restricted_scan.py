@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from numba import njit
 
+from ...core.rng_handle import as_generator
 from ..stick2d.restricted_scan import FusedLayout, allocate_free
 from .kernels import woodbury_rows
 from .likelihood import observations
@@ -24,6 +25,7 @@ def launch_scans_kernel(X, M, Fi, parents, c, R, T, s_x, s_yh, s_yv, s_T, y, nod
     """``n_scans`` restricted scans (the free data among ``nodes``, then the parameter scan
     of ``order``); changes ``c`` and the state arrays in place and returns the last scan's
     log q (one kernel for the final and the launch scans, so that they compile once)."""
+    rng = as_generator(rng)
     logq = 0.0
     for _ in range(n_scans):
         logq = 0.0  # the free data among the nodes, then the parameter scan of order

@@ -51,7 +51,7 @@ def _rotations(model, state, A0, node, rng, target) -> float:
         A = rotation_prior_terms(model, state.R, state.parents)[node] + A0
         for f in range(fpar, F, 2):
             R_new = (target.R[node, f] if target is not None
-                     else mf_draw(rng, np.ascontiguousarray(A[f])))
+                     else mf_draw(backend.generator(rng), np.ascontiguousarray(A[f])))
             logq += float(np.sum(A[f] * R_new) - mf_log_normaliser(np.ascontiguousarray(A[f])))
             state.R[node, f] = R_new
     return logq
@@ -96,9 +96,10 @@ class _Roll:
         """Roll the launch (in place) by psi drawn from q (forward) or from h given the
         target (reverse); returns log q(psi)."""
         if target is None:
-            psi = vonmises_one(rng, self.mu, self.k_q)
+            psi = vonmises_one(backend.generator(rng), self.mu, self.k_q)
         else:
-            psi = vonmises_one(rng, psi_of(state.R[node], target.R[node]), self.k_h)
+            psi = vonmises_one(backend.generator(rng), psi_of(state.R[node], target.R[node]),
+                               self.k_h)
         self.psi = psi
         Q = roll_about_x(psi)
         state.R[node] = state.R[node] @ Q

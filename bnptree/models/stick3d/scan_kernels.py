@@ -11,6 +11,7 @@ from numba import njit
 
 from ...core.mask_patterns import mask_patterns
 from ...core.mvn_kernels import mvn_draw, mvn_draw_lowrank
+from ...core.rng_handle import as_generator
 from ...core.special import vonmises_logpdf1
 from ...core.vonmises import vonmises_one
 from ..stick2d.kernels import gamma_step, log_length_step, stick_length
@@ -183,6 +184,7 @@ def scan_nodes(X, M, Fi, parents, indicators, R, T, s_x, s_yh, s_yv, s_T, y, nod
     """One parameter scan of ``nodes`` in order (:func:`.scan.param_scan`), changing the
     state arrays in place; returns log q. With ``has_target`` the ``t_*`` arrays are the
     target's values, taken instead of drawn (only the auxiliary rolls are drawn then)."""
+    rng = as_generator(rng)
     F = R.shape[1]
     logq = 0.0
     for node in nodes:

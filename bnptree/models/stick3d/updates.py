@@ -59,7 +59,8 @@ def update_R(model, state, data, rng, log_correction=rotation_correction):
     if backend.compiled() and log_correction is rotation_correction:
         h = model.hyper
         n_prop, n_acc = rotation_update(R, np.ascontiguousarray(A0), *backend.ints(p, depth),
-                                        float(h.kappa_rho), float(h.kappa_nd), rng,
+                                        float(h.kappa_rho), float(h.kappa_nd),
+                                        backend.generator(rng),
                                         *pair_series_args(h))
         return state.replace(R=R), int(n_prop), int(n_acc)
     n_prop = n_acc = 0
@@ -68,7 +69,7 @@ def update_R(model, state, data, rng, log_correction=rotation_correction):
         prop = np.empty(A.shape)
         for a in range(rows.size):
             for b in range(cols.size):
-                prop[a, b] = mf_draw(rng, np.ascontiguousarray(A[a, b]))
+                prop[a, b] = mf_draw(backend.generator(rng), np.ascontiguousarray(A[a, b]))
         n_prop += rows.size * cols.size
         g_old = log_correction(model, R, p, rows, cols)
         cand = np.array(R)
