@@ -39,9 +39,19 @@ from ..protocols import BlockTables, implements
 from ..registry import register
 from .indicator_loop import visit_data
 
-__all__ = ["GibbsIndicators"]
+__all__ = ["GibbsIndicators", "tables_per_block"]
 
 _PAIRED_MAX = 4_000_000  # numbers in the per-datum copy of the pools scored in one call
+
+
+def tables_per_block(model, state, data, params, order, ends) -> np.ndarray:
+    """The indicator sweep's block tables (:class:`~bnptree.engine.protocols.BlockTables`)
+    as one ``model.log_lik_table`` call per block, stacked."""
+    width = len(next(iter(params.values()))) // (len(ends) - 1)  # parameter sets a block
+    return np.concatenate([model.log_lik_table(
+        state, data, {f: v[b * width:(b + 1) * width] for f, v in params.items()},
+        markers=order[ends[b]:ends[b + 1]]) for b in range(len(ends) - 1)])
+
 
 @register("indicators")
 class GibbsIndicators(Move):
@@ -115,9 +125,7 @@ class GibbsIndicators(Move):
         elif implements(model, BlockTables):  # the blocks in one call
             pre_lik = model.log_lik_blocks(state, data, pre, order, ends)
         else:
-            pre_lik = np.concatenate([model.log_lik_table(
-                state, data, {f: v[b * width:(b + 1) * width] for f, v in pre.items()},
-                markers=block) for b, block in enumerate(blocks)])
+            pre_lik = tables_per_block(model, state, data, pre, order, ends)
         first, choice = 0, None
         if self._compiled_loop():
             # the compiled loop visits the data up to the first birth or death

@@ -8,6 +8,7 @@ import numpy as np
 from ...core import backend
 from ...core.distributions import LOG_2PI
 from ...core.markers import MarkerData
+from ...engine.moves.indicators import tables_per_block
 from ...engine.nodes import NodeArrays
 from .kernels import log_lik_markers, woodbury_blocks, woodbury_paired, woodbury_table
 from .state import rotate, rotate_t, stick_lengths
@@ -107,12 +108,10 @@ def log_lik_blocks(model, state, data, params: NodeArrays, order, ends, *,
     backend when ``fused``; otherwise the blocks are scored one by one through
     ``model.log_lik_table`` (the oracle, and what a model class that replaces it gets)."""
     order, ends = np.asarray(order), np.asarray(ends)
+    if not (fused and backend.compiled()):
+        return tables_per_block(model, state, data, params, order, ends)
     n_blocks = ends.size - 1
     width = np.shape(params["s_x"])[0] // n_blocks
-    if not (fused and backend.compiled()):
-        return np.concatenate([model.log_lik_table(
-            state, data, {f: v[b * width:(b + 1) * width] for f, v in params.items()},
-            markers=order[ends[b]:ends[b + 1]]) for b in range(n_blocks)])
     X, M, Fi = observations(model, state, data)
     s_x, s_yh, s_yv, T, th = _unpack(params)
     args = _contiguous(X, M, Fi, s_x, s_yh, s_yv, T, th)
