@@ -278,6 +278,19 @@ def test_bessel_series_is_scipys_i0e():
     assert i0e4(0.0, 0.0, 0.0, 0.0) == (1.0, 1.0, 1.0, 1.0)
 
 
+def test_sum_of_log_i0_is_scipys():
+    """The alignment score's sum of log I0 over frames, four at a time and the rest, against
+    scipy's i0e for every remainder length, small and large arguments."""
+    from bnptree.core.bessel_series import sum_log_i0
+
+    rng = np.random.default_rng(3)
+    for n in list(range(10)) + [33, 101]:
+        for scale in (0.5, 10.0, 1e3):
+            k = rng.exponential(scale, n)
+            want = np.sum(np.log(special.i0e(k)) + k)
+            assert sum_log_i0(k) == pytest.approx(want, rel=1e-14, abs=1e-14)
+
+
 def test_log_normaliser_kernel_matches_its_numpy_oracle():
     """The compiled quadrature (the series' Bessel values) against the same nodes with
     scipy's i0e, over 16 orders of magnitude and every sign pattern."""

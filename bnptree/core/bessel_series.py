@@ -1,6 +1,6 @@
 """``i0e(x) = exp(-x) I0(x)`` for many x at once, as piecewise Chebyshev series: the matrix
 Fisher normaliser's quadrature (docs/model.md section 10) takes about a hundred of them per
-value.
+value, and the 2-D launch alignment's score (:func:`sum_log_i0`) one per frame and turn.
 
 scipy's ``i0e`` (:func:`bnptree.core.special.i0e1`) is one external call per value whose
 Chebyshev recurrence is a chain of about 30 dependent steps. Here the series are fitted to
@@ -19,7 +19,7 @@ from numba import njit
 from numpy.polynomial import chebyshev
 from scipy.special import i0e
 
-__all__ = ["DEGREES", "EDGES", "TAIL", "i0e4", "series_coefficients"]
+__all__ = ["DEGREES", "EDGES", "TAIL", "i0e4", "series_coefficients", "sum_log_i0"]
 
 EDGES = (0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0)  # the pieces below TAIL
 TAIL = 32.0
@@ -95,3 +95,26 @@ def i0e4(x0, x1, x2, x3):
         a0, a1, a2, a3 = n0, n1, n2, n3
     return (_finish(x0, k0, u0, a0, c0), _finish(x1, k1, u1, a1, c1),
             _finish(x2, k2, u2, a2, c2), _finish(x3, k3, u3, a3, c3))
+
+
+@njit(cache=True)
+def sum_log_i0(kappa):
+    """``sum_n log I0(kappa_n)`` for kappa >= 0 (n,), four at a time through :func:`i0e4`:
+    within about 3e-15 per term of scipy's values, for scores that are compared (a launch
+    alignment's grid), not for densities."""
+    n = kappa.size
+    total = 0.0
+    j = 0
+    while j + 4 <= n:
+        v0, v1, v2, v3 = i0e4(kappa[j], kappa[j + 1], kappa[j + 2], kappa[j + 3])
+        total += (math.log(v0) + math.log(v1)) + (math.log(v2) + math.log(v3))
+        total += (kappa[j] + kappa[j + 1]) + (kappa[j + 2] + kappa[j + 3])
+        j += 4
+    if j < n:
+        x = np.zeros(4)
+        x[:n - j] = kappa[j:]
+        v0, v1, v2, v3 = i0e4(x[0], x[1], x[2], x[3])
+        for m, v in enumerate((v0, v1, v2, v3)):
+            if m < n - j:
+                total += math.log(v) + x[m]
+    return total

@@ -21,6 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ...core.bessel_series import sum_log_i0
 from ...core.mask_patterns import mask_patterns
 from ...core.mvn_kernels import mvn_draw, mvn_draw_lowrank
 from ...core.rng_handle import as_generator
@@ -439,16 +440,17 @@ COARSE = 4  # the launch alignment's coarse grid: every 4th point of its turns
 
 
 @njit(cache=True)
-def _align_score(d, a_terms, b_terms, a1, b1, y0, n, F, half, s_yh, s_yv):
-    """The launch alignment's score of the turn d (:func:`align_nodes`)."""
+def _align_score(d, a_terms, b_terms, a1, b1, y0, n, F, half, s_yh, s_yv, kappa):
+    """The launch alignment's score of the turn d (:func:`align_nodes`); ``kappa`` (F,)
+    work space."""
     c, s = math.cos(d), math.sin(d)
-    score = 0.0
     for f in range(F):
         aa = a_terms[2, f] + a1[f] + c * (a_terms[0, f] - a_terms[2, f]) + s * (
             a_terms[1, f] - a_terms[2, f])
         bb = b_terms[2, f] + b1[f] + c * (b_terms[0, f] - b_terms[2, f]) + s * (
             b_terms[1, f] - b_terms[2, f])
-        score += log_i0_1(math.hypot(aa, bb))
+        kappa[f] = math.hypot(aa, bb)
+    score = sum_log_i0(kappa)
     for j in range(n):
         y1 = c * y0[j, 0] + s * y0[j, 1]
         y2 = c * y0[j, 1] - s * y0[j, 0]
@@ -467,6 +469,7 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
     work = y.copy()
     a_terms = np.empty((3, F))
     b_terms = np.empty((3, F))
+    kappa = np.empty(F)
     for node in nodes:
         members = np.flatnonzero(indicators == node)
         n = members.size
@@ -505,14 +508,14 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
         for g in range(G):
             if g % COARSE == 0 or g == G - 1:
                 scores[g] = _align_score(d[g], a_terms, b_terms, a1, b1, y0, n, F, half,
-                                         s_yh[node], s_yv[node])
+                                         s_yh[node], s_yv[node], kappa)
                 done[g] = True
                 if scores[g] > best:
                     best, g_coarse = scores[g], g
         for g in range(max(g_coarse - COARSE + 1, 0), min(g_coarse + COARSE, G)):
             if not done[g]:
                 scores[g] = _align_score(d[g], a_terms, b_terms, a1, b1, y0, n, F, half,
-                                         s_yh[node], s_yv[node])
+                                         s_yh[node], s_yv[node], kappa)
                 done[g] = True
         best, g_best = -math.inf, 0
         for g in range(G):
