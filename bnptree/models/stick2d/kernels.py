@@ -134,49 +134,41 @@ def stick_length(s_yh, k):
 
 
 @njit(cache=True)
-def children_along_axis(T, theta, k, kids):
+def children_along_axis(T, cos, sin, k, kids):
     """``A = sum_c sum_f (T_cf - T_kf) . e_kf`` over node k's children ``kids`` (e the
-    stick's direction; :func:`.conditionals.s_yh_terms`)."""
+    stick's direction; :func:`.conditionals.s_yh_terms`); ``cos``, ``sin`` of theta."""
     A = 0.0
     for j in range(kids.size):
-        for f in range(theta.shape[1]):
-            A += ((T[kids[j], f, 0] - T[k, f, 0]) * math.cos(theta[k, f])
-                  + (T[kids[j], f, 1] - T[k, f, 1]) * math.sin(theta[k, f]))
+        for f in range(cos.shape[1]):
+            A += ((T[kids[j], f, 0] - T[k, f, 0]) * cos[k, f]
+                  + (T[kids[j], f, 1] - T[k, f, 1]) * sin[k, f])
     return A
 
 
 @njit(cache=True)
-def children_off_end(T, theta, s_yh, k, kids):
+def children_off_end(T, cos, sin, s_yh, k, kids):
     """``sum_c sum_f |T_cf - (R_kf L_k + T_kf)|^2`` over node k's children ``kids``: their
-    joints' squared distances from k's end (s_T's conditional)."""
+    joints' squared distances from k's end (s_T's conditional); ``cos``, ``sin`` of theta."""
     L_k = stick_length(s_yh, k)
     sq = 0.0
     for j in range(kids.size):
-        for f in range(theta.shape[1]):
-            d1 = T[kids[j], f, 0] - (T[k, f, 0] + L_k * math.cos(theta[k, f]))
-            d2 = T[kids[j], f, 1] - (T[k, f, 1] + L_k * math.sin(theta[k, f]))
+        for f in range(cos.shape[1]):
+            d1 = T[kids[j], f, 0] - (T[k, f, 0] + L_k * cos[k, f])
+            d2 = T[kids[j], f, 1] - (T[k, f, 1] + L_k * sin[k, f])
             sq += d1 * d1 + d2 * d2
     return sq
 
 
 @njit(cache=True)
-def _prior_terms(theta, k, f, rho, kids, n_kids, kappa_rho, kappa_nd):
-    """The von Mises neighbour parts (a, b) of eq. (20)-(21) at node k, frame f: its
-    parent's and its ``n_kids`` children's angles (``kids[:n_kids]``) and its own
-    neighbouring frames (:func:`.scan.theta_prior_terms_node`)."""
-    F = theta.shape[1]
-    a = kappa_rho * math.cos(theta[rho, f])
-    b = kappa_rho * math.sin(theta[rho, f])
-    for j in range(n_kids):
-        a += kappa_rho * math.cos(theta[kids[j], f])
-        b += kappa_rho * math.sin(theta[kids[j], f])
-    if f > 0:
-        a += kappa_nd * math.cos(theta[k, f - 1])
-        b += kappa_nd * math.sin(theta[k, f - 1])
-    if f < F - 1:
-        a += kappa_nd * math.cos(theta[k, f + 1])
-        b += kappa_nd * math.sin(theta[k, f + 1])
-    return a, b
+def trig_rows(theta, cos, sin, ready, rows):
+    """Fill the rows ``rows`` of the tables ``cos``, ``sin`` of theta that are not
+    ``ready`` (a scan's lazily computed trigonometric table)."""
+    for k in rows:
+        if not ready[k]:
+            for f in range(theta.shape[1]):
+                cos[k, f] = math.cos(theta[k, f])
+                sin[k, f] = math.sin(theta[k, f])
+            ready[k] = True
 
 
 @njit(cache=True)
@@ -235,17 +227,17 @@ def _y_conditional(X, M, Fi, cos, sin, T, s_x, s_yh, s_yv, k, members, mean, sd)
 
 
 @njit(cache=True)
-def _theta_terms(X, M, parents, theta, T, s_x, s_yh, s_T, y, k, members, kids, a, b):
+def _theta_terms(X, M, parents, cos, sin, T, s_x, s_yh, s_T, y, k, members, kids, a, b):
     """(a, b) (F,) of the von Mises in theta_kf with T_kf integrated out, y fixed
-    (:func:`.scan.theta_T_marginal_terms`)."""
-    F = theta.shape[1]
+    (:func:`.scan.theta_T_marginal_terms`); ``cos``, ``sin`` of theta (the parent's row)."""
+    F = cos.shape[1]
     rho = parents[k]
     L_rho, L_k = stick_length(s_yh, rho), stick_length(s_yh, k)
     sx, sT, s_rho = s_x[k], s_T[k], s_T[rho]
     nk = kids.size
     for f in range(F):
-        e1 = L_rho * math.cos(theta[rho, f]) + T[rho, f, 0]
-        e2 = L_rho * math.sin(theta[rho, f]) + T[rho, f, 1]
+        e1 = L_rho * cos[rho, f] + T[rho, f, 0]
+        e2 = L_rho * sin[rho, f] + T[rho, f, 1]
         n_f = 0.0
         xs1 = 0.0
         xs2 = 0.0
@@ -280,12 +272,14 @@ def _theta_terms(X, M, parents, theta, T, s_x, s_yh, s_T, y, k, members, kids, a
 
 
 @njit(cache=True)
-def _T_factors(X, M, Fi, parents, theta, cos, sin, T, s_x, s_yh, s_yv, s_T, k, members,
+def _T_factors(X, M, Fi, parents, cos_t, sin_t, T, s_x, s_yh, s_yv, s_T, k, members,
                kids):
     """``(h, D, W)`` of T_k's y-marginal Gaussian, precision ``diag(D) - W W^T``, W with
     two columns per group of members that share a mask row
-    (:func:`.scan.T_marginal_factors`); ``cos``, ``sin`` (F,) of theta_k."""
-    F = theta.shape[1]
+    (:func:`.scan.T_marginal_factors`); ``cos_t``, ``sin_t`` of theta (rows k and its
+    parent's)."""
+    F = cos_t.shape[1]
+    cos, sin = cos_t[k], sin_t[k]
     n2 = 2 * F
     rho = parents[k]
     L_rho, L_k = stick_length(s_yh, rho), stick_length(s_yh, k)
@@ -295,8 +289,8 @@ def _T_factors(X, M, Fi, parents, theta, cos, sin, T, s_x, s_yh, s_yv, s_T, k, m
     D = np.empty(n2)
     h = np.empty(n2)
     for f in range(F):
-        h[2 * f] = s_rho * (L_rho * math.cos(theta[rho, f]) + T[rho, f, 0])
-        h[2 * f + 1] = s_rho * (L_rho * math.sin(theta[rho, f]) + T[rho, f, 1])
+        h[2 * f] = s_rho * (L_rho * cos_t[rho, f] + T[rho, f, 0])
+        h[2 * f + 1] = s_rho * (L_rho * sin_t[rho, f] + T[rho, f, 1])
         for j in range(nk):
             h[2 * f] += sT * (T[kids[j], f, 0] - L_k * cos[f])
             h[2 * f + 1] += sT * (T[kids[j], f, 1] - L_k * sin[f])
@@ -358,24 +352,34 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
     logq = 0.0
     a = np.empty(F)
     b = np.empty(F)
+    cos = np.empty(theta.shape)  # rows filled as needed, kept in step with theta
+    sin = np.empty(theta.shape)
+    ready = np.zeros(theta.shape[0], dtype=np.bool_)
+    one = np.empty(1, dtype=np.int64)
     for node in nodes:
         members = np.flatnonzero(indicators == node)
         kids = np.flatnonzero(parents == node)
+        rho = parents[node]
+        one[0] = node
+        trig_rows(theta, cos, sin, ready, one)
+        one[0] = rho
+        trig_rows(theta, cos, sin, ready, one)
+        trig_rows(theta, cos, sin, ready, kids)
+        ck, sk = cos[node], sin[node]
         n = members.size
         ym = np.empty((n, 2))
         ysd = np.empty((n, 2))
         if n:
-            ck, sk = trig(theta[node])
             _y_conditional(X, M, Fi, ck, sk, T, s_x, s_yh, s_yv, node, members, ym, ysd)
             for j in range(n):
                 y[members[j], 0] = ym[j, 0]
                 y[members[j], 1] = ym[j, 1]
-        _theta_terms(X, M, parents, theta, T, s_x, s_yh, s_T, y, node, members, kids, a, b)
-        rho = parents[node]
+        _theta_terms(X, M, parents, cos, sin, T, s_x, s_yh, s_T, y, node, members, kids, a,
+                     b)
         for fpar in range(2):
             for f in range(fpar, F, 2):
-                a1, b1 = _prior_terms(theta, node, f, rho, kids, kids.size, kappa_rho,
-                                      kappa_nd)
+                a1, b1 = _prior_terms_cs(cos, sin, node, f, rho, kids, kids.size, kappa_rho,
+                                         kappa_nd)
                 aa, bb = a[f] + a1, b[f] + b1
                 mu, kap = math.atan2(bb, aa), math.hypot(aa, bb)
                 if has_target:
@@ -384,9 +388,9 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
                     th = wrap(vonmises_draw(rng, kap) + mu)
                 logq += vonmises_logpdf1(th, mu, kap)
                 theta[node, f] = th
+                ck[f], sk[f] = math.cos(th), math.sin(th)
         # T given theta, y integrated out
-        ck, sk = trig(theta[node])
-        hT, D, W = _T_factors(X, M, Fi, parents, theta, ck, sk, T, s_x, s_yh, s_yv, s_T,
+        hT, D, W = _T_factors(X, M, Fi, parents, cos, sin, T, s_x, s_yh, s_yv, s_T,
                               node, members, kids)
         if W.shape[1] < W.shape[0]:  # rank below 2F: Woodbury
             Tk, lq = mvn_draw_lowrank(hT, D, W, rng, has_target, t_T[node].ravel())
@@ -421,14 +425,14 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
                                     b_syv + 0.5 * ss_v)
         logq += lq
         # s_yh (the length): Laplace in log s_yh with the expected y statistics
-        A = children_along_axis(T, theta, node, kids)
+        A = children_along_axis(T, cos, sin, node, kids)
         B = float(kids.size * F)
         s_yh[node], lq = log_length_step(rng, has_target, t_s_yh[node], a_syh + 0.5 * n,
                                          b_syh + 0.5 * syy, sy, s_T[node], A, B,
                                          math.log(s_yh[node]))
         logq += lq
         # s_T from its exact conditional, given the length just drawn
-        sq = children_off_end(T, theta, s_yh, node, kids)
+        sq = children_off_end(T, cos, sin, s_yh, node, kids)
         a_T, b_T = (a_0T, b_0T) if node == 0 else (a_sT, b_sT)
         s_T[node], lq = gamma_step(rng, has_target, t_s_T[node], a_T + kids.size * F,
                                    b_T + 0.5 * sq)
@@ -470,15 +474,25 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
     a_terms = np.empty((3, F))
     b_terms = np.empty((3, F))
     kappa = np.empty(F)
+    cos = np.empty(theta.shape)  # rows filled as needed, kept in step with theta
+    sin = np.empty(theta.shape)
+    ready = np.zeros(theta.shape[0], dtype=np.bool_)
+    one = np.empty(1, dtype=np.int64)
     for node in nodes:
         members = np.flatnonzero(indicators == node)
         n = members.size
         if n == 0:
             continue
         kids = np.flatnonzero(parents == node)
+        rho = parents[node]
+        one[0] = node
+        trig_rows(theta, cos, sin, ready, one)
+        one[0] = rho
+        trig_rows(theta, cos, sin, ready, one)
+        trig_rows(theta, cos, sin, ready, kids)
         y0 = np.empty((n, 2))
         sd = np.empty((n, 2))
-        ck, sk = trig(theta[node])
+        ck, sk = cos[node], sin[node]
         _y_conditional(X, M, Fi, ck, sk, T, s_x, s_yh, s_yv, node, members, y0, sd)
         # theta's (a, b) are affine in y: their values at y0, at (y2, -y1) and at 0
         for basis in range(3):
@@ -490,14 +504,13 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
                     work[i, 0], work[i, 1] = y0[j, 1], -y0[j, 0]
                 else:
                     work[i, 0], work[i, 1] = 0.0, 0.0
-            _theta_terms(X, M, parents, theta, T, s_x, s_yh, s_T, work, node, members, kids,
+            _theta_terms(X, M, parents, cos, sin, T, s_x, s_yh, s_T, work, node, members, kids,
                          a_terms[basis], b_terms[basis])
-        rho = parents[node]
         a1 = np.empty(F)
         b1 = np.empty(F)
         for f in range(F):
-            a1[f], b1[f] = _prior_terms(theta, node, f, rho, kids, kids.size, kappa_rho,
-                                        kappa_nd)
+            a1[f], b1[f] = _prior_terms_cs(cos, sin, node, f, rho, kids, kids.size, kappa_rho,
+                                           kappa_nd)
         half = 3.0 / math.sqrt(s_yh[node])
         # every COARSE-th grid point, then the points around the best of them; the best of
         # those evaluated, the first on ties (the grid's argmax where the score is unimodal
@@ -528,6 +541,7 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
             bb = b_terms[2, f] + b1[f] + c * (b_terms[0, f] - b_terms[2, f]) + s * (
                 b_terms[1, f] - b_terms[2, f])
             theta[node, f] = math.atan2(bb, aa)
+        ready[node] = False  # turned: its row is recomputed if a later node reads it
         for j in range(n):
             i = members[j]
             y1 = c * y0[j, 0] + s * y0[j, 1]
@@ -556,7 +570,10 @@ def _correction(cos, sin, parents, kids_of, n_kids, k, f, kappa_rho, kappa_nd):
 
 @njit(cache=True)
 def _prior_terms_cs(cos, sin, k, f, rho, kids, n_kids, kappa_rho, kappa_nd):
-    """:func:`_prior_terms` from the angles' ``cos`` and ``sin``."""
+    """The von Mises neighbour parts (a, b) of eq. (20)-(21) at node k, frame f, from the
+    angles' ``cos`` and ``sin``: its parent's and its ``n_kids`` children's angles
+    (``kids[:n_kids]``) and its own neighbouring frames
+    (:func:`.scan.theta_prior_terms_node`)."""
     F = cos.shape[1]
     a = kappa_rho * cos[rho, f]
     b = kappa_rho * sin[rho, f]

@@ -123,8 +123,9 @@ def residual_node_sums(X, M, indicators, theta, T, y, n_nodes):
 def joint_node_sums(parents, theta, T, s_yh):
     """``sum_c sum_f |T_cf - (R_kf L_k + T_kf)|^2`` over each node's children (K+1,)."""
     out = np.zeros(parents.size)
+    cos, sin = trig(theta)
     for k in range(parents.size):
-        out[k] = children_off_end(T, theta, s_yh, k, np.flatnonzero(parents == k))
+        out[k] = children_off_end(T, cos, sin, s_yh, k, np.flatnonzero(parents == k))
     return out
 
 
@@ -145,6 +146,7 @@ def length_slice(parents, indicators, theta, T, s_T, y, s_yh, a_syh, b_syh, widt
     rng = as_generator(rng)
     K1, F = theta.shape
     n_eval = 0
+    cos, sin = trig(theta)
     for k in range(1, K1):
         n = 0.0
         sy = 0.0
@@ -155,7 +157,7 @@ def length_slice(parents, indicators, theta, T, s_T, y, s_yh, a_syh, b_syh, widt
                 sy += y[i, 0]
                 syy += y[i, 0] * y[i, 0]
         kids = np.flatnonzero(parents == k)
-        A = children_along_axis(T, theta, k, kids)
+        A = children_along_axis(T, cos, sin, k, kids)
         B = float(kids.size * F)
         sT = s_T[k]
         x0 = math.log(s_yh[k])
