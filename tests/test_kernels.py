@@ -375,6 +375,50 @@ def test_fused_launch_scans_are_the_generic_scans(case):
     assert np.abs(a.theta - state.theta)[1:].max() > 1e-6
 
 
+def _proposal_cases():
+    """The fused cases, and two whose nodes hang below the root's children (one launch
+    each): the arm's last two sticks, and a lone deep node of the branching draw."""
+    from bnptree.engine.restricted import Restriction
+
+    cases = _fused_cases()
+    for (model, state, data, _), nodes in ((cases[0], (2, 3)), (cases[3], (5,))):
+        c = state.indicators
+        anchors = np.array([np.flatnonzero(c == k)[0] for k in nodes])
+        free = np.setdiff1d(np.flatnonzero(np.isin(c, nodes)), anchors)
+        cases.append((model, state, data, Restriction(nodes, free if len(nodes) > 1
+                                                      else free[:0], anchors)))
+    return cases
+
+
+@pytest.mark.parametrize("case", range(9))
+def test_fused_proposal_is_the_generic_proposal(case, monkeypatch):
+    """The whole proposal in one call (launch scans, the launch drawn, the final scan, the
+    mixture's terms) against the engine's steps one call each: the same proposal and
+    density bit for bit, forward and with a target."""
+    from bnptree.engine.restricted import propose
+
+    model, state, data, rx = _proposal_cases()[case]
+    assert model.fuses_proposals
+    a, la = propose(model, state, data, rx, np.random.default_rng(case), 3)
+    ta = propose(model, state, data, rx, np.random.default_rng(case + 1), 3, target=state)[1]
+    layout = type(model).fused_layout
+    monkeypatch.setattr(type(model), "fused_layout", layout._replace(proposal=None))
+    assert not model.fuses_proposals
+    b, lb = propose(model, state, data, rx, np.random.default_rng(case), 3)
+    tb = propose(model, state, data, rx, np.random.default_rng(case + 1), 3, target=state)[1]
+    assert la == lb and ta == tb and np.isfinite(la) and np.isfinite(ta)
+    for f in ("indicators", "theta", "T", "s_x", "s_yh", "s_yv", "s_T", "y", "parents"):
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+
+
+def test_fused_proposal_cases_have_one_and_two_launches():
+    from bnptree.engine.restricted import launch_starts
+
+    counts = [len(launch_starts(m, s, d, rx, np.random.default_rng(0))[0])
+              for m, s, d, rx in _proposal_cases()]
+    assert set(counts) == {1, 2}
+
+
 def test_a_subclass_that_replaces_a_fused_step_runs_its_own():
     from bnptree.engine.restricted import restricted_scan
 
@@ -388,7 +432,7 @@ def test_a_subclass_that_replaces_a_fused_step_runs_its_own():
     model, state, data, rx = _fused_cases()[0]
     assert model.fuses_restricted_scans
     counted = Counted(model.hyper, missing=model.missing)
-    assert not counted.fuses_restricted_scans
+    assert not counted.fuses_restricted_scans and not counted.fuses_proposals
     restricted_scan(counted, state, data, rx, np.random.default_rng(0))
     assert calls == [rx.nodes]
 
@@ -519,7 +563,8 @@ def test_warm_up_compiles_what_a_run_uses(options):
     before = {k: len(f.signatures) for k, f in _dispatchers().items()}
     assert before["bnptree.models.stick2d.fit_kernels.fit_nodes_kernel"] >= 1
     assert before["bnptree.models.stick2d.update_kernels.length_slice"] >= 1
-    assert before["bnptree.models.stick2d.restricted_scan.launch_scans_kernel"] >= 1
+    assert before["bnptree.models.stick2d.restricted_scan.launch_scans_kernel"] == 1
+    assert before["bnptree.models.stick2d.restricted_scan.proposal_kernel"] >= 1
     data, _ = articulated_arm(seed=0)
     bnptree.sample(model, occlude(data, 0.2), draws=4, tune=2, chains=1, seed=3,
                    progress=False)

@@ -25,6 +25,7 @@ __all__ = [
     "BlockTables",
     "Compiled",
     "DefaultStart",
+    "FusedProposal",
     "FusedRestrictedScan",
     "Flippable",
     "HalfTurnable",
@@ -190,6 +191,23 @@ class FusedRestrictedScan(Protocol):
                               target=None) -> tuple: ...
 
     def fused_launch_scans(self, state, data, nodes, free, order, rng, n_scans: int) -> Any: ...
+
+
+@runtime_checkable
+class FusedProposal(Protocol):
+    """A model whose whole restricted proposal runs in one compiled call: from the launch
+    starts ``starts`` (one state per launch variant, before their scans), each launch's
+    ``n_scans`` scans, then (without ``target``) a launch chosen uniformly and the final
+    scan from it, then the density of the proposal (or ``target``) under the final scan from
+    every other launch; the draws of :func:`~bnptree.engine.restricted.propose`'s generic
+    steps. Returns ``(state, log q)``, log q (n_launches,) each launch's term of the
+    mixture. Used on the compiled backend while ``fuses_proposals``."""
+
+    @property
+    def fuses_proposals(self) -> bool: ...
+
+    def fused_proposal(self, starts, data, nodes, free, order, rng, n_scans: int, *,
+                       target=None) -> tuple: ...
 
 
 @runtime_checkable

@@ -27,6 +27,7 @@ from ..core import tree as _tree
 from .allocation import allocate
 from .nodes import add_nodes, keep_nodes, node_params
 from .protocols import (
+    FusedProposal,
     FusedRestrictedScan,
     LaunchRefinable,
     LaunchVariants,
@@ -47,6 +48,7 @@ __all__ = [
     "group_children",
     "launch",
     "launch_scans",
+    "launch_starts",
     "log_child_assignment",
     "merge_structure",
     "nearest_anchor",
@@ -250,21 +252,28 @@ def nearest_anchor(data, S, anchors, rng) -> np.ndarray:
 
 
 def launch(model, state, data, rx: Restriction, rng, n_scans: int) -> list:
-    """Launch states: with two or more nodes, each free datum goes to the owner of its
-    nearest anchor; then data-driven parameters (``model.fit_nodes``), the model's launch
-    variants of them (:class:`LaunchVariants`, if it has any), and ``n_scans`` restricted
-    scans from each, every scan after the first preceded by the model's deterministic
-    refinement (:class:`LaunchRefinable`; refining the rigid fit before the first scan,
-    whose precisions are still the prior means, measured worse)."""
+    """Launch states: from each of :func:`launch_starts`, ``n_scans`` restricted scans,
+    every scan after the first preceded by the model's deterministic refinement
+    (:class:`LaunchRefinable`; refining the rigid fit before the first scan, whose
+    precisions are still the prior means, measured worse)."""
+    starts, order = launch_starts(model, state, data, rx, rng)
+    return [launch_scans(model, start, data, rx, rng, n_scans, order) for start in starts]
+
+
+def launch_starts(model, state, data, rx: Restriction, rng) -> tuple:
+    """The launches' starts and the nodes' parent-first order: with two or more nodes, each
+    free datum goes to the owner of its nearest anchor; then data-driven parameters
+    (``model.fit_nodes``) and the model's launch variants of them (:class:`LaunchVariants`,
+    if it has any)."""
     if len(rx.nodes) > 1 and rx.free.size:
         c = np.array(state.indicators)
         c[rx.free] = np.asarray(rx.owners)[nearest_anchor(data, rx.free, rx.anchors, rng)]
         state = state.replace(indicators=c)
     order = parent_first(state.parents, rx.nodes)
     state = model.fit_nodes(state, data, order)
-    launches = (model.launch_variants(state, data, order)
-                if implements(model, LaunchVariants) else [state])
-    return [launch_scans(model, start, data, rx, rng, n_scans, order) for start in launches]
+    starts = (model.launch_variants(state, data, order)
+              if implements(model, LaunchVariants) else [state])
+    return starts, order
 
 
 def launch_scans(model, state, data, rx: Restriction, rng, n_scans: int, order=None):
@@ -293,7 +302,14 @@ def generic_launch_scans(model, state, data, rx: Restriction, rng, n_scans: int,
 def propose(model, state, data, rx: Restriction, rng, n_scans: int, target=None):
     """Launch from ``state``, then one final scan from a launch chosen uniformly:
     ``(proposal, log density)``, the density being the mixture over the launches; with
-    ``target``, the mixture density of reaching the target instead."""
+    ``target``, the mixture density of reaching the target instead. A
+    :class:`FusedProposal` model runs it from the launch starts in one compiled call on the
+    compiled backend (the steps below are its oracle)."""
+    if backend.compiled() and implements(model, FusedProposal) and model.fuses_proposals:
+        starts, order = launch_starts(model, state, data, rx, rng)
+        proposal, logq = model.fused_proposal(starts, data, rx.nodes, rx.free, order, rng,
+                                              n_scans, target=target)
+        return proposal, _log_mean_exp(logq)
     launches = launch(model, state, data, rx, rng, n_scans)
     # (scans change indicators and parameters, never the tree: one order for every scan)
     order = parent_first(launches[0].parents, rx.nodes)

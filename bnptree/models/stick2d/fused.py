@@ -1,4 +1,5 @@
-"""The :class:`~bnptree.engine.protocols.FusedRestrictedScan` methods of the stick models,
+"""The :class:`~bnptree.engine.protocols.FusedRestrictedScan` and
+:class:`~bnptree.engine.protocols.FusedProposal` methods of the stick models,
 for a model class that names how its fused kernel is called (``fused_layout``,
 :class:`.restricted_scan.FusedLayout`) and the methods that kernel stands for
 (``fused_steps``)."""
@@ -8,7 +9,7 @@ from __future__ import annotations
 from functools import cache
 
 from ...engine.protocols import keeps_methods
-from .restricted_scan import run_scans
+from .restricted_scan import run_proposal, run_scans
 
 __all__ = ["FusedScans"]
 
@@ -43,3 +44,16 @@ class FusedScans:
         """A launch's restricted scans (and refinements) in one compiled call."""
         return run_scans(self.fused_layout, self, state, data, nodes, free, order, rng,
                          n_scans)[0]
+
+    @property
+    def fuses_proposals(self) -> bool:
+        """Whether whole restricted proposals run fused: where the scans do and the layout
+        has a proposal kernel."""
+        return self.fused_layout.proposal is not None and self.fuses_restricted_scans
+
+    def fused_proposal(self, starts, data, nodes, free, order, rng, n_scans: int, *,
+                       target=None):
+        """A whole restricted proposal from its launch starts in one compiled call (the
+        engine's generic steps are its oracle)."""
+        return run_proposal(self.fused_layout, self, starts, data, nodes, free, order, rng,
+                            n_scans, target)

@@ -10,7 +10,7 @@ import numpy as np
 from ...core import backend
 from ...core.prior import TreePrior
 from ...engine.moves import indicator_loop
-from ...engine.restricted import Restriction, restricted_scan
+from ...engine.restricted import Restriction, propose, restricted_scan
 from . import conditionals, fits, updates
 from .moves import LengthPrecisions
 
@@ -46,15 +46,20 @@ def warm_up(model, part: int = 0, parts: int = 1) -> None:
     nodes = np.array([1, 2, 3])
     rx = Restriction(nodes=(2, 3), free=np.array([3, 5]), anchors=np.array([2, 4]))
 
-    def scans():  # the restricted scans in one kernel: allocation, parameter scan, alignment
+    def scans():  # the restricted scans in one kernel (allocation, parameter scan,
+        # alignment), then the whole proposal's kernel, which calls it
         restricted_scan(model, state, data, rx, rng)
+        propose(model, state, data, rx, rng, 1)
 
     backend.run_share([
         (0.5, lambda: model.log_lik_table(state, data)),  # Woodbury, all pairs
         (0.2, lambda: model.log_lik_own(state, data)),  # Woodbury, paired
+        (0.3, lambda: model.log_lik_blocks(  # Woodbury, the indicator sweep's blocks
+            state, data, model.sample_base(state, np.array([0, 1, 0, 1]), rng),
+            np.arange(6), np.array([0, 3, 6]))),
         (1.3, lambda: model.log_joint(state, data)),  # base and data terms, tree prior
         (0.9, lambda: model.sample_base(state, np.array([0, 1]), rng)),  # theta chains
-        (14.6, scans),
+        (18.1, scans),
         (1.1, lambda: fits.fit_nodes(model, state, data, nodes)),  # the rigid fit
         (1.7, lambda: updates.update_theta(model, state, data, rng)),  # rotations kernel
         (1.9, lambda: fixed_tree(model, state, data, rng)),
