@@ -38,6 +38,28 @@ def _compile_share(part: int) -> None:
     StickFigure3DModel().warm_up(1 - part, 2)
 
 
+def pytest_collection_modifyitems(config, items):
+    """Under test workers (``-n``), order the tests for the work-stealing scheduler, which
+    hands each of N workers a contiguous 1/N of the list and, once a worker runs dry, moves
+    the tail of another's queue to it: the slow tests dealt in turn to the N parts, each part
+    starting with its slow tests and ending with its quick ones, so that the work stolen at
+    the end is quick and the workers finish together. Every worker computes the same order
+    from the same collection; without workers the order is the files'."""
+    n = _workers(config)
+    if n < 2:
+        return
+    slow = [item for item in items if item.get_closest_marker("slow")]
+    quick = [item for item in items if not item.get_closest_marker("slow")]
+    items[:] = [item for part in range(n) for item in slow[part::n] + quick[part::n]]
+
+
+def _workers(config) -> int:
+    """The number of test workers (0 without ``-n``)."""
+    if hasattr(config, "workerinput"):
+        return int(config.workerinput["workercount"])
+    return int(config.getoption("numprocesses", None) or 0)
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

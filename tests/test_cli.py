@@ -88,6 +88,7 @@ def arm_file(tmp_path_factory):
     return path
 
 
+@pytest.mark.slow
 def test_fit_summary_and_plot_end_to_end(arm_file, tmp_path):
     out = tmp_path / "fit"
     r = run("fit", str(arm_file), "--draws", "6", "--tune", "2", "--chains", "2",

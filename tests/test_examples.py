@@ -122,6 +122,7 @@ def test_recipe_examples_stay_short(script):
         assert len(fh.readlines()) < 100, script
 
 
+@pytest.mark.slow
 def test_benchmark_quick_mode_runs():
     bench = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "run.py")
     r = subprocess.run([sys.executable, bench, "--quick"], capture_output=True, text=True,

@@ -77,6 +77,7 @@ def test_scores_on_the_arm_and_on_hopkins():
         label_scores(trace, data.labels[:5])
 
 
+@pytest.mark.slow
 def test_groups_from_a_file_and_the_summary_option(tmp_path):
     data, _ = articulated_arm(n_frames=8)
     path = tmp_path / "groups.csv"
