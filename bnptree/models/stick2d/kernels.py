@@ -160,15 +160,23 @@ def children_off_end(T, cos, sin, s_yh, k, kids):
 
 
 @njit(cache=True)
-def trig_rows(theta, cos, sin, ready, rows):
-    """Fill the rows ``rows`` of the tables ``cos``, ``sin`` of theta that are not
-    ``ready`` (a scan's lazily computed trigonometric table)."""
-    for k in rows:
-        if not ready[k]:
-            for f in range(theta.shape[1]):
-                cos[k, f] = math.cos(theta[k, f])
-                sin[k, f] = math.sin(theta[k, f])
-            ready[k] = True
+def _trig_row(theta, cos, sin, ready, k):
+    if not ready[k]:
+        for f in range(theta.shape[1]):
+            cos[k, f] = math.cos(theta[k, f])
+            sin[k, f] = math.sin(theta[k, f])
+        ready[k] = True
+
+
+@njit(cache=True)
+def trig_family(theta, cos, sin, ready, node, rho, kids):
+    """Fill the rows of ``node``, its parent ``rho`` and its children ``kids`` in the tables
+    ``cos``, ``sin`` of theta where they are not ``ready`` (a scan's lazily computed
+    trigonometric table)."""
+    _trig_row(theta, cos, sin, ready, node)
+    _trig_row(theta, cos, sin, ready, rho)
+    for k in kids:
+        _trig_row(theta, cos, sin, ready, k)
 
 
 @njit(cache=True)
@@ -355,16 +363,11 @@ def scan_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y,
     cos = np.empty(theta.shape)  # rows filled as needed, kept in step with theta
     sin = np.empty(theta.shape)
     ready = np.zeros(theta.shape[0], dtype=np.bool_)
-    one = np.empty(1, dtype=np.int64)
     for node in nodes:
         members = np.flatnonzero(indicators == node)
         kids = np.flatnonzero(parents == node)
         rho = parents[node]
-        one[0] = node
-        trig_rows(theta, cos, sin, ready, one)
-        one[0] = rho
-        trig_rows(theta, cos, sin, ready, one)
-        trig_rows(theta, cos, sin, ready, kids)
+        trig_family(theta, cos, sin, ready, node, rho, kids)
         ck, sk = cos[node], sin[node]
         n = members.size
         ym = np.empty((n, 2))
@@ -477,7 +480,6 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
     cos = np.empty(theta.shape)  # rows filled as needed, kept in step with theta
     sin = np.empty(theta.shape)
     ready = np.zeros(theta.shape[0], dtype=np.bool_)
-    one = np.empty(1, dtype=np.int64)
     for node in nodes:
         members = np.flatnonzero(indicators == node)
         n = members.size
@@ -485,11 +487,7 @@ def align_nodes(X, M, Fi, parents, indicators, theta, T, s_x, s_yh, s_yv, s_T, y
             continue
         kids = np.flatnonzero(parents == node)
         rho = parents[node]
-        one[0] = node
-        trig_rows(theta, cos, sin, ready, one)
-        one[0] = rho
-        trig_rows(theta, cos, sin, ready, one)
-        trig_rows(theta, cos, sin, ready, kids)
+        trig_family(theta, cos, sin, ready, node, rho, kids)
         y0 = np.empty((n, 2))
         sd = np.empty((n, 2))
         ck, sk = cos[node], sin[node]
