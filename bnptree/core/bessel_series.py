@@ -110,11 +110,10 @@ def sum_log_i0(kappa):
         total += (math.log(v0) + math.log(v1)) + (math.log(v2) + math.log(v3))
         total += (kappa[j] + kappa[j + 1]) + (kappa[j + 2] + kappa[j + 3])
         j += 4
-    if j < n:
-        x = np.zeros(4)
-        x[:n - j] = kappa[j:]
-        v0, v1, v2, v3 = i0e4(x[0], x[1], x[2], x[3])
-        for m, v in enumerate((v0, v1, v2, v3)):
-            if m < n - j:
-                total += math.log(v) + x[m]
+    r = n - j  # the last one to three, the others' places taken by zeros
+    if r:
+        v = i0e4(kappa[j], kappa[j + 1] if r > 1 else 0.0, kappa[j + 2] if r > 2 else 0.0,
+                 0.0)
+        for m in range(r):
+            total += math.log(v[m]) + kappa[j + m]
     return total
