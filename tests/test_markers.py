@@ -33,6 +33,22 @@ def test_metadata_is_kept():
     assert np.isnan(d3.positions[0, 1]).all() and d3.has_missing
 
 
+def test_new_positions_keep_the_mask_and_match_fresh_data():
+    x = np.arange(24.0).reshape(3, 4, 2)
+    x[1, 2] = np.nan
+    d = MarkerData(x, names=["a", "b", "c"], labels=[1, 1, 2])
+    y = np.random.default_rng(0).normal(size=(3, 4, 2))
+    new, fresh = d.with_positions(y), MarkerData(np.where(d.mask[..., None], y, np.nan))
+    for f in ("positions", "mask", "filled", "n_observed", "mask_float", "n_observed_float"):
+        np.testing.assert_array_equal(getattr(new, f), getattr(fresh, f))
+        assert not getattr(new, f).flags.writeable
+    assert new.names == d.names and np.all(np.isnan(new.positions[1, 2]))
+    with pytest.raises(ValueError, match="finite where the data are observed"):
+        d.with_positions(np.where(np.arange(4)[None, :, None] == 0, np.nan, y))
+    with pytest.raises(ValueError, match="shape"):
+        d.with_positions(y[:2])
+
+
 @pytest.mark.parametrize("positions, message", [
     (np.zeros((3, 4)), "shape"),
     (np.zeros((3, 4, 4)), "shape"),

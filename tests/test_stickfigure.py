@@ -80,6 +80,10 @@ def test_state_contract_and_prior_simulation():
     assert isinstance(data, MarkerData) and data.positions.shape == (20, 5, 2)
     np.testing.assert_allclose(state.lengths[1:], 6 / np.sqrt(state.s_yh[1:]))
     assert np.isfinite(model.log_joint(state, data))
+    new = state.replace(growth=3.0)  # one field replaced, the others shared
+    assert new.growth == 3.0 and state.growth != 3.0 and new.T is state.T
+    with pytest.raises(TypeError, match="no field"):
+        state.replace(grwoth=3.0)
 
 
 def test_prior_moments_of_the_base_distribution():

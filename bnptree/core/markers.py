@@ -137,9 +137,21 @@ class MarkerData:
         x = np.array(positions, dtype=float)
         if x.shape != self.positions.shape:
             raise ValueError(f"positions must have shape {self.positions.shape}, got {x.shape}")
-        x[~self.mask] = np.nan
-        return MarkerData(x, names=self.names, frame_rate=self.frame_rate, labels=self.labels,
-                          offset=self.offset, scale=self.scale, _checked=True)
+        if self.has_missing:
+            x[~self.mask] = np.nan
+            filled = np.where(self.mask[..., None], x, 0.0)
+        else:
+            filled = x
+        if not np.all(np.isfinite(filled)):
+            raise ValueError("positions must be finite where the data are observed")
+        # the rest is shared: the same mask, counts and their float copies (read-only), the
+        # names, labels and units map
+        new = object.__new__(MarkerData)
+        new.__dict__.update(self.__dict__)
+        x.setflags(write=False)
+        filled.setflags(write=False)
+        new.positions, new.filled = x, filled
+        return new
 
     def with_mask(self, mask) -> MarkerData:
         """A copy in which the entries where ``mask`` is False are unobserved (NaN)."""

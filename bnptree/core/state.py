@@ -30,10 +30,10 @@ class TreeState:
         """A new state with some fields replaced (the others shared): what
         ``dataclasses.replace`` does for these frozen dataclasses, at a fraction of its cost
         (the samplers replace fields dozens of times a sweep)."""
-        unknown = changes.keys() - self.__dict__.keys()
-        if unknown:
-            raise TypeError(f"{type(self).__name__} has no field(s) {sorted(unknown)}")
         new = object.__new__(type(self))
         new.__dict__.update(self.__dict__)
         new.__dict__.update(changes)
+        if len(new.__dict__) != len(self.__dict__):
+            unknown = changes.keys() - self.__dict__.keys()
+            raise TypeError(f"{type(self).__name__} has no field(s) {sorted(unknown)}")
         return new

@@ -102,7 +102,11 @@ class GibbsIndicators(Move):
                        alive=np.ones(K0 + 1, dtype=bool), lik=lik)
         order = rng.permutation(I)
         n_blocks = I if self.refresh is None else min(self.refresh, I)
-        blocks = np.array_split(order, n_blocks)
+        # the blocks of np.array_split(order, n_blocks): the first I % n_blocks one longer
+        size, extra = divmod(I, n_blocks)
+        ends = np.concatenate([[0], np.cumsum(np.where(np.arange(n_blocks) < extra,
+                                                       size + 1, size))])
+        blocks = [order[ends[b]:ends[b + 1]] for b in range(n_blocks)]
         # every block's auxiliaries under the sweep's starting nodes, drawn in one batch
         # (node parameters do not change in a sweep); nodes born later get theirs on demand
         pre_parent = np.tile(np.repeat(np.arange(K0 + 1), m), n_blocks)
@@ -110,7 +114,6 @@ class GibbsIndicators(Move):
         width = (K0 + 1) * m
         log_m = np.log(m)
         # every datum against its block's auxiliaries (rows in visiting order), in batches
-        ends = np.cumsum([0] + [block.size for block in blocks])
         if n_blocks == I:  # a pool per datum
             paired = {f: v.reshape((I, width) + v.shape[1:]) for f, v in pre.items()}
             pre_lik = model.log_lik_table(state, data, paired, markers=order, paired=True)
@@ -276,7 +279,9 @@ class _AuxPool:
 
     def drop_parents(self, nodes):
         """Drop the auxiliaries of ``nodes`` (dead: no longer potential parents)."""
-        keep = ~np.isin(self.parent, nodes)
+        keep = np.ones(self.parent.size, dtype=bool)
+        for k in nodes:  # a few nodes: cheaper than np.isin
+            keep &= self.parent != k
         if not keep.all():
             self.parent = self.parent[keep]
             self.params = {f: v[keep] for f, v in self.params.items()}
