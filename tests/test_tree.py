@@ -176,3 +176,11 @@ def test_bad_operations_raise():
         T.reattach(p, 0, 1)
     with pytest.raises(ValueError, match="does not exist"):
         T.add_leaf(p, 7)
+
+
+@settings(max_examples=100, deadline=None)
+@given(labels=st.lists(st.integers(-1, 6), max_size=20),
+       group=st.one_of(st.integers(-1, 6), st.lists(st.integers(-1, 6), max_size=4)))
+def test_in_group_is_isin(labels, group):
+    labels = np.array(labels, dtype=np.int64)
+    np.testing.assert_array_equal(T.in_group(labels, group), np.isin(labels, group))

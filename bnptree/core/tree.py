@@ -21,6 +21,7 @@ __all__ = [
     "canonical_form",
     "children",
     "depths",
+    "in_group",
     "in_subtree",
     "joint_form",
     "ancestor_matrix",
@@ -200,6 +201,16 @@ def path_to_root(parents, k: int) -> np.ndarray:
         if len(path) > p.size:
             raise ValueError("the parent links contain a cycle")
     return np.asarray(path, dtype=np.int64)
+
+
+def in_group(labels, group) -> np.ndarray:
+    """``np.isin(labels, group)`` for a group of a few labels (a node pair, say), at a
+    fraction of its cost."""
+    labels = np.asarray(labels)
+    out = np.zeros(labels.shape, dtype=bool)
+    for g in np.atleast_1d(group).tolist():
+        out |= labels == g
+    return out
 
 
 def in_subtree(parents, r: int) -> np.ndarray:

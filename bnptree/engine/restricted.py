@@ -349,7 +349,7 @@ def free_data(state, anchors, nodes) -> np.ndarray:
     """The data of ``nodes`` other than the ``anchors``."""
     others = np.ones(state.indicators.size, dtype=bool)
     others[np.asarray(anchors)] = False
-    return np.flatnonzero(np.isin(state.indicators, nodes) & others)
+    return np.flatnonzero(_tree.in_group(state.indicators, nodes) & others)
 
 
 def split_structure(model, state, k, j, rng):
@@ -375,8 +375,8 @@ def split_structure(model, state, k, j, rng):
 def group_children(parents, group) -> np.ndarray:
     """The children of the nodes in ``group`` that are not themselves in it, in label
     order."""
-    inside = np.isin(np.arange(parents.size), group)
-    return np.flatnonzero(np.isin(parents, group) & ~inside)
+    inside = _tree.in_group(np.arange(parents.size), group)
+    return np.flatnonzero(_tree.in_group(parents, group) & ~inside)
 
 
 def merge_structure(model, state, u, v):

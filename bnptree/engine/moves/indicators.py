@@ -279,9 +279,7 @@ class _AuxPool:
 
     def drop_parents(self, nodes):
         """Drop the auxiliaries of ``nodes`` (dead: no longer potential parents)."""
-        keep = np.ones(self.parent.size, dtype=bool)
-        for k in nodes:  # a few nodes: cheaper than np.isin
-            keep &= self.parent != k
+        keep = ~_tree.in_group(self.parent, nodes)
         if not keep.all():
             self.parent = self.parent[keep]
             self.params = {f: v[keep] for f, v in self.params.items()}

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core import tree as _tree
 from ...core.checks import check_int
 from ..move import Move, MoveInfo, metropolis_accept
 from ..pairs import UniformPairs, pair_choice
@@ -88,7 +89,7 @@ class SplitMergeBase(Move):
             counts[kind][0] += 1
             lp_new = target(new, data)
             if metropolis_accept(lp_new - lp + log_ratio, rng):
-                moved = np.flatnonzero(np.isin(state.indicators, nodes))
+                moved = np.flatnonzero(_tree.in_group(state.indicators, nodes))
                 state, lp = model.sample_latents(new, data, moved, rng), lp_new
                 counts[kind][1] += 1
         return state, MoveInfo.of(self.name, counts)

@@ -193,11 +193,11 @@ class StickFigureModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
 
     def log_joint(self, state, data: MarkerData) -> float:
         """log p(tree, lambda, phi, y, x): every term of docs/model.md sections 1-3."""
-        return self.log_prior(state) + float(np.sum(self.log_lik_data(state, data)))
+        return self.log_prior(state) + float(self.log_lik_data(state, data).sum())
 
     def log_joint_marginal(self, state, data: MarkerData) -> float:
         """log p(tree, lambda, phi, x) with every y_i integrated out (the Woodbury form)."""
-        return self.log_prior(state) + float(np.sum(self.log_lik_own(state, data)))
+        return self.log_prior(state) + float(self.log_lik_own(state, data).sum())
 
     # -- parameter blocks and schedules (docs/model.md section 4) ---------------------------
     def _declare_blocks(self) -> dict[str, Block]:

@@ -150,7 +150,7 @@ def from_vector(model, state, vector) -> tuple[StickState, float]:
         v = vector[pos: pos + n]
         pos += n
         if tr == "log":
-            logjac += float(np.sum(v))
+            logjac += float(v.sum())
             v = np.exp(v)
         if tr == "frames":
             arr[idx[0]] = v

@@ -138,4 +138,4 @@ def log_prior(model, state) -> float:
         lp += gamma_logpdf1(float(state.growth), *map(float, h.growth_prior))
     lp = scale_anchor_log_prior(h, state, lp)
     lp += gamma_logpdf1(float(state.s_T[0]), float(h.a_0T), float(rates(h, state).root_T))
-    return lp + float(np.sum(log_base(model, state)))
+    return lp + float(log_base(model, state).sum())

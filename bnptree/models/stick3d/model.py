@@ -157,11 +157,11 @@ class StickFigure3DModel(DeclaredBlocks, LearnedScaleAnchor, FusedScans):
 
     def log_joint(self, state, data: MarkerData) -> float:
         """log p(tree, lambda, phi, y, x)."""
-        return self.log_prior(state) + float(np.sum(self.log_lik_data(state, data)))
+        return self.log_prior(state) + float(self.log_lik_data(state, data).sum())
 
     def log_joint_marginal(self, state, data: MarkerData) -> float:
         """log p(tree, lambda, phi, x) with every y_i integrated out."""
-        return self.log_prior(state) + float(np.sum(self.log_lik_own(state, data)))
+        return self.log_prior(state) + float(self.log_lik_own(state, data).sum())
 
     # -- parameter blocks and schedules -----------------------------------------------------
     def _declare_blocks(self) -> dict[str, Block]:

@@ -117,10 +117,10 @@ def from_vector(model, state, vector) -> tuple:
         v = vector[pos: pos + n].reshape(shape)
         pos += n
         if tr == "log":
-            logjac += float(np.sum(v))
+            logjac += float(v.sum())
             v = np.exp(v)
         elif tr == "rotation":
-            logjac += float(np.sum(haar_log_density(v)))
+            logjac += float(haar_log_density(v).sum())
             v = rotvec_to_matrix(v)
         if tr == "frames":
             arrays[field][idx[0]] = v
