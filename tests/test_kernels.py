@@ -603,6 +603,30 @@ def test_tree_prior_kernel_is_its_oracle_and_still_validates():
             prior.log_prob(parents, c)
 
 
+def test_draw_index_is_the_python_draw():
+    from bnptree.engine.moves.indicator_loop import draw_index
+    from bnptree.engine.moves.indicators import _draw
+
+    rng = np.random.default_rng(4)
+    for n in (1, 2, 7, 40):
+        for _ in range(50):
+            logits = rng.normal(0, 30, n)
+            logits[rng.random(n) < 0.3] = -np.inf
+            logits[rng.integers(n)] = rng.normal()  # at least one finite weight
+            u = rng.random()
+            assert draw_index(logits, u) == _draw(logits, _Fixed(u))
+
+
+class _Fixed:
+    """A stand-in Generator whose one uniform is given."""
+
+    def __init__(self, u):
+        self.u = u
+
+    def random(self):
+        return self.u
+
+
 class _PythonLoop(bnptree.moves.GibbsIndicators):
     """The indicator sweep with its Python datum loop only (the compiled loop's oracle)."""
 

@@ -75,7 +75,7 @@ def frozen(a, dtype=float) -> np.ndarray:
 def fields(source, names) -> tuple:
     """``source``'s attributes ``names`` as C-contiguous float64 arrays (a kernel's state
     arguments)."""
-    return tuple(np.ascontiguousarray(getattr(source, f), dtype=float) for f in names)
+    return tuple([np.ascontiguousarray(getattr(source, f), dtype=float) for f in names])
 
 
 def ints(*arrays) -> tuple:

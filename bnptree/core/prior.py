@@ -125,8 +125,8 @@ class TreePrior:
         if backend.compiled():
             p = np.asarray(parents)
             c = np.asarray(indicators)
-            if (p.ndim == 1 and c.ndim == 1 and p.size and np.issubdtype(p.dtype, np.integer)
-                    and np.issubdtype(c.dtype, np.integer)):
+            if (p.ndim == 1 and c.ndim == 1 and p.size and p.dtype.kind in "iu"
+                    and c.dtype.kind in "iu"):  # integer arrays
                 value = _log_prob(np.ascontiguousarray(p, dtype=np.int64),
                                   np.ascontiguousarray(c, dtype=np.int64), math.log(lam),
                                   float(gammaln(lam) - gammaln(lam + c.size)))

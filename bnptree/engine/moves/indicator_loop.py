@@ -14,7 +14,15 @@ from numba import njit
 from ...core.prior import reduced_log_weights
 from ...core.rng_handle import as_generator, handle
 
-__all__ = ["visit_data", "warm_up"]
+__all__ = ["draw_index", "visit_data", "warm_up"]
+
+
+@njit(cache=True)
+def draw_index(logits, u):
+    """The index with probabilities proportional to ``exp(logits)`` that the uniform ``u``
+    picks (:func:`.indicators._draw` is its oracle)."""
+    cdf = np.cumsum(np.exp(logits - logits.max()))
+    return int(np.searchsorted(cdf / cdf[-1], u, side="right"))
 
 
 @njit(cache=True)
@@ -52,10 +60,7 @@ def visit_data(order, c, parents, counts, alive, lik, pool_parent, pool_lik, log
             logits[j] = existing[j] + lik[i, j]
         for j in range(width):
             logits[K1 + j] = new[pool_parent[j]] - log_m + pool_lik[b, j]
-        top = logits.max()
-        cdf = np.cumsum(np.exp(logits - top))
-        u = rng.random()
-        choice = int(np.searchsorted(cdf / cdf[-1], u, side="right"))
+        choice = draw_index(logits, rng.random())
         if choice >= K1:
             return b, choice
         c[i] = choice
@@ -64,8 +69,9 @@ def visit_data(order, c, parents, counts, alive, lik, pool_parent, pool_lik, log
 
 
 def warm_up() -> None:
-    """Compile :func:`visit_data` (or load it from the on-disk cache) with a run's
-    argument types, on a one-datum toy sweep (scratch Generator)."""
+    """Compile :func:`visit_data` and :func:`draw_index` (or load them from the on-disk
+    cache) with a run's argument types, on a one-datum toy sweep (scratch Generator)."""
+    draw_index(np.zeros(2), 0.5)
     lik = np.array([[-np.inf, 0.0]])
     visit_data(np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64),
                  np.array([-1, 0]), np.array([0, 2]), np.ones(2, dtype=bool), lik,

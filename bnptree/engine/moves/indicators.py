@@ -37,7 +37,7 @@ from ..move import Move, MoveInfo
 from ..nodes import add_nodes, keep_nodes
 from ..protocols import BlockTables, implements
 from ..registry import register
-from .indicator_loop import visit_data
+from .indicator_loop import draw_index, visit_data
 
 __all__ = ["GibbsIndicators", "tables_per_block"]
 
@@ -104,12 +104,11 @@ class GibbsIndicators(Move):
         n_blocks = I if self.refresh is None else min(self.refresh, I)
         # the blocks of np.array_split(order, n_blocks): the first I % n_blocks one longer
         size, extra = divmod(I, n_blocks)
-        ends = np.concatenate([[0], np.cumsum(np.where(np.arange(n_blocks) < extra,
-                                                       size + 1, size))])
+        ends = np.arange(n_blocks + 1) * size + np.minimum(np.arange(n_blocks + 1), extra)
         blocks = [order[ends[b]:ends[b + 1]] for b in range(n_blocks)]
         # every block's auxiliaries under the sweep's starting nodes, drawn in one batch
         # (node parameters do not change in a sweep); nodes born later get theirs on demand
-        pre_parent = np.tile(np.repeat(np.arange(K0 + 1), m), n_blocks)
+        pre_parent = np.arange(n_blocks * (K0 + 1) * m) // m % (K0 + 1)  # (0^m 1^m ..)^n_blocks
         pre = model.sample_base(state, pre_parent, rng)
         width = (K0 + 1) * m
         log_m = np.log(m)
@@ -183,7 +182,8 @@ class GibbsIndicators(Move):
             existing, new = self.log_prior_weights(parents, counts, alive, state.growth)
             logits = np.concatenate([existing + lik[i], new[pool.parent] - log_m
                                      + pool.lik[pool.row[i]]])
-            choice = _draw(logits, pool.rng)
+            choice = (draw_index(logits, pool.rng.random()) if backend.compiled()
+                      else _draw(logits, pool.rng))
         K_now = parents.size - 1
         if choice <= K_now:
             c[i] = choice
