@@ -225,6 +225,8 @@ def _sq_distance(data, S, k):
     x, m = data.positions, data.mask
     if x.ndim == 2:
         return np.sum((x[S] - x[k]) ** 2, axis=1)
+    if m.all():  # every frame observed by both: the same sums
+        return ((x[S] - x[k]) ** 2).sum(axis=(1, 2)) / x.shape[1]
     both = m[S] & m[k]
     sq = np.sum(np.where(both[..., None], (x[S] - x[k]) ** 2, 0.0), axis=(1, 2))
     return sq / np.maximum(both.sum(axis=1), 1)

@@ -95,7 +95,7 @@ class GaussianTreeModel:
         if paired:
             sq = np.sum((x[:, None, :] - mu) ** 2, axis=-1)
         else:
-            sq = (np.sum(x**2, 1)[:, None] - 2 * x @ mu.T + np.sum(mu**2, 1)[None, :])
+            sq = ((x**2).sum(1)[:, None] - 2 * x @ mu.T + (mu**2).sum(1)[None, :])
             s = s[None, :]
         return 0.5 * D * (np.log(s) - LOG_2PI) - 0.5 * s * sq
 
@@ -212,8 +212,8 @@ class GaussianTreeModel:
         logq = 0.0
         for k in nodes:
             k = int(k)
-            members = np.flatnonzero(c == k)
-            kids = np.flatnonzero(p == k)
+            members = (c == k).nonzero()[0]
+            kids = (p == k).nonzero()[0]
             # mu_k | rest (as :meth:`mean_conditional`, for one node)
             rho = p[k]
             tp = t[rho]
@@ -226,12 +226,12 @@ class GaussianTreeModel:
             logq += 0.5 * D * (math.log(prec) - LOG_2PI) - 0.5 * prec * float(d @ d)
             mean[k] = mu
             r = x[members] - mu
-            shape, rate = h.a_s + 0.5 * D * members.size, h.b_s + 0.5 * float(np.sum(r * r))
+            shape, rate = h.a_s + 0.5 * D * members.size, h.b_s + 0.5 * float((r * r).sum())
             v = target.s[k] if target is not None else rng.gamma(shape, 1.0 / rate)
             logq += gamma_logpdf1(float(v), shape, rate)
             s[k] = v
             r = mean[kids] - mu
-            shape, rate = h.a_t + 0.5 * D * kids.size, h.b_t + 0.5 * float(np.sum(r * r))
+            shape, rate = h.a_t + 0.5 * D * kids.size, h.b_t + 0.5 * float((r * r).sum())
             v = target.t[k] if target is not None else rng.gamma(shape, 1.0 / rate)
             logq += gamma_logpdf1(float(v), shape, rate)
             t[k] = v
