@@ -47,7 +47,8 @@ def test_never_observed_markers_are_dropped_or_an_error(tmp_path):
     xyz[0] = np.nan
     path = tmp_path / "gap.c3d"
     write_c3d(path, xyz, names)
-    data = load_c3d(path)
+    with pytest.warns(UserWarning, match=f"dropped 1 marker.*: {names[0]}"):
+        data = load_c3d(path)
     assert data.n_markers == 19 and names[0] not in data.names
     with pytest.raises(ValueError, match="marker"):
         load_c3d(path, drop_empty=False)
