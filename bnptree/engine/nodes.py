@@ -11,6 +11,7 @@ import dataclasses
 import numpy as np
 
 from ..core import tree as _tree
+from ..core.state import TreeState
 
 __all__ = ["NodeArrays", "add_nodes", "draw_nodes_in_tree_order", "keep_nodes", "node_params",
            "remove_node"]
@@ -30,7 +31,7 @@ def add_nodes(model, state, parents, params: NodeArrays):
     changes = {"parents": np.concatenate([state.parents, parents])}
     for f in model.node_fields:
         changes[f] = np.concatenate([getattr(state, f), params[f]], axis=0)
-    return dataclasses.replace(state, **changes)
+    return _replace(state, changes)
 
 
 def remove_node(model, state, k: int):
@@ -39,7 +40,7 @@ def remove_node(model, state, k: int):
     changes = {"parents": parents, "indicators": indicators}
     for f in model.node_fields:
         changes[f] = np.delete(getattr(state, f), k, axis=0)
-    return dataclasses.replace(state, **changes)
+    return _replace(state, changes)
 
 
 def keep_nodes(model, state, keep):
@@ -58,7 +59,7 @@ def keep_nodes(model, state, keep):
                "indicators": new_label[state.indicators]}
     for f in model.node_fields:
         changes[f] = getattr(state, f)[keep]
-    return dataclasses.replace(state, **changes)
+    return _replace(state, changes)
 
 
 def draw_nodes_in_tree_order(model, state, rng):
@@ -73,5 +74,13 @@ def draw_nodes_in_tree_order(model, state, rng):
             arr = np.array(getattr(state, f))
             arr[nodes] = draw[f]
             changes[f] = arr
-        state = dataclasses.replace(state, **changes)
+        state = _replace(state, changes)
     return state
+
+
+def _replace(state, changes):
+    """``dataclasses.replace(state, **changes)``; a :class:`~bnptree.core.state.TreeState`
+    by its cheaper ``replace`` (the same fields)."""
+    if isinstance(state, TreeState):
+        return state.replace(**changes)
+    return dataclasses.replace(state, **changes)
