@@ -133,7 +133,8 @@ class MarkerData:
         return cls(centred / s, offset=offset, scale=s, _checked=True, **kwargs)
 
     def with_positions(self, positions) -> MarkerData:
-        """A copy with new model-unit positions (same mask, names, labels and units map)."""
+        """A copy with new model-unit positions (same mask, names, labels and units map);
+        a ValueError unless they are finite wherever the data are observed."""
         x = np.array(positions, dtype=float)
         if x.shape != self.positions.shape:
             raise ValueError(f"positions must have shape {self.positions.shape}, got {x.shape}")
