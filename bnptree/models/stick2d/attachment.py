@@ -3,13 +3,12 @@ reversal and split-merge launches (docs/model.md sections 6-7)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ...core import tree as _tree
 from ...core.distributions import LOG_2PI
 from .conditionals import T_conditional
+from .state import stick_lengths
 
 __all__ = ["carry_anchor", "flip_node", "gauss_iso", "half_turn", "launch_variants",
            "propose_attachment"]
@@ -42,7 +41,7 @@ def flip_node(model, state, r: int):
     joint moved to the old distal end. The data's fitted positions are unchanged; it is
     an involution with unit Jacobian (up to the 2 pi wrap of theta), so a move may
     propose it with a fixed probability. Subtree moves use it (docs/model.md section 7)."""
-    L = 6.0 / math.sqrt(state.s_yh[r])  # its length (stick_lengths)
+    L = stick_lengths(state.s_yh)[r]
     theta, T, y = np.array(state.theta), np.array(state.T), np.array(state.y)
     T[r, :, 0] += L * np.cos(theta[r])  # R(theta) (L, 0)
     T[r, :, 1] += L * np.sin(theta[r])
