@@ -33,9 +33,11 @@ def main(refreshes, n_seeds, max_sweeps):
                 for s in range(n_seeds)]
         sweeps = np.array([np.inf if r[1] is None else r[1] for r in runs])
         secs = np.array([r[0] for r in runs])
+        # quartiles as order statistics: seeds that never reach it count as infinitely many
+        q1, q3 = np.quantile(sweeps, [0.25, 0.75], method="inverted_cdf")
         print(f"  refresh {refresh:3d}: Gibbs sweep {ms:.2f} ms; sweeps to the true chain: "
-              f"median {np.median(sweeps):.0f}, quartiles {np.quantile(sweeps, 0.25):.0f}-"
-              f"{np.quantile(sweeps, 0.75):.0f}, {int(np.isinf(sweeps).sum())} not reached; "
+              f"median {np.median(sweeps):.0f}, quartiles {q1:.0f}-{q3:.0f}, "
+              f"{int(np.isinf(sweeps).sum())} not reached; "
               f"median {np.median(secs):.2f} s", flush=True)
 
 
