@@ -1,13 +1,16 @@
-"""The command line, end to end in a subprocess."""
+"""The command line, end to end: ``python -m bnptree`` in a subprocess for the entry point
+and the demo, ``bnptree.cli.main`` in the test process for the rest (tests/cli_run.py)."""
 
 import re
 import subprocess
 import sys
 
 import pytest
+from in_process import bnptree as run
 
 
-def run(*args):
+def shell(*args):
+    """``python -m bnptree ARGS`` in a new interpreter."""
     return subprocess.run([sys.executable, "-m", "bnptree", *args], capture_output=True,
                           text=True, timeout=300)
 
@@ -36,19 +39,19 @@ def test_prior_command_rejects_bad_options_in_one_line():
 
 
 def test_help_for_every_subcommand():
-    r = run("--help")
+    r = shell("--help")
     assert r.returncode == 0 and "prior" in r.stdout
-    r = run("prior", "--help")
+    r = shell("prior", "--help")
     assert r.returncode == 0 and "--growth" in r.stdout
     for cmd, flag in (("demo", "--fast"), ("fit", "--occlude"), ("summary", "trace"),
                       ("plot", "--kind"), ("export", "--units")):
-        r = run(cmd, "--help")
+        r = shell(cmd, "--help")
         assert r.returncode == 0 and flag in r.stdout, cmd
 
 
 def test_demo_fast_writes_trace_summary_and_figures(tmp_path):
     out = tmp_path / "demo"
-    r = run("demo", "--out", str(out), "--fast", "--no-progress")
+    r = shell("demo", "--out", str(out), "--fast", "--no-progress")
     assert r.returncode == 0, r.stderr
     for f in ("summary.txt", "trace.nc", "trace/run.pkl", "figures/map_stick_figure.png",
               "figures/truth.png", "figures/diagnostics.png", "figures/predictive_density.png",

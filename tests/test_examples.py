@@ -1,4 +1,6 @@
-"""Every example runs in its fast mode, and the recipes' examples show what they claim."""
+"""Every example runs in its fast mode, and the recipes' examples show what they claim.
+
+The scripts run in the test process as ``python SCRIPT`` runs them (tests/in_process.py)."""
 
 import os
 import re
@@ -6,6 +8,7 @@ import subprocess
 import sys
 
 import pytest
+from in_process import script as run_script
 
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples")
 
@@ -101,8 +104,7 @@ CHECKS = {"arm3d.py": _arm3d, "hyperparameters.py": _hyperparameters,
 @pytest.mark.parametrize("script", sorted(f for f in os.listdir(EXAMPLES) if f.endswith(".py")))
 def test_example_runs(script, tmp_path):
     # (in a scratch folder: an example may write figures where it runs)
-    r = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), "--fast"],
-                       capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    r = run_script(os.path.join(EXAMPLES, script), "--fast", cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.strip()
     CHECKS.get(script, lambda out, cwd: None)(r.stdout, str(tmp_path))
@@ -110,8 +112,7 @@ def test_example_runs(script, tmp_path):
 
 @pytest.mark.parametrize("script", ["arm3d.py", "walker3d.py"])
 def test_3d_examples_run_with_the_papers_model(script, tmp_path):
-    r = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), "--fast", "--paper"],
-                       capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    r = run_script(os.path.join(EXAMPLES, script), "--fast", "--paper", cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "the paper's fixed scales" in r.stdout and "learned scales" not in r.stdout, r.stdout
 
@@ -125,8 +126,7 @@ def test_recipe_examples_stay_short(script):
 @pytest.mark.slow
 def test_benchmark_quick_mode_runs():
     bench = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "run.py")
-    r = subprocess.run([sys.executable, bench, "--quick"], capture_output=True, text=True,
-                       timeout=600)
+    r = run_script(bench, "--quick")
     assert r.returncode == 0, r.stderr[-2000:]
     assert "full sweep" in r.stdout and "cores:" in r.stdout and "BLAS threads" in r.stdout
     for section in ("kernels on the arm", "per move", "against I x F", "fitted exponent",
@@ -148,8 +148,7 @@ def test_benchmark_quick_mode_runs():
 
 def test_refresh_benchmark_quick_mode_runs():
     script = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "refresh.py")
-    r = subprocess.run([sys.executable, script, "--quick"], capture_output=True, text=True,
-                       timeout=600)
+    r = run_script(script, "--quick")
     assert r.returncode == 0, r.stderr[-2000:]
     rows = re.findall(r"refresh +(\d+): Gibbs sweep ([\d.]+) ms; sweeps to the true chain: "
                       r"median (\w+)", r.stdout)
@@ -189,7 +188,6 @@ def test_walker_limb_check():
     ("arm3d.py", ["--init", "rigid", "--no-hold"], "sweeps from rigid groups"),
     ("walker3d.py", ["--no-hold", "--tune", "6", "--draws", "4"], "2 chains x (6 + 4) sweeps")])
 def test_3d_examples_take_their_start_and_warm_up_options(script, flags, says, tmp_path):
-    r = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), "--fast", *flags],
-                       capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    r = run_script(os.path.join(EXAMPLES, script), "--fast", *flags, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     assert says in r.stdout, r.stdout

@@ -2,11 +2,10 @@
 ARI, purity and own sticks, on the arm and on Hopkins."""
 
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from in_process import bnptree as cli
 from shared_data import data_file
 
 import bnptree
@@ -93,14 +92,11 @@ def test_groups_from_a_file_and_the_summary_option(tmp_path):
     np.savez(arm, positions=data.to_original(data.positions), labels=data.labels,
              names=np.array(data.names))
     out = tmp_path / "fit"
-    run = [sys.executable, "-m", "bnptree"]
-    r = subprocess.run(run + ["fit", str(arm), "--draws", "4", "--tune", "2", "--chains", "2",
-                              "--out", str(out), "--no-progress"],
-                       capture_output=True, text=True, timeout=600)
+    r = cli("fit", arm, "--draws", "4", "--tune", "2", "--chains", "2", "--out", out,
+            "--no-progress")
     assert r.returncode == 0, r.stderr
     for source, group in ((str(path), "upper"), ("auto", "1")):
-        r = subprocess.run(run + ["summary", str(out), "--labels", source],
-                           capture_output=True, text=True, timeout=300)
+        r = cli("summary", out, "--labels", source)
         assert r.returncode == 0, r.stderr
         assert "scores against the groups" in r.stdout and f"  {group} " in r.stdout
         assert re.search(rf"chain 1 \(mean log joint -?[\d.]+\): own/shared {group} \d+%",

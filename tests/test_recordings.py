@@ -1,12 +1,11 @@
 """Optical recordings of people walking, read from ../shared/data/walks: TRC and C3D with
 frame selection, label clean-up, sparse markers and the side view found from the data."""
 
-import subprocess
-import sys
 import warnings
 
 import numpy as np
 import pytest
+from in_process import bnptree as cli
 from shared_data import data_file
 
 from bnptree import StickFigureModel, sample
@@ -104,9 +103,8 @@ def test_gaps_sparse_markers_and_bad_trc_files(tmp_path):
 @pytest.mark.parametrize("path", [TRC, C3D])
 def test_bnptree_fit_reads_each_walk_with_no_options(path, tmp_path):
     out = tmp_path / "fit"
-    r = subprocess.run([sys.executable, "-m", "bnptree", "fit", path, "--draws", "2", "--tune",
-                        "0", "--chains", "1", "--out", str(out), "--no-progress"],
-                       capture_output=True, text=True, timeout=600)
+    r = cli("fit", path, "--draws", "2", "--tune", "0", "--chains", "1", "--out", out,
+            "--no-progress")
     assert r.returncode == 0, r.stderr[-2000:]
     assert "MarkerData(I=41, F=35, D=2" in r.stdout
     assert (out / "summary.txt").exists()

@@ -1,11 +1,10 @@
 """Rigid groups of markers and the chains' rigid starts (bnptree/core/rigidity.py,
 docs/sampling.md)."""
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from in_process import bnptree as cli
 
 import bnptree
 from bnptree.core.markers import MarkerData
@@ -71,13 +70,10 @@ def test_fit_starts_from_rigid_groups_on_the_command_line(tmp_path):
     data, _ = articulated_arm(seed=0)
     path = tmp_path / "arm.npz"
     np.savez(path, positions=data.positions)
-    r = subprocess.run([sys.executable, "-m", "bnptree", "fit", str(path), "--init", "rigid",
-                        "--draws", "3", "--tune", "3", "--chains", "1", "--out",
-                        str(tmp_path / "out"), "--no-progress"], capture_output=True, text=True,
-                       timeout=300)
+    r = cli("fit", path, "--init", "rigid", "--draws", "3", "--tune", "3", "--chains", "1",
+            "--out", tmp_path / "out", "--no-progress")
     assert r.returncode == 0, r.stderr
-    r = subprocess.run([sys.executable, "-m", "bnptree", "fit", str(path), "--init", "nosuch"],
-                       capture_output=True, text=True, timeout=300)
+    r = cli("fit", path, "--init", "nosuch")
     assert r.returncode != 0 and "Traceback" not in r.stderr and "--init" in r.stderr
 
 

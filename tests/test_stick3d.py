@@ -296,16 +296,14 @@ def test_the_3d_arm_bends_out_of_every_plane():
 
 
 def test_fit_with_the_3d_model_from_the_command_line(tmp_path):
-    import subprocess
-    import sys
+    from in_process import bnptree as run
 
     data, _ = bnptree.data.articulated_arm_3d(seed=0, n_frames=5, markers_per_stick=3)
     path = tmp_path / "arm3d.npz"
     np.savez(path, positions=data.positions)
     out = tmp_path / "fit"
-    r = subprocess.run([sys.executable, "-m", "bnptree", "fit", str(path), "--model", "stick3d",
-                        "--draws", "3", "--tune", "2", "--chains", "1", "--out", str(out),
-                        "--no-progress"], capture_output=True, text=True, timeout=300)
+    r = run("fit", path, "--model", "stick3d", "--draws", "3", "--tune", "2", "--chains", "1",
+            "--out", out, "--no-progress")
     assert r.returncode == 0, r.stderr
     assert "D=3" in r.stdout and "rotations-3d" in r.stdout
     trace = bnptree.load_trace(str(out / "trace"))
