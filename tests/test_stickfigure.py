@@ -1,12 +1,19 @@
 """The stick-figure model: likelihood, prior simulation, log joint, inputs."""
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
 from scipy import integrate, stats
 
-from bnptree import MarkerData, StickFigureModel, StickHyperparameters, StickState
+from bnptree import (
+    MarkerData,
+    StickFigure3DModel,
+    StickFigureModel,
+    StickHyperparameters,
+    StickState,
+)
 from bnptree.engine.nodes import add_nodes, node_params, remove_node
 from bnptree.engine.protocols import TreeModel as Model
 from bnptree.models.stick2d import rotate, stick_lengths
@@ -215,3 +222,27 @@ def test_paired_likelihood_matches_the_table():
     own = model.log_lik_own(state, data)
     full = model.log_lik_table(state, data)
     np.testing.assert_allclose(own, full[np.arange(6), state.indicators - 1], atol=1e-9)
+
+
+@pytest.mark.parametrize("backend_name", ["numba", "numpy"])
+@pytest.mark.parametrize("model", [StickFigureModel.paper(), StickFigure3DModel.paper()],
+                         ids=["2d", "3d"])
+def test_noise_precisions_beyond_double_precision_say_so(model, backend_name):
+    # s_x 1e20 times s_T: the translations' conditional cannot be factorised in doubles;
+    # the scan says why instead of passing LAPACK's bare message on
+    from bnptree.core import backend
+
+    state, data = model.sample_prior(5, 2, np.random.default_rng(0))
+    nodes = np.arange(1, state.parents.size)
+    with backend.use(backend_name):
+        model.param_scan(state, data, nodes, None, np.random.default_rng(1))  # fine as drawn
+        big = 1e20 * state.s_T.max()
+        huge = state.replace(s_x=np.where(np.isnan(state.s_x), np.nan, big))
+        message = re.escape(f"s_x (up to {big:.3g} here) exceed")
+        with pytest.raises(FloatingPointError, match=message):
+            model.param_scan(huge, data, nodes, None, np.random.default_rng(1))
+        if backend_name == "numba":  # the split-merge and sub-tree moves' fused scans too
+            free = np.arange(data.n_markers)
+            with pytest.raises(FloatingPointError, match="proper scale_prior"):
+                model.fused_restricted_scan(huge, data, nodes, free, nodes,
+                                            np.random.default_rng(1))

@@ -18,6 +18,7 @@ from numba import njit
 from ...core import backend
 from ...core.rng_handle import as_generator
 from ...engine.allocation import allocate
+from .conditioning import positive_definite
 from .fits import ALIGN_GRID
 from .hyper import rates
 from .kernels import align_nodes, scan_nodes, woodbury_rows
@@ -73,10 +74,11 @@ def run_scans(layout: FusedLayout, model, state, data, nodes, free, order, rng,
     or with ``target`` its density): ``(state, log q of the last scan)``."""
     state, c, args = kernel_arguments(layout, model, state, data, nodes, free, order)
     t = state if target is None else target  # (without a target, passed but not read)
-    logq = layout.kernel(
-        *args, backend.generator(rng), int(n_scans), *layout.extra, target is not None,
-        *backend.ints(t.indicators),
-        *backend.fields(t, (layout.rotation, "T", "s_x", "s_yh", "s_yv", "s_T")))
+    with positive_definite(state):
+        logq = layout.kernel(
+            *args, backend.generator(rng), int(n_scans), *layout.extra, target is not None,
+            *backend.ints(t.indicators),
+            *backend.fields(t, (layout.rotation, "T", "s_x", "s_yh", "s_yv", "s_T")))
     return state.replace(indicators=c), float(logq)
 
 
@@ -90,11 +92,12 @@ def run_proposal(layout: FusedLayout, model, starts, data, nodes, free, order, r
                for f in layout.fields}
     c = np.array([s.indicators for s in starts], dtype=np.int64)
     t = first if target is None else target  # (without a target, passed but not read)
-    w, logq = layout.proposal(
-        *_arguments(layout, model, first, data, nodes, free, order, c, stacked),
-        backend.generator(rng), int(n_scans), *layout.extra, target is not None,
-        *backend.ints(t.indicators),
-        *backend.fields(t, (layout.rotation, "T", "s_x", "s_yh", "s_yv", "s_T")))
+    with positive_definite(first):
+        w, logq = layout.proposal(
+            *_arguments(layout, model, first, data, nodes, free, order, c, stacked),
+            backend.generator(rng), int(n_scans), *layout.extra, target is not None,
+            *backend.ints(t.indicators),
+            *backend.fields(t, (layout.rotation, "T", "s_x", "s_yh", "s_yv", "s_T")))
     if target is None:
         target = starts[w].replace(indicators=c[w],
                                    **{f: stacked[f][w] for f in layout.fields})

@@ -12,6 +12,7 @@ from ...core import backend
 from ...core.distributions import gamma_logpdf, normal_logpdf, vonmises_logpdf, vonmises_sample
 from ...core.mask_patterns import mask_patterns_numpy
 from .conditionals import s_T_conditional, s_yh_laplace, s_yh_terms
+from .conditioning import positive_definite
 from .hyper import rates
 from .kernels import scan_nodes
 from .likelihood import observations, y_conditional
@@ -218,7 +219,9 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
     """
     state = scanned_copy(state)
     X, M, Fi = observations(model, state, data)
-    if backend.compiled():
+    with positive_definite(state):
+        if not backend.compiled():
+            return _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target)
         h, r = model.hyper, rates(model.hyper, state)
         t = state if target is None else target
         logq = scan_nodes(
@@ -230,8 +233,7 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
             backend.generator(rng),
             target is not None,
             *backend.fields(t, ("theta", "T", "s_x", "s_yh", "s_yv", "s_T")))
-        return state, float(logq)
-    return _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target)
+    return state, float(logq)
 
 
 def _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target):

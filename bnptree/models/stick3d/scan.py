@@ -17,6 +17,7 @@ from ...core.matrix_fisher import mf_draw, mf_log_normaliser
 from ...core.special import vonmises_logpdf1
 from ...core.vonmises import vonmises_one
 from ..stick2d.conditionals import s_yh_laplace
+from ..stick2d.conditioning import positive_definite
 from ..stick2d.hyper import rates
 from ..stick2d.scan import mvn_draw_logpdf, mvn_draw_logpdf_lowrank, scanned_copy
 from .conditionals import (
@@ -120,7 +121,9 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
     :func:`.scan_kernels.scan_nodes` (the same draws)."""
     state = scanned_copy(state, SCANNED)
     X, M, Fi = observations(model, state, data)
-    if backend.compiled():
+    with positive_definite(state):
+        if not backend.compiled():
+            return state, _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target)
         h, r = model.hyper, rates(model.hyper, state)
         t = state if target is None else target
         logq = scan_nodes(
@@ -130,8 +133,7 @@ def param_scan(model, state, data, nodes, markers, rng, *, target=None):
             h.kappa_nd, h.a_sx, h.a_syh, h.a_syv, h.a_sT, h.a_0T, r.s_x, r.s_yh, r.s_yv,
             r.s_T, r.root_T, backend.generator(rng), target is not None,
             *backend.fields(t, ("R", "T", "s_x", "s_yh", "s_yv", "s_T")))
-        return state, float(logq)
-    return state, _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target)
+    return state, float(logq)
 
 
 def _param_scan_numpy(model, state, data, X, M, Fi, nodes, rng, target) -> float:
