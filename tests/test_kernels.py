@@ -658,17 +658,25 @@ def test_indicator_loop_kernel_is_its_python_loop(start, refresh, monkeypatch):
         model = bnptree.StickFigureModel.paper()
         state = (model.init_state(data, np.random.default_rng(1)) if start == "single"
                  else fit_sticks(model, data, truth.parents, truth.indicators))
-    visits = []
+    visits = []  # the data the Python loop visits: whether each is a birth or death
     real = bnptree.moves.GibbsIndicators._datum
-    monkeypatch.setattr(bnptree.moves.GibbsIndicators, "_datum",
-                        lambda self, *a: visits.append(1) or real(self, *a))
+
+    def datum(self, i, model, sweep, pool, log_m, choice=None):
+        k = sweep.c[i]
+        alone = sweep.counts[k] == 1 and not np.any(sweep.parents[sweep.alive] == k)
+        visits.append(choice is not None or alone)
+        return real(self, i, model, sweep, pool, log_m, choice)
+
+    monkeypatch.setattr(bnptree.moves.GibbsIndicators, "_datum", datum)
     fast = _sweeps(bnptree.moves.GibbsIndicators(refresh=refresh), model, data, state, 5, 8)
-    n_fast, visits[:] = len(visits), []
+    fast_visits, visits[:] = list(visits), []
     slow = _sweeps(_PythonLoop(refresh=refresh), model, data, state, 5, 8)
     assert fast == slow  # the same states and the Generator left in the same place
-    assert n_fast < len(visits)  # and the compiled loop did visit data
+    assert len(fast_visits) < len(visits)  # and the compiled loop did visit data
+    # the compiled loop hands Python only the data whose update makes or removes a node
+    assert all(fast_visits)
     if start == "truth":
-        assert n_fast == 0  # no birth or death: the whole sweep in the kernel
+        assert not fast_visits  # no birth or death: the whole sweep in the kernel
 
 
 @pytest.mark.parametrize("refresh", [16, 20])

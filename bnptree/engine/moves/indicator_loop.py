@@ -1,9 +1,10 @@
-"""The indicator sweep's datum loop as a compiled kernel (numba), up to the first datum
-whose update makes or removes a node (until then every pool of auxiliaries is as drawn).
+"""The indicator sweep's datum loop as a compiled kernel (numba), up to the next datum
+whose update makes or removes a node.
 
-:meth:`.indicators.GibbsIndicators.step` runs it first and hands over to its Python loop
-(the kernel's oracle: same draws from the same Generator) at the first datum whose update
-needs the model: a leaf singleton whose node would die, or a draw that picks an auxiliary.
+:meth:`.indicators.GibbsIndicators.step` runs it and hands the datum it stops at to its
+Python loop (the kernel's oracle: same draws from the same Generator), which does what
+needs the model: a leaf singleton whose node would die, or a draw that picks an
+auxiliary; then it runs the kernel again from the next datum.
 """
 
 from __future__ import annotations

@@ -129,13 +129,15 @@ class GibbsIndicators(Move):
         else:
             pre_lik = tables_per_block(model, state, data, pre, order, ends)
         first, choice = 0, None
-        if self._compiled_loop():
+        compiled = self._compiled_loop()
+        log_growth = math.log(state.growth)
+        if compiled:
             # the compiled loop visits the data up to the first birth or death
             first, choice = visit_data(order, c, sweep.parents, sweep.counts, sweep.alive,
-                                         lik, pre_parent[:width], pre_lik, log_m,
-                                         math.log(state.growth), backend.generator(rng))
-            choice = None if choice < 0 else choice
-        for b in range(int(np.searchsorted(ends, first, side="right")) - 1, n_blocks):
+                                         lik, pre_parent[:width], pre_lik, log_m, log_growth,
+                                         backend.generator(rng))
+        first_block = int(np.searchsorted(ends, first, side="right")) - 1
+        for b in range(first_block, n_blocks):
             block = blocks[b]
             drawn = {f: v[b * width:(b + 1) * width] for f, v in pre.items()}
             pool = _AuxPool(model, sweep.state, data, rng, m, block, pre_parent[:width], drawn,
@@ -144,9 +146,26 @@ class GibbsIndicators(Move):
             if alive.size > K0 + 1 or not alive.all():
                 pool.drop_parents(np.flatnonzero(~alive))
                 pool.extend(sweep.state, np.flatnonzero(alive[K0 + 1:]) + K0 + 1)
-            for i in block[max(first - ends[b], 0):]:
-                self._datum(i, model, sweep, pool, log_m, choice)
-                choice = None
+            if b == first_block:  # where the first compiled loop stopped (its draw made)
+                pos = first - ends[b]
+            elif not compiled:
+                pos = 0
+            else:  # a later block: the compiled loop first
+                pos, choice = visit_data(block, c, sweep.parents, sweep.counts, sweep.alive,
+                                         sweep.lik, pool.parent, pool.lik, log_m, log_growth,
+                                         backend.generator(rng))
+            while pos < block.size:
+                # a birth or death in Python (the model draws and scores the new node's
+                # parameters and auxiliaries), then the compiled loop again up to the next
+                self._datum(block[pos], model, sweep, pool, log_m,
+                            None if choice is None or choice < 0 else choice)
+                pos, choice = pos + 1, None
+                if compiled and pos < block.size:
+                    n, choice = visit_data(block[pos:], c, sweep.parents, sweep.counts,
+                                           sweep.alive, sweep.lik, pool.parent,
+                                           pool.lik[pos:], log_m, log_growth,
+                                           backend.generator(rng))
+                    pos += n
         moved = np.flatnonzero(c != start)
         state = sweep.state.replace(indicators=c)
         if not sweep.alive.all():
