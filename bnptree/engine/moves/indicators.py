@@ -139,12 +139,15 @@ class GibbsIndicators(Move):
         first_block = int(np.searchsorted(ends, first, side="right")) - 1
         for b in range(first_block, n_blocks):
             block = blocks[b]
+            parent, block_lik = pre_parent[:width], pre_lik[ends[b]:ends[b + 1]]
             drawn = {f: v[b * width:(b + 1) * width] for f, v in pre.items()}
-            pool = _AuxPool(model, sweep.state, data, rng, m, block, pre_parent[:width], drawn,
-                            pre_lik[ends[b]:ends[b + 1]])
             alive = sweep.alive
-            if alive.size > K0 + 1 or not alive.all():
-                pool.drop_parents(np.flatnonzero(~alive))
+            if not alive[:K0 + 1].all():  # without the auxiliaries of nodes dead so far
+                keep = alive[parent]
+                parent, block_lik = parent[keep], block_lik[:, keep]
+                drawn = {f: v[keep] for f, v in drawn.items()}
+            pool = _AuxPool(model, sweep.state, data, rng, m, block, parent, drawn, block_lik)
+            if alive.size > K0 + 1:  # and with fresh ones for the nodes born so far
                 pool.extend(sweep.state, np.flatnonzero(alive[K0 + 1:]) + K0 + 1)
             if b == first_block:  # where the first compiled loop stopped (its draw made)
                 pos = first - ends[b]
