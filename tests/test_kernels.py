@@ -675,6 +675,10 @@ def test_indicator_loop_kernel_is_its_python_loop(start, refresh, monkeypatch):
     assert len(fast_visits) < len(visits)  # and the compiled loop did visit data
     # the compiled loop hands Python only the data whose update makes or removes a node
     assert all(fast_visits)
+    # and is always called with arrays of one layout: compiled once, as warm-up compiles it
+    from bnptree.engine.moves.indicator_loop import visit_data
+
+    assert len(visit_data.signatures) == 1, visit_data.signatures
     if start == "truth":
         assert not fast_visits  # no birth or death: the whole sweep in the kernel
 

@@ -266,7 +266,9 @@ class _AuxPool:
         self.row = {int(i): r for r, i in enumerate(self.markers)}
         self.parent = np.asarray(parent, dtype=np.int64)
         self.params = dict(params)  # the caller's arrays, changed in place (used once)
-        self.lik = self._lik(state, self.params) if lik is None else np.array(lik)
+        # C order throughout (a column selection is F-ordered): the compiled datum loop
+        # takes the pool's likelihoods in one layout
+        self.lik = np.array(self._lik(state, self.params) if lik is None else lik, order="C")
 
     def _lik(self, state, params):
         return self.model.log_lik_table(state, self.data, params, markers=self.markers)
@@ -305,4 +307,4 @@ class _AuxPool:
         if not keep.all():
             self.parent = self.parent[keep]
             self.params = {f: v[keep] for f, v in self.params.items()}
-            self.lik = self.lik[:, keep]
+            self.lik = np.ascontiguousarray(self.lik[:, keep])
