@@ -1,5 +1,5 @@
 """The command line, end to end: ``python -m bnptree`` in a subprocess for the entry point
-and the demo, ``bnptree.cli.main`` in the test process for the rest (tests/cli_run.py)."""
+and the demo, ``bnptree.cli.main`` in the test process for the rest (tests/in_process.py)."""
 
 import re
 import subprocess

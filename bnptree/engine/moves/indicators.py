@@ -128,7 +128,7 @@ class GibbsIndicators(Move):
             pre_lik = model.log_lik_blocks(state, data, pre, order, ends)
         else:
             pre_lik = tables_per_block(model, state, data, pre, order, ends)
-        first, choice = 0, None
+        first, choice = 0, -1  # (choice: the compiled loop's draw, -1 for none)
         compiled = self._compiled_loop()
         log_growth = math.log(state.growth)
         if compiled:
@@ -149,26 +149,22 @@ class GibbsIndicators(Move):
             pool = _AuxPool(model, sweep.state, data, rng, m, block, parent, drawn, block_lik)
             if alive.size > K0 + 1:  # and with fresh ones for the nodes born so far
                 pool.extend(sweep.state, np.flatnonzero(alive[K0 + 1:]) + K0 + 1)
-            if b == first_block:  # where the first compiled loop stopped (its draw made)
-                pos = first - ends[b]
-            elif not compiled:
-                pos = 0
-            else:  # a later block: the compiled loop first
-                pos, choice = visit_data(block, c, sweep.parents, sweep.counts, sweep.alive,
-                                         sweep.lik, pool.parent, pool.lik, log_m, log_growth,
-                                         backend.generator(rng))
+            # in the first block, the datum where the first compiled loop stopped is next
+            pos, stopped = (first - ends[b], True) if b == first_block else (0, False)
             while pos < block.size:
-                # a birth or death in Python (the model draws and scores the new node's
-                # parameters and auxiliaries), then the compiled loop again up to the next
-                self._datum(block[pos], model, sweep, pool, log_m,
-                            None if choice is None or choice < 0 else choice)
-                pos, choice = pos + 1, None
-                if compiled and pos < block.size:
+                if compiled and not stopped:  # the compiled loop up to the next birth or death
                     n, choice = visit_data(block[pos:], c, sweep.parents, sweep.counts,
                                            sweep.alive, sweep.lik, pool.parent,
                                            pool.lik[pos:], log_m, log_growth,
                                            backend.generator(rng))
                     pos += n
+                    if pos == block.size:
+                        break
+                # a birth or death in Python (the model draws and scores the new node's
+                # parameters and auxiliaries)
+                self._datum(block[pos], model, sweep, pool, log_m,
+                            None if choice < 0 else choice)
+                pos, choice, stopped = pos + 1, -1, False
         moved = np.flatnonzero(c != start)
         state = sweep.state.replace(indicators=c)
         if not sweep.alive.all():
